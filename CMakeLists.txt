@@ -1,0 +1,45 @@
+cmake_minimum_required(VERSION 3.25)
+project(Hapticon VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Operator console for 7-DoF delta-based haptic devices")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(HAPTICON_WERROR "Treat compiler warnings as errors" OFF)
+option(HAPTICON_BUILD_UI "Build the Qt console (needs Qt 6)" ON)
+option(HAPTICON_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(HAPTICON_BUILD_BENCH "Build the Google Benchmark micro-benchmarks" ON)
+option(HAPTICON_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(HapticonHelpers)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(Threads REQUIRED)
+
+# Where the reference device description lives, for tools run from the build tree.
+set(HAPTICON_RESOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/resources)
+
+add_subdirectory(core)
+add_subdirectory(device)
+if(HAPTICON_BUILD_UI)
+  find_package(Qt6 6.4 REQUIRED COMPONENTS Core Gui Widgets Charts Concurrent)
+  find_package(Qt6 6.4 QUIET COMPONENTS DataVisualization)
+  add_subdirectory(ui)
+endif()
+find_package(CLI11 2.1 REQUIRED)
+add_subdirectory(app)
+
+if(HAPTICON_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+if(HAPTICON_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()
+add_subdirectory(packaging)

@@ -1,0 +1,94 @@
+#include "cli_app.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <iostream>
+#include <sstream>
+
+namespace hapticon::cli {
+
+const core::DeviceModel& CliContext::model() {
+  if (!model_) {
+    model_ = std::make_unique<core::DeviceModel>(
+        core::loadDeviceModel(device_path.empty() ? core::referenceDevicePath() : device_path));
+  }
+  return *model_;
+}
+
+void CliContext::print(const nlohmann::json& doc) const { out << doc.dump(2) << '\n'; }
+
+std::vector<double> parseNumberList(const std::string& text, std::size_t count,
+                                    const std::string& option) {
+  std::vector<double> values;
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    std::size_t end = text.find(',', start);
+    if (end == std::string::npos) end = text.size();
+    std::string item = text.substr(start, end - start);
+    while (!item.empty() && std::isspace(static_cast<unsigned char>(item.front()))) item.erase(0, 1);
+    while (!item.empty() && std::isspace(static_cast<unsigned char>(item.back()))) item.pop_back();
+    double v = 0.0;
+    const auto [ptr, ec] = std::from_chars(item.data(), item.data() + item.size(), v);
+    if (item.empty() || ec != std::errc() || ptr != item.data() + item.size() || !std::isfinite(v)) {
+      throw CliError(option + ": item " + std::to_string(values.size() + 1) + " '" + item +
+                     "' is not a finite number (expected " + std::to_string(count) +
+                     " comma-separated numbers)");
+    }
+    values.push_back(v);
+    start = end + 1;
+  }
+  if (values.size() != count) {
+    throw CliError(option + ": got " + std::to_string(values.size()) + " numbers, expected " +
+                   std::to_string(count) + " comma-separated numbers");
+  }
+  return values;
+}
+
+int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
+  CliContext ctx(out, err);
+  CLI::App app{"hapticon-cli: headless Hapticon (JSON on stdout, SI units)", "hapticon-cli"};
+  app.option_defaults()->always_capture_default();
+  app.add_option("--device", ctx.device_path, "Device description file (default: reference)");
+  app.require_subcommand(1);
+
+  registerKinematicsCommands(app, ctx);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp&) {
+    out << app.help();
+    return 0;
+  } catch (const CLI::CallForAllHelp&) {
+    out << app.help("", CLI::AppFormatMode::All);
+    return 0;
+  } catch (const CLI::ParseError& e) {
+    err << "hapticon-cli: " << e.what() << '\n';
+    return 2;
+  }
+  // Buffer stdout so that a failing command prints nothing there.
+  std::ostringstream buffered;
+  CliContext* c = &ctx;
+  std::ostream* real_out = &out;
+  try {
+    struct Redirect {
+      std::streambuf* saved;
+      std::ostream& os;
+      Redirect(std::ostream& o, std::streambuf* b) : saved(o.rdbuf(b)), os(o) {}
+      ~Redirect() { os.rdbuf(saved); }
+    } redirect(*real_out, buffered.rdbuf());
+    if (c->action) c->action();
+  } catch (const CliError& e) {
+    err << "hapticon-cli: " << e.what() << '\n';
+    return 2;
+  } catch (const core::DeviceModelError& e) {
+    err << "hapticon-cli: " << e.what() << '\n';
+    return 2;
+  } catch (const std::exception& e) {
+    err << "hapticon-cli: error: " << e.what() << '\n';
+    return 1;
+  }
+  out << buffered.str();
+  return 0;
+}
+
+}  // namespace hapticon::cli

@@ -1,0 +1,73 @@
+#pragma once
+// hapticon-cli: the headless front end. Every subcommand prints JSON on stdout (SI units).
+// Exit status: 0 on success; 2 on bad input, with one clear line on stderr and nothing on stdout;
+// 1 on a runtime failure that is not the user's input.
+//
+// Each group of subcommands lives in its own cmd_*.cpp and registers itself in runCli().
+// A subcommand's CLI11 callback only stores an action in CliContext; runCli() runs it after the
+// whole command line has been parsed, so global options such as --device are always set.
+
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <iosfwd>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "hapticon/core/device_model.hpp"
+
+namespace hapticon::cli {
+
+// Bad input: the message names what was wrong, where, and what was expected. Exit status 2.
+class CliError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+class CliContext {
+ public:
+  CliContext(std::ostream& out, std::ostream& err) : out(out), err(err) {}
+
+  std::ostream& out;
+  std::ostream& err;
+  std::string device_path;       // --device; empty = the reference device
+  std::function<void()> action;  // set by the chosen subcommand's callback
+
+  // The device description, loaded on first use (DeviceModelError on a bad file).
+  const core::DeviceModel& model();
+  // Prints a JSON document on stdout.
+  void print(const nlohmann::json& doc) const;
+
+ private:
+  std::unique_ptr<core::DeviceModel> model_;
+};
+
+// Parses "a,b,c" into exactly `count` finite numbers; `option` names the flag in errors.
+std::vector<double> parseNumberList(const std::string& text, std::size_t count,
+                                    const std::string& option);
+
+// JSON helpers for Eigen values: vectors as arrays, matrices as arrays of rows.
+template <typename Derived>
+nlohmann::json toJson(const Eigen::MatrixBase<Derived>& m) {
+  nlohmann::json j = nlohmann::json::array();
+  if (m.cols() == 1) {
+    for (Eigen::Index i = 0; i < m.rows(); ++i) j.push_back(double(m(i, 0)));
+    return j;
+  }
+  for (Eigen::Index i = 0; i < m.rows(); ++i) {
+    nlohmann::json row = nlohmann::json::array();
+    for (Eigen::Index k = 0; k < m.cols(); ++k) row.push_back(double(m(i, k)));
+    j.push_back(row);
+  }
+  return j;
+}
+
+// Subcommand groups (one cmd_*.cpp each).
+void registerKinematicsCommands(CLI::App& app, CliContext& ctx);  // fk, ik, jacobian, dynamics
+
+// Runs the command line; returns the exit status.
+int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& err);
+
+}  // namespace hapticon::cli

@@ -1,0 +1,5 @@
+#include <iostream>
+
+#include "cli_app.hpp"
+
+int main(int argc, char** argv) { return hapticon::cli::runCli(argc, argv, std::cout, std::cerr); }

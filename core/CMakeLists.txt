@@ -1,0 +1,8 @@
+# hapticon::core: no Qt, ever. Eigen, the standard library and nlohmann_json only.
+file(GLOB core_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+hapticon_library(hapticon_core ALIAS hapticon::core
+  SOURCES ${core_sources}
+  DEPS Eigen3::Eigen Threads::Threads
+  PRIVATE_DEPS nlohmann_json::nlohmann_json)
+target_compile_definitions(hapticon_core PUBLIC
+  HAPTICON_DEFAULT_RESOURCE_DIR="${HAPTICON_RESOURCE_DIR}")

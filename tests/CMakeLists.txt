@@ -1,0 +1,26 @@
+# One GoogleTest executable per layer; files are picked up by folder.
+file(GLOB core_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/core/*.cpp)
+hapticon_test(hapticon_core_tests SOURCES ${core_tests} DEPS hapticon::core)
+target_include_directories(hapticon_core_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+
+file(GLOB device_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/device/*.cpp)
+if(device_tests)
+  hapticon_test(hapticon_device_tests SOURCES ${device_tests} DEPS hapticon::device)
+  target_include_directories(hapticon_device_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+endif()
+
+file(GLOB app_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/*.cpp)
+if(app_tests)
+  hapticon_test(hapticon_cli_tests SOURCES ${app_tests} DEPS hapticon::cli)
+  target_include_directories(hapticon_cli_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+endif()
+
+if(HAPTICON_BUILD_UI)
+  file(GLOB ui_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/ui/*.cpp)
+  if(ui_tests)
+    find_package(Qt6 REQUIRED COMPONENTS Test)
+    hapticon_test(hapticon_ui_tests SOURCES ${ui_tests} DEPS hapticon::ui Qt6::Test
+                  ENV "QT_QPA_PLATFORM=offscreen")
+    target_include_directories(hapticon_ui_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+  endif()
+endif()

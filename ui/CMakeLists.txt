@@ -1,0 +1,12 @@
+# hapticon::ui: Qt widgets, panels, plots and view models. No physics here.
+set(CMAKE_AUTOMOC ON)
+set(CMAKE_AUTORCC ON)
+file(GLOB ui_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/include/hapticon/ui/*.hpp)
+hapticon_library(hapticon_ui ALIAS hapticon::ui
+  SOURCES ${ui_sources} ${HAPTICON_RESOURCE_DIR}/hapticon.qrc
+  DEPS hapticon::core hapticon::device Qt6::Widgets Qt6::Charts Qt6::Concurrent)
+if(TARGET Qt6::DataVisualization)
+  target_link_libraries(hapticon_ui PUBLIC Qt6::DataVisualization)
+  target_compile_definitions(hapticon_ui PUBLIC HAPTICON_HAVE_DATAVIS=1)
+endif()
