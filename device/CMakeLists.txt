@@ -1,5 +1,12 @@
 # hapticon::device: backends (simulated, CANopen, replay). No Qt.
 file(GLOB device_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-hapticon_library(hapticon_device ALIAS hapticon::device
-  SOURCES ${device_sources}
-  DEPS hapticon::core)
+if(device_sources)
+  hapticon_library(hapticon_device ALIAS hapticon::device
+    SOURCES ${device_sources}
+    DEPS hapticon::core)
+else()
+  add_library(hapticon_device INTERFACE)
+  add_library(hapticon::device ALIAS hapticon_device)
+  target_include_directories(hapticon_device INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(hapticon_device INTERFACE hapticon::core)
+endif()
