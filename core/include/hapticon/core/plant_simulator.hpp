@@ -7,6 +7,14 @@
 //
 // Threads: one PlantSimulator belongs to one thread (the engine's worker through the simulated
 // device, or an offline `simulate` run). step() is real-time safe: no allocation, no I/O.
+// The same holds for an EncoderModel and a Scenario: each instance is used by one thread.
+//
+// Invalid configurations: if the dynamics report a non-Ok status (e.g. the delta cannot close)
+// or a value stops being finite during a sub-step, the simulator keeps the last valid state,
+// stops integrating and reports the reason through status(); reset() clears it. It never
+// produces NaN.
+//
+// Scenario recipes, gains and rationale: docs/scenarios.md.
 
 #include <cstdint>
 #include <memory>
@@ -34,6 +42,7 @@ struct PlantTruth {
   Vec7 qdd = Vec7::Zero();       // [rad/s²]
   Vec6 tau_ext = Vec6::Zero();   // J_h^T w(t) plus any other external joint torque [N·m]
   Vec6 wrench = Vec6::Zero();    // external wrench at the handle (f [N]; n [N·m]), base frame
+  double gripper_tau_ext = 0.0;  // external torque on the gripper (joint 7) [N·m]
 };
 
 struct PlantOptions {
@@ -43,6 +52,10 @@ struct PlantOptions {
   bool end_stops = true;        // joint-limit end stops
   double stop_stiffness = 50.0; // end-stop stiffness [N·m/rad]
   double stop_damping = 0.2;    // end-stop damping [N·m·s/rad]
+  // Coulomb friction is smoothed as -c tanh(qd / eps) so the RK4 right-hand side stays smooth;
+  // eps [rad/s]. Near rest this acts as a viscous damper c/eps, which must stay resolvable by
+  // the sub-step (c/(eps·inertia)·h well below 2.8): see docs/scenarios.md.
+  double coulomb_velocity_eps = 0.01;
 };
 
 // Encoder model: quantisation to bits_per_turn, a bounded smooth accuracy error (±accuracy, a
@@ -79,6 +92,17 @@ class Scenario {
   virtual Vec7 controllerTorque(const DeviceModel& m, double t, const Vec7& q_meas) = 0;
   // Measurement noise settings of the scenario applied to an encoder.
   virtual void configureEncoder(EncoderModel& enc) const = 0;
+
+  // Plant options the recipe asks for (e.g. `paper`: no friction, springs or end stops).
+  virtual PlantOptions plantOptions() const { return PlantOptions{}; }
+  // External torque on the gripper (joint 7) [N·m] at state s (the hand squeezing). RT safe.
+  virtual double gripperExternalTorque(const DeviceModel& m, const PlantState& s) {
+    (void)m;
+    (void)s;
+    return 0.0;
+  }
+  // Control period [s] of the calls to controllerTorque (called once before the first one).
+  virtual void setControlPeriod(double seconds) { (void)seconds; }
 };
 
 std::vector<std::string> scenarioNames();  // "paper", "operator", "static"
@@ -87,15 +111,28 @@ std::unique_ptr<Scenario> makeScenario(std::string_view name, std::uint64_t seed
 
 class PlantSimulator {
  public:
+  // Copies the model. With options.springs false the model's springs are ignored.
   PlantSimulator(const DeviceModel& model, PlantOptions options = {});
+  ~PlantSimulator();
+  PlantSimulator(PlantSimulator&&) noexcept;
+  PlantSimulator& operator=(PlantSimulator&&) noexcept;
   void reset(const PlantState& s);
   // Advances one control step of length dt [s] with motor torques tau_m [N·m] (7) held
   // constant; the wrench is evaluated at every RK4 stage through `world` (may be null: none).
   void step(const Vec7& tau_m, double dt, Scenario* world);
   const PlantState& state() const;
   // Truth at the current state for motor torques tau_m (forward dynamics, wrench from world).
+  // If the state is invalid, qdd is zero and status() says why.
   PlantTruth truth(const Vec7& tau_m, Scenario* world);
   const DeviceModel& model() const;
+  const PlantOptions& options() const;
+  // Ok while integrating; otherwise the reason integration stopped (the state is the last
+  // valid one, at time failureTime() [s]).
+  KinStatus status() const;
+  double failureTime() const;
+  // Total energy T + V + spring energy of joints 1-6 plus the gripper's kinetic energy [J] at
+  // the current state (NaN-free: 0 if the state is invalid). For conservation checks.
+  double energy();
 
  private:
   struct Impl;
