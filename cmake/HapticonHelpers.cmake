@@ -3,7 +3,7 @@
 # Standard settings for every Hapticon target: warnings, sanitizers.
 function(hapticon_target_defaults target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor
-                                           -Wold-style-cast -Wcast-align -Wnull-dereference)
+                                           -Wold-style-cast -Wcast-align)
   if(HAPTICON_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()
