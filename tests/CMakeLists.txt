@@ -2,6 +2,8 @@
 file(GLOB core_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/core/*.cpp)
 hapticon_test(hapticon_core_tests SOURCES ${core_tests} DEPS hapticon::core)
 target_include_directories(hapticon_core_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+# The device-description tests edit JSON documents directly.
+target_link_libraries(hapticon_core_tests PRIVATE nlohmann_json::nlohmann_json)
 
 file(GLOB device_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/device/*.cpp)
 if(device_tests)
@@ -12,6 +14,7 @@ endif()
 file(GLOB app_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/*.cpp)
 if(app_tests)
   hapticon_test(hapticon_cli_tests SOURCES ${app_tests} DEPS hapticon::cli)
+  add_dependencies(hapticon_cli_tests hapticon-cli)  # tests run the real executable too
   target_include_directories(hapticon_cli_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 endif()
 

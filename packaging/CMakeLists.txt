@@ -1,0 +1,1 @@
+# Packaging (CPack DEB, desktop entry, AppStream, icon): filled in below.
