@@ -15,9 +15,9 @@
 namespace hapticon::core {
 
 struct DynamicsTerms {
-  Mat6 B = Mat6::Zero();   // joint-space inertia [kg·m²]
-  Vec6 Cqd = Vec6::Zero(); // C(q, q_dot) q_dot [N·m]
-  Vec6 G = Vec6::Zero();   // gravity torques dV/dq [N·m] (springs excluded)
+  Mat6 B = Mat6::Zero();       // joint-space inertia [kg·m²]
+  Vec6 Cqd = Vec6::Zero();     // C(q, q_dot) q_dot [N·m]
+  Vec6 G = Vec6::Zero();       // gravity torques dV/dq [N·m] (springs excluded)
   Vec6 spring = Vec6::Zero();  // tau_s(q) [N·m] (joints 1-3; zero when springs are off)
 };
 

@@ -48,9 +48,9 @@ Vec3 deltaBiasAccel(const DeviceModel& m, const DeltaState& s, const Vec3& theta
 
 // Singularity measures at a configuration.
 struct Singularity {
-  double cond_jd = 0.0;      // condition number of Jd
-  double cond_jx = 0.0;      // condition number of Jx (forward / parallel singularity)
-  double min_jtheta = 0.0;   // min |J_theta,ii| / (l L) (inverse / serial singularity), in [0,1]
+  double cond_jd = 0.0;     // condition number of Jd
+  double cond_jx = 0.0;     // condition number of Jx (forward / parallel singularity)
+  double min_jtheta = 0.0;  // min |J_theta,ii| / (l L) (inverse / serial singularity), in [0,1]
 };
 KinStatus deltaSingularity(const DeviceModel& m, const Vec3& theta, Singularity& out);
 

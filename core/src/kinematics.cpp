@@ -1,0 +1,222 @@
+#include "hapticon/core/kinematics.hpp"
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+namespace hapticon::core {
+
+std::string_view toString(KinStatus s) {
+  switch (s) {
+    case KinStatus::Ok:
+      return "ok";
+    case KinStatus::NotFinite:
+      return "input is not finite (NaN or infinity)";
+    case KinStatus::NoIntersection:
+      return "the delta cannot close: the three forearm spheres do not intersect";
+    case KinStatus::Unreachable:
+      return "the point is out of reach of the delta's arms";
+    case KinStatus::Singular:
+      return "singular configuration: the Jacobian cannot be inverted";
+  }
+  return "unknown";
+}
+
+Mat3 rotX(double a) {
+  const double c = std::cos(a), s = std::sin(a);
+  Mat3 r;
+  r << 1, 0, 0, 0, c, -s, 0, s, c;
+  return r;
+}
+
+Mat3 rotY(double a) {
+  const double c = std::cos(a), s = std::sin(a);
+  Mat3 r;
+  r << c, 0, s, 0, 1, 0, -s, 0, c;
+  return r;
+}
+
+Mat3 rotZ(double a) {
+  const double c = std::cos(a), s = std::sin(a);
+  Mat3 r;
+  r << c, -s, 0, s, c, 0, 0, 0, 1;
+  return r;
+}
+
+namespace {
+
+// Elbow E_i, direction d_i and d_i' for one arm.
+void armGeometry(const DeviceModel& m, int i, double theta, Vec3& elbow, Vec3& d, Vec3& dd) {
+  const Vec3 u = m.armDirection(i);
+  const Vec3 z = Vec3::UnitZ();
+  const double c = std::cos(theta), s = std::sin(theta);
+  d = c * u + s * z;
+  dd = -s * u + c * z;
+  elbow = m.delta.base_radius * u + m.delta.upper_arm * d;
+}
+
+// Three spheres of equal radius L centred at c0, c1, c2: the intersection with larger z.
+KinStatus intersectSpheres(const Vec3& c0, const Vec3& c1, const Vec3& c2, double L, Vec3& p) {
+  const Vec3 d01 = c1 - c0;
+  const double d = d01.norm();
+  if (!(d > 1e-12)) return KinStatus::NoIntersection;
+  const Vec3 ex = d01 / d;
+  const Vec3 d02 = c2 - c0;
+  const double i = ex.dot(d02);
+  Vec3 eyv = d02 - i * ex;
+  const double j = eyv.norm();
+  if (!(j > 1e-12)) return KinStatus::NoIntersection;
+  const Vec3 ey = eyv / j;
+  const Vec3 ez = ex.cross(ey);
+  const double x = 0.5 * d;  // equal radii
+  const double y = (i * i + j * j - 2.0 * i * x) / (2.0 * j);
+  const double z2 = L * L - x * x - y * y;
+  if (!(z2 >= 0.0)) return KinStatus::NoIntersection;
+  const double z = std::sqrt(z2);
+  const Vec3 base = c0 + x * ex + y * ey;
+  const Vec3 pa = base + z * ez;
+  const Vec3 pb = base - z * ez;
+  p = pa.z() >= pb.z() ? pa : pb;
+  return KinStatus::Ok;
+}
+
+bool finite(const auto& v) {
+  return v.allFinite();
+}
+
+}  // namespace
+
+KinStatus deltaForward(const DeviceModel& m, const Vec3& theta, Vec3& p) {
+  if (!finite(theta)) return KinStatus::NotFinite;
+  Vec3 centre[3];
+  for (int i = 0; i < 3; ++i) {
+    Vec3 e, d, dd;
+    armGeometry(m, i, theta[i], e, d, dd);
+    centre[i] = e - m.delta.platform_radius * m.armDirection(i);
+  }
+  return intersectSpheres(centre[0], centre[1], centre[2], m.delta.forearm, p);
+}
+
+KinStatus deltaInverse(const DeviceModel& m, const Vec3& p, Vec3& theta) {
+  if (!finite(p)) return KinStatus::NotFinite;
+  const double l = m.delta.upper_arm;
+  const double L = m.delta.forearm;
+  for (int i = 0; i < 3; ++i) {
+    const Vec3 u = m.armDirection(i);
+    const Vec3 D = p + (m.delta.platform_radius - m.delta.base_radius) * u;
+    const double a = 2.0 * l * D.dot(u);
+    const double b = 2.0 * l * D.z();
+    const double c = D.squaredNorm() + l * l - L * L;
+    const double h = std::hypot(a, b);
+    if (!(h > 0.0) || std::abs(c) > h) return KinStatus::Unreachable;
+    double t = std::atan2(b, a) - std::acos(c / h);
+    if (t <= -std::numbers::pi) t += 2.0 * std::numbers::pi;
+    if (t > std::numbers::pi) t -= 2.0 * std::numbers::pi;
+    theta[i] = t;
+  }
+  return KinStatus::Ok;
+}
+
+KinStatus deltaState(const DeviceModel& m, const Vec3& theta, DeltaState& s) {
+  s.theta = theta;
+  const KinStatus st = deltaForward(m, theta, s.p);
+  if (st != KinStatus::Ok) return st;
+  const double l = m.delta.upper_arm;
+  for (int i = 0; i < 3; ++i) {
+    Vec3 e, d, dd;
+    armGeometry(m, i, theta[i], e, d, dd);
+    s.elbow.col(i) = e;
+    s.arm_dir.col(i) = d;
+    s.arm_ddir.col(i) = dd;
+    const Vec3 si = s.p + m.delta.platform_radius * m.armDirection(i) - e;  // C_i - E_i
+    s.Jx.row(i) = si.transpose();
+    s.Jtheta[i] = l * si.dot(dd);
+  }
+  const double scale = l * m.delta.forearm;
+  if (!(s.Jtheta.cwiseAbs().minCoeff() > 1e-9 * scale)) return KinStatus::Singular;
+  const Eigen::PartialPivLU<Mat3> lu(s.Jx);
+  if (!(std::abs(lu.determinant()) > 1e-12 * std::pow(m.delta.forearm, 3))) {
+    return KinStatus::Singular;
+  }
+  s.Jd = lu.solve(Mat3(s.Jtheta.asDiagonal()));
+  const Eigen::JacobiSVD<Mat3> svd(s.Jd);
+  const Vec3 sv = svd.singularValues();
+  s.cond = sv[2] > 0.0 ? sv[0] / sv[2] : std::numeric_limits<double>::infinity();
+  return KinStatus::Ok;
+}
+
+Vec3 deltaBiasAccel(const DeviceModel& m, const DeltaState& s, const Vec3& theta_dot) {
+  // Differentiating |C_i - E_i|^2 = L^2 twice with theta_ddot = 0:
+  // s_i . p_ddot = -l theta_dot_i^2 s_i . d_i - |p_dot - E_dot_i|^2.
+  const double l = m.delta.upper_arm;
+  const Vec3 pd = s.Jd * theta_dot;
+  Vec3 rhs;
+  for (int i = 0; i < 3; ++i) {
+    const Vec3 si = s.Jx.row(i).transpose();
+    const Vec3 ed = l * s.arm_ddir.col(i) * theta_dot[i];
+    rhs[i] = -l * theta_dot[i] * theta_dot[i] * si.dot(s.arm_dir.col(i)) - (pd - ed).squaredNorm();
+  }
+  return s.Jx.partialPivLu().solve(rhs);
+}
+
+KinStatus deltaSingularity(const DeviceModel& m, const Vec3& theta, Singularity& out) {
+  DeltaState s;
+  const KinStatus st = deltaForward(m, theta, s.p);
+  if (st != KinStatus::Ok) return st;
+  const KinStatus js = deltaState(m, theta, s);
+  const Eigen::JacobiSVD<Mat3> svd(s.Jx);
+  const Vec3 sv = svd.singularValues();
+  out.cond_jx = sv[2] > 0.0 ? sv[0] / sv[2] : std::numeric_limits<double>::infinity();
+  out.min_jtheta = s.Jtheta.cwiseAbs().minCoeff() / (m.delta.upper_arm * m.delta.forearm);
+  out.cond_jd = js == KinStatus::Ok ? s.cond : std::numeric_limits<double>::infinity();
+  return KinStatus::Ok;
+}
+
+KinStatus handleForward(const DeviceModel& m, const Vec6& q, HandlePose& pose) {
+  if (!finite(q)) return KinStatus::NotFinite;
+  const KinStatus st = deltaForward(m, q.head<3>(), pose.platform);
+  if (st != KinStatus::Ok) return st;
+  const Mat3 R4 = rotZ(q[3]);
+  const Mat3 R5 = R4 * rotY(q[4]);
+  const Mat3 R6 = R5 * rotX(q[5]);
+  pose.position = pose.platform + R4 * m.wrist.t5 + R5 * m.wrist.t6 + R6 * m.wrist.th;
+  pose.rotation = R6;
+  return KinStatus::Ok;
+}
+
+KinStatus handleJacobian(const DeviceModel& m, const Vec6& q, Mat6& J) {
+  if (!finite(q)) return KinStatus::NotFinite;
+  DeltaState s;
+  const KinStatus st = deltaState(m, q.head<3>(), s);
+  if (st != KinStatus::Ok) return st;
+  const Mat3 R4 = rotZ(q[3]);
+  const Mat3 R5 = R4 * rotY(q[4]);
+  const Mat3 R6 = R5 * rotX(q[5]);
+  const Vec3 o5 = s.p + R4 * m.wrist.t5;
+  const Vec3 o6 = o5 + R5 * m.wrist.t6;
+  const Vec3 h = o6 + R6 * m.wrist.th;
+  const Vec3 z4 = Vec3::UnitZ();
+  const Vec3 y5 = R4.col(1);
+  const Vec3 x6 = R5.col(0);
+  J.setZero();
+  J.block<3, 3>(0, 0) = s.Jd;
+  J.block<3, 1>(0, 3) = z4.cross(h - s.p);
+  J.block<3, 1>(0, 4) = y5.cross(h - o5);
+  J.block<3, 1>(0, 5) = x6.cross(h - o6);
+  J.block<3, 1>(3, 3) = z4;
+  J.block<3, 1>(3, 4) = y5;
+  J.block<3, 1>(3, 5) = x6;
+  return KinStatus::Ok;
+}
+
+KinStatus wrenchToJointTorques(const DeviceModel& m, const Vec6& q, const Vec6& wrench, Vec6& tau) {
+  if (!finite(wrench)) return KinStatus::NotFinite;
+  Mat6 J;
+  const KinStatus st = handleJacobian(m, q, J);
+  if (st != KinStatus::Ok) return st;
+  tau = J.transpose() * wrench;
+  return KinStatus::Ok;
+}
+
+}  // namespace hapticon::core
