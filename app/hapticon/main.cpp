@@ -1,0 +1,11 @@
+// hapticon: the operator console. Options, exit status: see hapticon/ui/console.hpp.
+#include <QApplication>
+
+#include "hapticon/ui/console.hpp"
+
+int main(int argc, char** argv) {
+  QApplication app(argc, argv);
+  QApplication::setApplicationName(QStringLiteral("hapticon"));
+  QApplication::setOrganizationName(QStringLiteral("Hapticon"));
+  return hapticon::ui::runConsole(app, QApplication::arguments());
+}

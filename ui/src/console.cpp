@@ -1,0 +1,180 @@
+#include "hapticon/ui/console.hpp"
+
+#include <QApplication>
+#include <QCommandLineParser>
+#include <QMenu>
+#include <QRegularExpression>
+#include <QTimer>
+#include <cstdio>
+
+#include "hapticon/core/device_model.hpp"
+#include "hapticon/ui/device_session.hpp"
+#include "hapticon/ui/main_window.hpp"
+#include "hapticon/ui/model_panel.hpp"
+#include "hapticon/ui/style.hpp"
+
+namespace hapticon::ui {
+
+namespace {
+
+void printLine(std::FILE* stream, const QString& text) {
+  std::fprintf(stream, "%s\n", text.toLocal8Bit().constData());
+  std::fflush(stream);
+}
+
+}  // namespace
+
+ParsedOptions parseConsoleOptions(const QStringList& arguments) {
+  ParsedOptions parsed;
+  QCommandLineParser parser;
+  parser.setApplicationDescription(
+      QStringLiteral("Hapticon: operator console for 7-DoF delta-based haptic devices."));
+  const QCommandLineOption help_option(QStringList{QStringLiteral("h"), QStringLiteral("help")},
+                                       QStringLiteral("Show this help and exit."));
+  const QCommandLineOption version_option(QStringLiteral("version"),
+                                          QStringLiteral("Show the version and exit."));
+  const QCommandLineOption device_option(
+      QStringLiteral("device"),
+      QStringLiteral("Device description file (default: the reference device)."),
+      QStringLiteral("FILE"));
+  const QCommandLineOption shot_option(
+      QStringLiteral("screenshot"),
+      QStringLiteral("Render the window to a PNG file, then exit (works offscreen)."),
+      QStringLiteral("FILE.png"));
+  const QCommandLineOption tab_option(QStringLiteral("tab"),
+                                      QStringLiteral("Show the panel with this id first."),
+                                      QStringLiteral("ID"));
+  const QCommandLineOption after_option(
+      QStringLiteral("after-ms"),
+      QStringLiteral("Milliseconds of running event loop before the screenshot (default 300)."),
+      QStringLiteral("N"), QStringLiteral("300"));
+  const QCommandLineOption connect_option(
+      QStringLiteral("connect"), QStringLiteral("Connect to a device backend at start (sim)."),
+      QStringLiteral("BACKEND"));
+  const QCommandLineOption size_option(QStringLiteral("size"),
+                                       QStringLiteral("Window size in pixels (default 1600x1000)."),
+                                       QStringLiteral("WxH"), QStringLiteral("1600x1000"));
+  parser.addOptions({help_option, version_option, device_option, shot_option, tab_option,
+                     after_option, connect_option, size_option});
+
+  auto fail = [&](const QString& message) {
+    parsed.action = ParsedOptions::Action::Error;
+    parsed.message = message;
+    return parsed;
+  };
+  if (!parser.parse(arguments)) return fail(parser.errorText());
+  if (!parser.positionalArguments().isEmpty()) {
+    return fail(QStringLiteral("unexpected argument '%1' (options start with --; see --help)")
+                    .arg(parser.positionalArguments().first()));
+  }
+  if (parser.isSet(help_option)) {
+    parsed.action = ParsedOptions::Action::Help;
+    parsed.message = parser.helpText();
+    return parsed;
+  }
+  if (parser.isSet(version_option)) {
+    parsed.action = ParsedOptions::Action::Version;
+    parsed.message = QStringLiteral("hapticon ") + QStringLiteral(HAPTICON_UI_VERSION);
+    return parsed;
+  }
+  ConsoleOptions& o = parsed.options;
+  o.device = parser.value(device_option);
+  if (parser.isSet(device_option) && o.device.isEmpty()) {
+    return fail(QStringLiteral("--device: expected a file name, got an empty string"));
+  }
+  o.screenshot = parser.value(shot_option);
+  if (parser.isSet(shot_option) && o.screenshot.isEmpty()) {
+    return fail(QStringLiteral("--screenshot: expected a file name, got an empty string"));
+  }
+  o.tab = parser.value(tab_option);
+  bool ok = false;
+  const QString after = parser.value(after_option);
+  o.after_ms = after.toInt(&ok);
+  if (!ok || o.after_ms < 0 || o.after_ms > 600000) {
+    return fail(QStringLiteral("--after-ms: expected a whole number of milliseconds in "
+                               "0..600000, got '%1'")
+                    .arg(after));
+  }
+  o.connect = parser.value(connect_option);
+  if (parser.isSet(connect_option) && o.connect != QStringLiteral("sim")) {
+    return fail(QStringLiteral("--connect: unknown backend '%1' (known: sim)").arg(o.connect));
+  }
+  const QString size = parser.value(size_option);
+  static const QRegularExpression size_pattern(QStringLiteral("^(\\d{2,5})x(\\d{2,5})$"));
+  const QRegularExpressionMatch match = size_pattern.match(size);
+  const int w = match.hasMatch() ? match.captured(1).toInt() : 0;
+  const int h = match.hasMatch() ? match.captured(2).toInt() : 0;
+  if (w < 320 || h < 240 || w > 10000 || h > 10000) {
+    return fail(QStringLiteral("--size: expected WIDTHxHEIGHT in pixels, from 320x240 to "
+                               "10000x10000, got '%1'")
+                    .arg(size));
+  }
+  o.size = QSize(w, h);
+  return parsed;
+}
+
+void addStandardPanels(MainWindow& window, DeviceSession& session) {
+  auto* model = new ModelPanel(session);
+  window.addPanel(QString::fromLatin1(ModelPanel::kId), QStringLiteral("Model"), model);
+  QAction* home = window.toolsMenu()->addAction(QStringLiteral("Model: joints to &home"), model,
+                                                &ModelPanel::home);
+  home->setShortcut(QKeySequence(QStringLiteral("Ctrl+H")));
+}
+
+int runConsole(QApplication& app, const QStringList& arguments) {
+  const ParsedOptions parsed = parseConsoleOptions(arguments);
+  switch (parsed.action) {
+    case ParsedOptions::Action::Help:
+    case ParsedOptions::Action::Version:
+      printLine(stdout, parsed.message);
+      return 0;
+    case ParsedOptions::Action::Error:
+      printLine(stderr, QStringLiteral("hapticon: ") + parsed.message);
+      return 2;
+    case ParsedOptions::Action::Run:
+      break;
+  }
+  const ConsoleOptions& o = parsed.options;
+  QApplication::setApplicationVersion(QStringLiteral(HAPTICON_UI_VERSION));
+  const std::string device_path =
+      o.device.isEmpty() ? core::referenceDevicePath() : o.device.toStdString();
+  LoadResult loaded = loadDeviceDescription(device_path);
+  if (!loaded.ok()) {
+    printLine(stderr,
+              QStringLiteral("hapticon: --device: ") + QString::fromStdString(loaded.error));
+    return 2;
+  }
+
+  applyConsoleStyle(app);
+  DeviceSession session(std::move(*loaded.model));
+  MainWindow window(session);
+  addStandardPanels(window, session);
+  if (!o.tab.isEmpty() && !window.showPanel(o.tab)) {
+    printLine(stderr, QStringLiteral("hapticon: --tab: unknown panel '%1' (known: %2)")
+                          .arg(o.tab, window.panelIds().join(QStringLiteral(", "))));
+    return 2;
+  }
+  if (!o.connect.isEmpty()) {
+    printLine(stderr, QStringLiteral("hapticon: --connect %1: connecting to a device is not "
+                                     "available yet (the engine is wired by a later issue); "
+                                     "starting disconnected")
+                          .arg(o.connect));
+  }
+  window.resize(o.size);
+  window.show();
+  if (o.screenshot.isEmpty()) return app.exec();
+
+  int status = 0;
+  QTimer::singleShot(o.after_ms, &window, [&] {
+    const QString error = window.saveScreenshot(o.screenshot);
+    if (!error.isEmpty()) {
+      printLine(stderr, QStringLiteral("hapticon: --screenshot: ") + error);
+      status = 1;
+    }
+    app.exit(status);
+  });
+  app.exec();
+  return status;
+}
+
+}  // namespace hapticon::ui
