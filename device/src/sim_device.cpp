@@ -17,13 +17,14 @@ SimDevice::SimDevice(const core::DeviceModel& model, SimDeviceOptions options)
     throw std::invalid_argument("sim device: rate " + std::to_string(options_.rate_hz) +
                                 " Hz is not a positive number");
   }
-  if (options_.plant.substeps < 1) {
+  if (options_.plant && options_.plant->substeps < 1) {
     throw std::invalid_argument("sim device: substeps must be >= 1, got " +
-                                std::to_string(options_.plant.substeps));
+                                std::to_string(options_.plant->substeps));
   }
   dt_ = 1.0 / options_.rate_hz;
   scenario_ = core::makeScenario(options_.scenario, options_.seed);  // throws for unknown names
-  plant_ = std::make_unique<core::PlantSimulator>(*model_, options_.plant);
+  plant_ = std::make_unique<core::PlantSimulator>(
+      *model_, options_.plant ? *options_.plant : scenario_->plantOptions());
   encoder_ = std::make_unique<core::EncoderModel>(*model_, options_.seed);
   last_.valid.fill(true);
 }
@@ -33,11 +34,15 @@ SimDevice::~SimDevice() = default;
 IoResult SimDevice::configure() {
   // A fresh scenario and encoder each time, so every connection replays the same seeded run.
   scenario_ = core::makeScenario(options_.scenario, options_.seed);
+  scenario_->setControlPeriod(dt_);
+  plant_ = std::make_unique<core::PlantSimulator>(
+      *model_, options_.plant ? *options_.plant : scenario_->plantOptions());
   encoder_ = std::make_unique<core::EncoderModel>(*model_, options_.seed);
   scenario_->configureEncoder(*encoder_);
   plant_->reset(scenario_->initialState(*model_));
   written_.setZero();
   applied_.setZero();
+  holder_.setZero();
   first_read_ = true;
   active_ = false;
   configured_ = true;
@@ -76,10 +81,12 @@ IoResult SimDevice::read(core::DeviceSample& sample) {
   if (first_read_) {
     first_read_ = false;
   } else {
-    applied_ = active_ ? written_ : Vec7::Zero();
+    applied_ = (active_ ? written_ : Vec7::Zero()) + holder_;
     plant_->step(applied_, dt_, scenario_.get());
   }
   const core::PlantState& st = plant_->state();
+  const Vec7 q_meas = encoder_->measure(st.q);
+  if (options_.scenario_controller) holder_ = scenario_->controllerTorque(*model_, st.t, q_meas);
 
   SimFault fault = SimFault::None;
   int joint = 0;
@@ -101,7 +108,7 @@ IoResult SimDevice::read(core::DeviceSample& sample) {
 
   core::DeviceSample& s = last_;
   s.t = st.t;
-  s.q = encoder_->measure(st.q);
+  s.q = q_meas;
   s.valid.fill(true);
   s.has_truth = true;
   s.truth = core::PlantTruth{};
@@ -127,7 +134,8 @@ IoResult SimDevice::read(core::DeviceSample& sample) {
 }
 
 void SimDevice::completeTruth(const Vec7& tau, core::PlantTruth& truth) {
-  truth = plant_->truth(active_ ? tau : Vec7::Zero(), scenario_.get());
+  truth = plant_->truth((active_ ? tau : Vec7::Zero()) + holder_, scenario_.get());
+  truth.tau_ext += holder_.head<core::kModelJoints>();
 }
 
 void SimDevice::inject(SimFault fault, int joint, double magnitude, int cycles) {
@@ -157,10 +165,22 @@ void registerSimBackend() {
               throw std::invalid_argument("sim device: option substeps='" + value +
                                           "' is not a positive integer");
             }
-            o.plant.substeps = n;
+            core::PlantOptions p = o.plant ? *o.plant : core::PlantOptions{};
+            if (!o.plant) {
+              // Start from the scenario's own options, changing only the sub-steps.
+              p = core::makeScenario(o.scenario, o.seed)->plantOptions();
+            }
+            p.substeps = n;
+            o.plant = p;
+          } else if (key == "scenario_controller") {
+            if (value != "0" && value != "1") {
+              throw std::invalid_argument("sim device: option scenario_controller='" + value +
+                                          "' (expected 0 or 1)");
+            }
+            o.scenario_controller = value == "1";
           } else {
             throw std::invalid_argument("sim device: unknown option '" + key +
-                                        "' (known: scenario, substeps)");
+                                        "' (known: scenario, scenario_controller, substeps)");
           }
         }
         return std::make_unique<SimDevice>(model, o);

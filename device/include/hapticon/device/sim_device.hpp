@@ -18,6 +18,7 @@
 #include <atomic>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "hapticon/core/device_io.hpp"
@@ -30,7 +31,13 @@ struct SimDeviceOptions {
   std::string scenario = "static";  // core::scenarioNames()
   std::uint64_t seed = 1;           // scenario and encoder noise
   double rate_hz = 1000.0;          // control rate [Hz]: one plant step of 1/rate per read
-  core::PlantOptions plant;         // integrator sub-steps, friction, end stops
+  // Plant options (integrator sub-steps, friction, end stops); unset: the scenario's own.
+  std::optional<core::PlantOptions> plant;
+  // Adds the scenario's own controller torque (its holding impedance, the operator scenario's
+  // rendered floor) to the engine's torque at the plant, as a second controller sharing the
+  // drives would. The ground truth's tau_ext then includes it (joints 1-6), so the recorded
+  // truth still satisfies B q_ddot + C q_dot + G = tau + tau_ext.
+  bool scenario_controller = false;
 };
 
 enum class SimFault : std::uint8_t { None, NaN, Inf, Jump, Missing, Stale, InvalidJoint };
@@ -60,7 +67,7 @@ class SimDevice final : public core::DeviceIo {
   const SimDeviceOptions& options() const { return options_; }
   // The plant's true state (worker thread or while stopped).
   const core::PlantState& plantState() const;
-  // Torque applied to the plant over the current step [N·m].
+  // Torque applied to the plant over the current step [N·m] (engine + scenario controller).
   const core::Vec7& appliedTorque() const { return applied_; }
 
  private:
@@ -75,6 +82,7 @@ class SimDevice final : public core::DeviceIo {
   bool first_read_ = true;
   core::Vec7 written_ = core::Vec7::Zero();
   core::Vec7 applied_ = core::Vec7::Zero();
+  core::Vec7 holder_ = core::Vec7::Zero();  // scenario controller torque of the current step
   core::DeviceSample last_;
 
   std::atomic<SimFault> inject_kind_{SimFault::None};
@@ -84,7 +92,8 @@ class SimDevice final : public core::DeviceIo {
 };
 
 // Registers "sim" in the core backend registry. Options: "scenario" (name), "substeps" (RK4
-// sub-steps per control step); DeviceBackendConfig::seed and rate_hz are used.
+// sub-steps per control step), "scenario_controller" ("0"/"1"); DeviceBackendConfig::seed and
+// rate_hz are used.
 void registerSimBackend();
 
 }  // namespace hapticon::device
