@@ -15,31 +15,60 @@ const core::DeviceModel& CliContext::model() {
   return *model_;
 }
 
-void CliContext::print(const nlohmann::json& doc) const { out << doc.dump(2) << '\n'; }
+void CliContext::print(const nlohmann::json& doc) const {
+  out << doc.dump(2) << '\n';
+}
+
+namespace {
+
+std::string expectedCount(std::size_t min_count, std::size_t max_count) {
+  std::string n = std::to_string(min_count);
+  if (max_count > min_count + 1) n += " to " + std::to_string(max_count);
+  if (max_count == min_count + 1) n += " or " + std::to_string(max_count);
+  return n + " comma-separated numbers";
+}
+
+// One line on stderr, whatever the message holds.
+std::string oneLine(std::string text) {
+  for (char& c : text) {
+    if (c == '\n' || c == '\r') c = ' ';
+  }
+  return text;
+}
+
+}  // namespace
 
 std::vector<double> parseNumberList(const std::string& text, std::size_t count,
                                     const std::string& option) {
+  return parseNumberList(text, count, count, option);
+}
+
+std::vector<double> parseNumberList(const std::string& text, std::size_t min_count,
+                                    std::size_t max_count, const std::string& option) {
   std::vector<double> values;
   std::size_t start = 0;
   while (start <= text.size()) {
     std::size_t end = text.find(',', start);
     if (end == std::string::npos) end = text.size();
     std::string item = text.substr(start, end - start);
-    while (!item.empty() && std::isspace(static_cast<unsigned char>(item.front()))) item.erase(0, 1);
-    while (!item.empty() && std::isspace(static_cast<unsigned char>(item.back()))) item.pop_back();
+    while (!item.empty() && std::isspace(static_cast<unsigned char>(item.front())))
+      item.erase(0, 1);
+    while (!item.empty() && std::isspace(static_cast<unsigned char>(item.back())))
+      item.pop_back();
     double v = 0.0;
     const auto [ptr, ec] = std::from_chars(item.data(), item.data() + item.size(), v);
-    if (item.empty() || ec != std::errc() || ptr != item.data() + item.size() || !std::isfinite(v)) {
+    if (item.empty() || ec != std::errc() || ptr != item.data() + item.size() ||
+        !std::isfinite(v)) {
       throw CliError(option + ": item " + std::to_string(values.size() + 1) + " '" + item +
-                     "' is not a finite number (expected " + std::to_string(count) +
-                     " comma-separated numbers)");
+                     "' is not a finite number (expected " + expectedCount(min_count, max_count) +
+                     ")");
     }
     values.push_back(v);
     start = end + 1;
   }
-  if (values.size() != count) {
+  if (values.size() < min_count || values.size() > max_count) {
     throw CliError(option + ": got " + std::to_string(values.size()) + " numbers, expected " +
-                   std::to_string(count) + " comma-separated numbers");
+                   expectedCount(min_count, max_count));
   }
   return values;
 }
@@ -50,6 +79,7 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
   app.option_defaults()->always_capture_default();
   app.add_option("--device", ctx.device_path, "Device description file (default: reference)");
   app.require_subcommand(1);
+  app.fallthrough();  // global options such as --device may also follow the subcommand
 
   registerKinematicsCommands(app, ctx);
 
@@ -62,7 +92,7 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
     out << app.help("", CLI::AppFormatMode::All);
     return 0;
   } catch (const CLI::ParseError& e) {
-    err << "hapticon-cli: " << e.what() << '\n';
+    err << "hapticon-cli: " << oneLine(e.what()) << '\n';
     return 2;
   }
   // Buffer stdout so that a failing command prints nothing there.
@@ -78,13 +108,14 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
     } redirect(*real_out, buffered.rdbuf());
     if (c->action) c->action();
   } catch (const CliError& e) {
-    err << "hapticon-cli: " << e.what() << '\n';
+    err << "hapticon-cli: " << oneLine(e.what()) << '\n';
     return 2;
   } catch (const core::DeviceModelError& e) {
-    err << "hapticon-cli: " << e.what() << '\n';
+    err << "hapticon-cli: " << (ctx.device_path.empty() ? "" : "--device: ") << oneLine(e.what())
+        << '\n';
     return 2;
   } catch (const std::exception& e) {
-    err << "hapticon-cli: error: " << e.what() << '\n';
+    err << "hapticon-cli: error: " << oneLine(e.what()) << '\n';
     return 1;
   }
   out << buffered.str();

@@ -28,7 +28,8 @@ class CliError : public std::runtime_error {
 
 class CliContext {
  public:
-  CliContext(std::ostream& out, std::ostream& err) : out(out), err(err) {}
+  CliContext(std::ostream& out_stream, std::ostream& err_stream)
+      : out(out_stream), err(err_stream) {}
 
   std::ostream& out;
   std::ostream& err;
@@ -47,18 +48,23 @@ class CliContext {
 // Parses "a,b,c" into exactly `count` finite numbers; `option` names the flag in errors.
 std::vector<double> parseNumberList(const std::string& text, std::size_t count,
                                     const std::string& option);
+// The same for min_count to max_count numbers (e.g. 6 or 7 joints).
+std::vector<double> parseNumberList(const std::string& text, std::size_t min_count,
+                                    std::size_t max_count, const std::string& option);
 
 // JSON helpers for Eigen values: vectors as arrays, matrices as arrays of rows.
 template <typename Derived>
 nlohmann::json toJson(const Eigen::MatrixBase<Derived>& m) {
   nlohmann::json j = nlohmann::json::array();
   if (m.cols() == 1) {
-    for (Eigen::Index i = 0; i < m.rows(); ++i) j.push_back(double(m(i, 0)));
+    for (Eigen::Index i = 0; i < m.rows(); ++i)
+      j.push_back(double(m(i, 0)));
     return j;
   }
   for (Eigen::Index i = 0; i < m.rows(); ++i) {
     nlohmann::json row = nlohmann::json::array();
-    for (Eigen::Index k = 0; k < m.cols(); ++k) row.push_back(double(m(i, k)));
+    for (Eigen::Index k = 0; k < m.cols(); ++k)
+      row.push_back(double(m(i, k)));
     j.push_back(row);
   }
   return j;
