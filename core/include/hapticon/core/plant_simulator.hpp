@@ -30,9 +30,9 @@
 namespace hapticon::core {
 
 struct PlantState {
-  double t = 0.0;           // [s]
-  Vec7 q = Vec7::Zero();    // [rad]
-  Vec7 qd = Vec7::Zero();   // [rad/s]
+  double t = 0.0;          // [s]
+  Vec7 q = Vec7::Zero();   // [rad]
+  Vec7 qd = Vec7::Zero();  // [rad/s]
 };
 
 // Ground truth at a control instant: the state, the forward-dynamics acceleration at that state,
@@ -46,12 +46,12 @@ struct PlantTruth {
 };
 
 struct PlantOptions {
-  int substeps = 10;            // RK4 sub-steps per control step
-  bool friction = true;         // apply DeviceModel::friction
-  bool springs = true;          // apply DeviceModel::springs (when enabled there)
-  bool end_stops = true;        // joint-limit end stops
-  double stop_stiffness = 50.0; // end-stop stiffness [N·m/rad]
-  double stop_damping = 0.2;    // end-stop damping [N·m·s/rad]
+  int substeps = 10;             // RK4 sub-steps per control step
+  bool friction = true;          // apply DeviceModel::friction
+  bool springs = true;           // apply DeviceModel::springs (when enabled there)
+  bool end_stops = true;         // joint-limit end stops
+  double stop_stiffness = 50.0;  // end-stop stiffness [N·m/rad]
+  double stop_damping = 0.2;     // end-stop damping [N·m·s/rad]
   // Coulomb friction is smoothed as -c tanh(qd / eps) so the RK4 right-hand side stays smooth;
   // eps [rad/s]. Near rest this acts as a viscous damper c/eps, which must stay resolvable by
   // the sub-step (c/(eps·inertia)·h well below 2.8): see docs/scenarios.md.

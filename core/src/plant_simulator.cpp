@@ -1,0 +1,249 @@
+#include "hapticon/core/plant_simulator.hpp"
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <utility>
+
+#include "hapticon/core/kinematics.hpp"
+
+namespace hapticon::core {
+
+namespace {
+
+// Full state as one vector: q (7) then qd (7).
+using Vec14 = Eigen::Matrix<double, 14, 1>;
+
+// One-sided damped spring outside [lower, upper]: pushes back into the range, never pulls
+// toward the stop (the damping part is clipped so the total always points inward).
+double endStopTorque(double q, double qd, double lower, double upper, double k, double b) {
+  if (q > upper) {
+    const double tau = -k * (q - upper) - b * qd;
+    return tau < 0.0 ? tau : 0.0;
+  }
+  if (q < lower) {
+    const double tau = -k * (q - lower) - b * qd;
+    return tau > 0.0 ? tau : 0.0;
+  }
+  return 0.0;
+}
+
+// The handle Jacobian of kinematics.hpp (handleJacobian) from an already computed delta state:
+// rows 0-2 the handle point's linear velocity, rows 3-5 the angular velocity, base frame.
+void handleJacobianFromDelta(const DeviceModel& m, const DeltaState& s, const Vec6& q, Mat6& J) {
+  const Mat3 R4 = rotZ(q[3]);
+  const Mat3 R5 = R4 * rotY(q[4]);
+  const Mat3 R6 = R5 * rotX(q[5]);
+  const Vec3 o5 = s.p + R4 * m.wrist.t5;
+  const Vec3 o6 = o5 + R5 * m.wrist.t6;
+  const Vec3 h = o6 + R6 * m.wrist.th;
+  const Vec3 z4 = Vec3::UnitZ();
+  const Vec3 y5 = R4.col(1);
+  const Vec3 x6 = R5.col(0);
+  J.setZero();
+  J.block<3, 3>(0, 0) = s.Jd;
+  J.block<3, 1>(0, 3) = z4.cross(h - s.p);
+  J.block<3, 1>(0, 4) = y5.cross(h - o5);
+  J.block<3, 1>(0, 5) = x6.cross(h - o6);
+  J.block<3, 1>(3, 3) = z4;
+  J.block<3, 1>(3, 4) = y5;
+  J.block<3, 1>(3, 5) = x6;
+}
+
+}  // namespace
+
+struct PlantSimulator::Impl {
+  DeviceModel model;        // as given (returned by model())
+  DeviceModel plant_model;  // as integrated (springs off when options.springs is false)
+  PlantOptions options;
+  PlantState state;
+  KinStatus status = KinStatus::Ok;
+  double failure_time = 0.0;
+  DynamicsWorkspace ws;
+
+  Impl(const DeviceModel& m, const PlantOptions& o) : model(m), plant_model(m), options(o) {
+    if (!options.springs) plant_model.springs.enabled = false;
+  }
+
+  // Friction and end-stop torque on joint i [N·m].
+  double passiveTorque(int i, double q, double qd) const {
+    double tau = 0.0;
+    if (options.friction) {
+      tau -= plant_model.friction.viscous(i) * qd;
+      const double c = plant_model.friction.coulomb(i);
+      if (c != 0.0) tau -= c * std::tanh(qd / options.coulomb_velocity_eps);
+    }
+    if (options.end_stops) {
+      tau += endStopTorque(q, qd, plant_model.limits.lower(i), plant_model.limits.upper(i),
+                           options.stop_stiffness, options.stop_damping);
+    }
+    return tau;
+  }
+
+  // Accelerations at (t, q, qd) under motor torques tau_m; fills the external torques when asked.
+  // The forward dynamics run once without the wrench; its torques J_h^T w are then added
+  // through the same Cholesky factor of B, with J_h built from the delta state the dynamics
+  // already computed (one delta solution per evaluation instead of two).
+  KinStatus accel(double t, const Vec7& q, const Vec7& qd, const Vec7& tau_m, Scenario* world,
+                  Vec7& qdd, PlantTruth* truth) {
+    if (!q.allFinite() || !qd.allFinite() || !tau_m.allFinite()) return KinStatus::NotFinite;
+    const Vec6 q6 = q.head<6>();
+    const Vec6 qd6 = qd.head<6>();
+    Vec6 wrench = Vec6::Zero();
+    double grip_ext = 0.0;
+    if (world != nullptr) {
+      const PlantState s{t, q, qd};
+      wrench = world->externalWrench(plant_model, s);
+      grip_ext = world->gripperExternalTorque(plant_model, s);
+      if (!wrench.allFinite() || !std::isfinite(grip_ext)) return KinStatus::NotFinite;
+    }
+    Vec6 tau = tau_m.head<6>();
+    for (int i = 0; i < kModelJoints; ++i)
+      tau(i) += passiveTorque(i, q(i), qd(i));
+    Vec6 qdd6;
+    const KinStatus st = forwardDynamics(plant_model, q6, qd6, tau, ws, qdd6);
+    if (st != KinStatus::Ok) return st;
+    Vec6 tau_ext = Vec6::Zero();
+    if (!wrench.isZero(0.0)) {
+      Mat6 J;
+      handleJacobianFromDelta(plant_model, ws.delta, q6, J);
+      tau_ext.noalias() = J.transpose() * wrench;
+      qdd6 += ws.llt.solve(tau_ext);
+    }
+    const double tau7 = tau_m(6) + grip_ext + passiveTorque(6, q(6), qd(6));
+    qdd.head<6>() = qdd6;
+    qdd(6) = tau7 / plant_model.inertia.gripper_inertia;
+    if (!qdd.allFinite()) return KinStatus::NotFinite;
+    if (truth != nullptr) {
+      truth->tau_ext = tau_ext;
+      truth->wrench = wrench;
+      truth->gripper_tau_ext = grip_ext;
+    }
+    return KinStatus::Ok;
+  }
+
+  // Derivative of the full state x = (q, qd).
+  KinStatus deriv(double t, const Vec14& x, const Vec7& tau_m, Scenario* world, Vec14& dx) {
+    Vec7 qdd;
+    const Vec7 q = x.head<7>();
+    const Vec7 qd = x.tail<7>();
+    const KinStatus st = accel(t, q, qd, tau_m, world, qdd, nullptr);
+    if (st != KinStatus::Ok) return st;
+    dx.head<7>() = qd;
+    dx.tail<7>() = qdd;
+    return KinStatus::Ok;
+  }
+
+  void fail(KinStatus st) {
+    status = st;
+    failure_time = state.t;
+  }
+
+  void step(const Vec7& tau_m, double dt, Scenario* world) {
+    if (status != KinStatus::Ok) return;
+    if (!tau_m.allFinite() || !std::isfinite(dt)) {
+      fail(KinStatus::NotFinite);
+      return;
+    }
+    const int n = options.substeps > 0 ? options.substeps : 1;
+    const double h = dt / n;
+    const double t0 = state.t;
+    Vec14 x;
+    x << state.q, state.qd;
+    Vec14 k1, k2, k3, k4;
+    for (int k = 0; k < n; ++k) {
+      // Stage times from the step start so that n sub-steps end exactly at t0 + dt.
+      const double t = t0 + k * h;
+      KinStatus st = deriv(t, x, tau_m, world, k1);
+      if (st == KinStatus::Ok) st = deriv(t + 0.5 * h, x + (0.5 * h) * k1, tau_m, world, k2);
+      if (st == KinStatus::Ok) st = deriv(t + 0.5 * h, x + (0.5 * h) * k2, tau_m, world, k3);
+      if (st == KinStatus::Ok) st = deriv(t + h, x + h * k3, tau_m, world, k4);
+      Vec14 next;
+      if (st == KinStatus::Ok) {
+        next = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+        if (!next.allFinite()) st = KinStatus::NotFinite;
+      }
+      if (st != KinStatus::Ok) {
+        // Keep the last valid state: the start of this sub-step.
+        state.t = t;
+        state.q = x.head<7>();
+        state.qd = x.tail<7>();
+        fail(st);
+        return;
+      }
+      x = next;
+    }
+    state.t = t0 + dt;
+    state.q = x.head<7>();
+    state.qd = x.tail<7>();
+  }
+};
+
+PlantSimulator::PlantSimulator(const DeviceModel& model, PlantOptions options)
+    : impl_(std::make_unique<Impl>(model, options)) {}
+PlantSimulator::~PlantSimulator() = default;
+PlantSimulator::PlantSimulator(PlantSimulator&&) noexcept = default;
+PlantSimulator& PlantSimulator::operator=(PlantSimulator&&) noexcept = default;
+
+void PlantSimulator::reset(const PlantState& s) {
+  impl_->state = s;
+  impl_->status = KinStatus::Ok;
+  impl_->failure_time = 0.0;
+  if (!s.q.allFinite() || !s.qd.allFinite() || !std::isfinite(s.t)) {
+    impl_->state = PlantState{};
+    impl_->fail(KinStatus::NotFinite);
+  }
+}
+
+void PlantSimulator::step(const Vec7& tau_m, double dt, Scenario* world) {
+  impl_->step(tau_m, dt, world);
+}
+
+const PlantState& PlantSimulator::state() const {
+  return impl_->state;
+}
+
+PlantTruth PlantSimulator::truth(const Vec7& tau_m, Scenario* world) {
+  PlantTruth truth;
+  truth.state = impl_->state;
+  if (impl_->status != KinStatus::Ok) return truth;
+  Vec7 qdd;
+  const KinStatus st =
+      impl_->accel(impl_->state.t, impl_->state.q, impl_->state.qd, tau_m, world, qdd, &truth);
+  if (st != KinStatus::Ok) {
+    impl_->fail(st);
+    truth.tau_ext.setZero();
+    truth.wrench.setZero();
+    truth.gripper_tau_ext = 0.0;
+    return truth;
+  }
+  truth.qdd = qdd;
+  return truth;
+}
+
+const DeviceModel& PlantSimulator::model() const {
+  return impl_->model;
+}
+const PlantOptions& PlantSimulator::options() const {
+  return impl_->options;
+}
+KinStatus PlantSimulator::status() const {
+  return impl_->status;
+}
+double PlantSimulator::failureTime() const {
+  return impl_->failure_time;
+}
+
+double PlantSimulator::energy() {
+  const PlantState& s = impl_->state;
+  const DeviceModel& m = impl_->plant_model;
+  const Vec6 q6 = s.q.head<6>();
+  const Vec6 qd6 = s.qd.head<6>();
+  double V = 0.0;
+  if (impl_->status != KinStatus::Ok || potentialEnergy(m, q6, V) != KinStatus::Ok) return 0.0;
+  const double T = kineticEnergy(m, q6, qd6, impl_->ws);
+  const double grip = 0.5 * m.inertia.gripper_inertia * s.qd(6) * s.qd(6);
+  const double total = T + V + springEnergy(m, q6) + grip;
+  return std::isfinite(total) ? total : 0.0;
+}
+
+}  // namespace hapticon::core
