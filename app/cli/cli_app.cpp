@@ -82,6 +82,7 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
   app.fallthrough();  // global options such as --device may also follow the subcommand
 
   registerKinematicsCommands(app, ctx);
+  registerSimulateCommands(app, ctx);
 
   try {
     app.parse(argc, argv);

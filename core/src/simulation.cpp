@@ -2,21 +2,32 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
+#include <string>
 
 #include "hapticon/core/plant_simulator.hpp"
 
 namespace hapticon::core {
 
-SimulationResult runSimulation(const DeviceModel& model, const SimulationSettings& settings,
-                               const SimulationSink& sink) {
+namespace {
+
+std::string num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+}  // namespace
+
+void checkSimulationSettings(const SimulationSettings& settings) {
   if (!(settings.rate_hz > 0.0) || !(settings.rate_hz <= 100000.0)) {
     throw std::invalid_argument("rate: expected a control rate in (0, 100000] Hz, got " +
-                                std::to_string(settings.rate_hz));
+                                num(settings.rate_hz));
   }
   if (!(settings.duration_s > 0.0) || !(settings.duration_s <= 1e6)) {
     throw std::invalid_argument("duration: expected a positive number of seconds up to 1e6, got " +
-                                std::to_string(settings.duration_s));
+                                num(settings.duration_s));
   }
   if (settings.substeps < 1 || settings.substeps > 1000) {
     throw std::invalid_argument("substeps: expected an integer in 1..1000, got " +
@@ -24,10 +35,17 @@ SimulationResult runSimulation(const DeviceModel& model, const SimulationSetting
   }
   const double steps = std::round(settings.duration_s * settings.rate_hz);
   if (steps < 1.0) {
-    throw std::invalid_argument("duration: " + std::to_string(settings.duration_s) +
+    throw std::invalid_argument("duration: " + num(settings.duration_s) +
                                 " s is shorter than one control period at " +
-                                std::to_string(settings.rate_hz) + " Hz");
+                                num(settings.rate_hz) + " Hz");
   }
+  (void)makeScenario(settings.scenario, settings.seed);
+}
+
+SimulationResult runSimulation(const DeviceModel& model, const SimulationSettings& settings,
+                               const SimulationSink& sink) {
+  checkSimulationSettings(settings);
+  const double steps = std::round(settings.duration_s * settings.rate_hz);
   std::unique_ptr<Scenario> scenario = makeScenario(settings.scenario, settings.seed);
 
   const auto started = std::chrono::steady_clock::now();

@@ -39,6 +39,10 @@ struct SimulationResult {
 using SimulationSink = std::function<void(const SimulationRow&)>;
 
 // Throws std::invalid_argument naming the bad setting (unknown scenario, rate, duration,
+// sub-steps); nothing else.
+void checkSimulationSettings(const SimulationSettings& settings);
+
+// Throws std::invalid_argument naming the bad setting (unknown scenario, rate, duration,
 // sub-steps) before simulating anything.
 SimulationResult runSimulation(const DeviceModel& model, const SimulationSettings& settings,
                                const SimulationSink& sink);

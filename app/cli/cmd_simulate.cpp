@@ -1,0 +1,125 @@
+// hapticon-cli simulate: runs a named plant-simulator scenario offline and writes one CSV row per
+// control step (core/include/hapticon/core/recording_csv.hpp describes the columns; the
+// scenarios are documented in docs/scenarios.md). stdout: a JSON summary.
+//
+// Rows: t_k = k/rate for k = 0 .. N-1 with N = round(duration·rate): the first row is t = 0,
+// the last is one period before the end, so there are exactly duration·rate rows.
+
+#include <chrono>
+#include <cstdint>
+#include <string>
+
+#include "cli_app.hpp"
+#include "hapticon/core/plant_simulator.hpp"
+#include "hapticon/core/recording_csv.hpp"
+#include "hapticon/core/simulation.hpp"
+
+namespace hapticon::cli {
+
+namespace {
+
+struct SimulateOptions {
+  std::string scenario = "paper";
+  double duration = 10.0;
+  std::uint64_t seed = 1;
+  double rate = 1000.0;
+  int substeps = 10;
+  std::string out;
+};
+
+std::string knownScenarios() {
+  std::string s;
+  for (const std::string& n : core::scenarioNames())
+    s += (s.empty() ? "" : ", ") + n;
+  return s;
+}
+
+void runSimulate(CliContext& ctx, const SimulateOptions& o) {
+  core::SimulationSettings settings;
+  settings.scenario = o.scenario;
+  settings.duration_s = o.duration;
+  settings.rate_hz = o.rate;
+  settings.substeps = o.substeps;
+  settings.seed = o.seed;
+  try {
+    core::checkSimulationSettings(settings);
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    const std::string option = what.rfind("unknown scenario", 0) == 0 ? "--scenario: " : "--";
+    throw CliError(option + what);
+  }
+  const core::DeviceModel& model = ctx.model();
+
+  const auto started = std::chrono::steady_clock::now();
+  core::SimulationResult result;
+  try {
+    core::CsvWriter writer(o.out, core::simulationCsvColumns(), std::size_t(4) << 20);
+    result = core::runSimulation(
+        model, settings, [&writer](const core::SimulationRow& row) { writer.writeRow(row); });
+    writer.close();
+  } catch (const core::RecordingCsvError& e) {
+    throw CliError("--out: " + std::string(e.what()));
+  }
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  if (result.status != core::KinStatus::Ok) {
+    throw std::runtime_error("simulation stopped at t = " + std::to_string(result.failure_time) +
+                             " s: " + std::string(core::toString(result.status)) + "; " + o.out +
+                             " holds the " + std::to_string(result.rows) + " valid rows before it");
+  }
+
+  nlohmann::json ranges = nlohmann::json::array();
+  bool within = true;
+  for (int i = 0; i < core::kAllJoints; ++i) {
+    const bool in =
+        result.q_min(i) >= model.limits.lower(i) && result.q_max(i) <= model.limits.upper(i);
+    within = within && in;
+    ranges.push_back({{"joint", i + 1},
+                      {"min", result.q_min(i)},
+                      {"max", result.q_max(i)},
+                      {"lower_limit", model.limits.lower(i)},
+                      {"upper_limit", model.limits.upper(i)},
+                      {"within_limits", in}});
+  }
+  const double simulated = static_cast<double>(result.rows) / o.rate;
+  ctx.print({{"scenario", o.scenario},
+             {"seed", o.seed},
+             {"duration_s", o.duration},
+             {"rate_hz", o.rate},
+             {"substeps", o.substeps},
+             {"rows", result.rows},
+             {"columns", core::simulationCsvColumns().size()},
+             {"file", o.out},
+             {"wall_time_s", wall},
+             {"speed_up", wall > 0.0 ? simulated / wall : 0.0},
+             {"within_limits", within},
+             {"joint_ranges", ranges}});
+}
+
+}  // namespace
+
+void registerSimulateCommands(CLI::App& app, CliContext& ctx) {
+  auto opts = std::make_shared<SimulateOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "simulate",
+      "Run a plant-simulator scenario offline and write a CSV recording (one row per control "
+      "step: t,qm1..qm7,tau1..tau7,q1..q7,qd1..qd7,qdd1..qdd7,text1..text6)");
+  cmd->add_option("--scenario", opts->scenario, "Scenario: " + knownScenarios());
+  cmd->add_option("--duration", opts->duration, "Simulated time [s]; rows = duration*rate")
+      ->required();
+  cmd->add_option("--seed", opts->seed, "Seed of the scenario and the encoders");
+  cmd->add_option("--rate", opts->rate, "Control rate [Hz]");
+  cmd->add_option("--substeps", opts->substeps, "RK4 sub-steps per control step");
+  cmd->add_option("--out", opts->out, "CSV file to write")->required();
+  cmd->footer(
+      "Rows at t = k/rate, k = 0..N-1, N = round(duration*rate). Each row: the encoder reading "
+      "at t, the motor torques commanded from it (held until the next row), and the ground "
+      "truth at t (qdd from the forward dynamics at that state, time and torque; text = J_h^T w "
+      "on joints 1-6). Output: JSON summary on stdout (wall_time_s covers simulation and file "
+      "writing; speed_up = simulated time / wall time). Exit status: 0 success; 2 bad input "
+      "(unknown scenario, bad duration/rate/substeps, unwritable --out); 1 the plant reached an "
+      "invalid configuration (the file keeps the rows before it).");
+  cmd->callback([&ctx, opts] { ctx.action = [&ctx, opts] { runSimulate(ctx, *opts); }; });
+}
+
+}  // namespace hapticon::cli
