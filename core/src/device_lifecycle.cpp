@@ -83,6 +83,11 @@ IoResult DeviceLifecycle::fault() {
 
 IoResult DeviceLifecycle::reset() {
   if (state() != DeviceState::Fault) return refuse("reset: device is not in fault");
+  const IoResult r = backend_->recover();
+  if (!r.ok()) {
+    last_error_.store(r.reason, std::memory_order_release);
+    return r;
+  }
   setState(DeviceState::Enabled);
   return IoResult::success();
 }

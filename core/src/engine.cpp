@@ -542,7 +542,10 @@ void Engine::applyCommand(Command& cmd) {
         ack(cmd, false, "refused: the cause persists", violation_);
         return;
       }
-      device_.reset();
+      if (const IoResult r = device_.reset(); !r.ok()) {
+        ack(cmd, false, r.reason);  // the backend refuses: its cause persists
+        return;
+      }
       active_fault_ = {};
       fault_code_.store(FaultCode::None, std::memory_order_release);
       force_enabled_ = false;

@@ -83,6 +83,11 @@ class DeviceIo {
   virtual IoResult write(const Vec7& tau) = 0;
   // Closes the device (any state -> disconnected).
   virtual IoResult shutdown() = 0;
+  // Called by DeviceLifecycle::reset() (fault -> enabled) before the state changes: a backend
+  // whose drives latch faults refuses while the cause persists, else clears them (e.g. a CiA 402
+  // fault reset and re-enable, which may complete over the next cycles). Real-time safe.
+  // Default: nothing to clear.
+  virtual IoResult recover() { return IoResult::success(); }
   // Simulated backends: completes the ground truth of the last sample (acceleration, external
   // torque and wrench) for the torque tau [N·m] just written. Default: nothing to add.
   virtual void completeTruth(const Vec7& tau, PlantTruth& truth) {
