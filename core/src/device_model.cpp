@@ -496,8 +496,8 @@ DeviceModel readModel(const Json& doc, const std::string& origin) {
 // with its JSON pointer.
 class DuplicateKeyFinder {
  public:
-  bool operator()(int /*depth*/, nlohmann::detail::parse_event_t event, Json& parsed) {
-    using Event = nlohmann::detail::parse_event_t;
+  bool operator()(int /*depth*/, Json::parse_event_t event, Json& parsed) {
+    using Event = Json::parse_event_t;
     switch (event) {
       case Event::object_start:
       case Event::array_start:
