@@ -15,8 +15,48 @@ const core::DeviceModel& CliContext::model() {
   return *model_;
 }
 
+namespace {
+
+// Pretty JSON with arrays of scalars (vectors, matrix rows) kept on one line.
+void writeJson(std::ostream& os, const nlohmann::json& j, int indent) {
+  const auto scalarArray = [](const nlohmann::json& a) {
+    for (const auto& e : a) {
+      if (e.is_structured()) return false;
+    }
+    return true;
+  };
+  const std::string pad(static_cast<std::size_t>(indent + 2), ' ');
+  if (j.is_object() && !j.empty()) {
+    os << "{\n";
+    bool first = true;
+    for (auto it = j.begin(); it != j.end(); ++it) {
+      os << (first ? "" : ",\n") << pad << nlohmann::json(it.key()).dump() << ": ";
+      writeJson(os, it.value(), indent + 2);
+      first = false;
+    }
+    os << '\n' << std::string(static_cast<std::size_t>(indent), ' ') << '}';
+  } else if (j.is_array() && !j.empty() && !scalarArray(j)) {
+    os << "[\n";
+    for (std::size_t i = 0; i < j.size(); ++i) {
+      os << (i ? ",\n" : "") << pad;
+      writeJson(os, j[i], indent + 2);
+    }
+    os << '\n' << std::string(static_cast<std::size_t>(indent), ' ') << ']';
+  } else if (j.is_array()) {
+    os << '[';
+    for (std::size_t i = 0; i < j.size(); ++i)
+      os << (i ? ", " : "") << j[i].dump();
+    os << ']';
+  } else {
+    os << j.dump();
+  }
+}
+
+}  // namespace
+
 void CliContext::print(const nlohmann::json& doc) const {
-  out << doc.dump(2) << '\n';
+  writeJson(out, doc, 0);
+  out << '\n';
 }
 
 namespace {
@@ -77,7 +117,19 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
   CliContext ctx(out, err);
   CLI::App app{"hapticon-cli: headless Hapticon (JSON on stdout, SI units)", "hapticon-cli"};
   app.option_defaults()->always_capture_default();
-  app.add_option("--device", ctx.device_path, "Device description file (default: reference)");
+  app.add_option("--device", ctx.device_path,
+                 "Device description file (JSON; default: the reference device). May be given "
+                 "before or after the subcommand.")
+      ->type_name("FILE");
+  app.footer(
+      "Run 'hapticon-cli SUBCOMMAND --help' for a subcommand's options and output.\n"
+      "Examples:\n"
+      "  hapticon-cli fk --q=0,0,0,0,0,0\n"
+      "  hapticon-cli ik --platform=0,0,0.13\n"
+      "  hapticon-cli --device my_device.json dynamics --q=0.1,0.2,0.3,0,0,0 --qd=1,0,0,0,0,0\n"
+      "Output: JSON on stdout, SI units (m, rad, s, kg, N*m).\n"
+      "Exit status: 0 success; 2 bad input (one line on stderr, nothing on stdout); 1 internal "
+      "error.");
   app.require_subcommand(1);
   app.fallthrough();  // global options such as --device may also follow the subcommand
 
@@ -93,6 +145,17 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
     out << app.help("", CLI::AppFormatMode::All);
     return 0;
   } catch (const CLI::ParseError& e) {
+    // An unknown word where the subcommand belongs: say so rather than "subcommand required".
+    if (app.get_subcommands().empty() && !app.remaining().empty()) {
+      std::string known;
+      for (const CLI::App* sub : app.get_subcommands({})) {
+        if (!known.empty()) known += ", ";
+        known += sub->get_name();
+      }
+      err << "hapticon-cli: unknown command '" << app.remaining().front() << "' (expected one of "
+          << known << ")\n";
+      return 2;
+    }
     err << "hapticon-cli: " << oneLine(e.what()) << '\n';
     return 2;
   }
