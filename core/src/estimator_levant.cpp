@@ -54,16 +54,22 @@ class Levant final : public EstimatorBase {
     z2_.setZero();
   }
   void doStep(const EstimatorInput& in, EstimatorOutput& out) override {
-    for (int i = 0; i < kAllJoints; ++i) {
-      if (tanh_) {
+    if (tanh_) {
+      // Explicit Euler: z_k (from samples up to k-1) is the estimate at t_k; the sample f_k
+      // then moves the state on to t_{k+1}.
+      out.q = z0_;
+      out.qd = z1_;
+      out.qdd = z2_;
+      for (int i = 0; i < kAllJoints; ++i)
         explicitTanh(i, in.q_meas(i));
-      } else {
+    } else {
+      // Implicit Euler: the update with f_k gives the estimate at t_k.
+      for (int i = 0; i < kAllJoints; ++i)
         implicitStep(i, in.q_meas(i));
-      }
+      out.q = z0_;
+      out.qd = z1_;
+      out.qdd = z2_;
     }
-    out.q = z0_;
-    out.qd = z1_;
-    out.qdd = z2_;
     out.has_innovation = false;
     out.has_tau_ext = false;
     out.nis = 0.0;

@@ -13,8 +13,10 @@ namespace hapticon::core {
 void nmkfProcessNoise(const Mat6& binv, double dt, const Vec6& w_psd, const Vec6& tau_psd,
                       Mat18& qd) {
   const double t = dt, t2 = dt * dt, t3 = t2 * dt, t4 = t3 * dt, t5 = t4 * dt;
-  const Mat6 mw = binv * w_psd.asDiagonal() * binv;
-  const Mat6 mq = binv * tau_psd.asDiagonal() * binv;
+  Mat6 mw = binv * w_psd.asDiagonal() * binv;
+  Mat6 mq = binv * tau_psd.asDiagonal() * binv;
+  mw = 0.5 * (mw + mw.transpose()).eval();  // exactly symmetric, whatever the rounding
+  mq = 0.5 * (mq + mq.transpose()).eval();
   const Mat6 mqt = binv * tau_psd.asDiagonal();  // M Q_tau
   qd.block<6, 6>(0, 0) = (t3 / 3.0) * mw + (t5 / 20.0) * mq;
   qd.block<6, 6>(0, 6) = (t2 / 2.0) * mw + (t4 / 8.0) * mq;
