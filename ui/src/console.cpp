@@ -162,6 +162,14 @@ int runConsole(QApplication& app, const QStringList& arguments) {
   }
   window.resize(o.size);
   window.show();
+  if (window.size() != o.size) {
+    printLine(stderr, QStringLiteral("hapticon: --size %1x%2 is below the window's minimum; using "
+                                     "%3x%4")
+                          .arg(o.size.width())
+                          .arg(o.size.height())
+                          .arg(window.width())
+                          .arg(window.height()));
+  }
   if (o.screenshot.isEmpty()) return app.exec();
 
   int status = 0;

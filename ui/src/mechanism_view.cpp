@@ -1,6 +1,7 @@
 #include "hapticon/ui/mechanism_view.hpp"
 
 #include <QFontMetrics>
+#include <QLineF>
 #include <QPainter>
 #include <QPainterPath>
 #include <QPolygonF>
@@ -17,16 +18,19 @@ using core::Vec3;
 
 namespace {
 
-constexpr double kPadding = 0.12;  // fraction of the scene added around the bounds
+constexpr double kPadding = 0.05;  // fraction of the scene added around the bounds
 constexpr int kMarginLeft = 56;    // room for the vertical tick labels [px]
 constexpr int kMarginRight = 14;
 constexpr int kMarginBottom = 44;  // tick labels and the horizontal axis title [px]
 constexpr int kLegendSpacing = 14;
 
+const std::array<QColor, 3> kAxisColors{QColor(0xd3, 0x2f, 0x2f), QColor(0x38, 0x8e, 0x3c),
+                                        QColor(0x19, 0x76, 0xd2)};
+
 struct LegendItem {
   QString text;
   QColor color;
-  enum Kind { Line, Fill, Dot } kind;
+  enum Kind { Line, Fill, Dot, Axes } kind;
 };
 
 // A "nice" step from {1, 2, 5} x 10^k [mm] at least `min_mm` long.
@@ -68,8 +72,11 @@ void MechanismView::setSceneBounds(const SceneBounds& bounds) {
 }
 
 QString MechanismView::overlayText() const {
-  if (!showsOutOfReach()) return {};
-  return QStringLiteral("configuration out of reach: ") + QString::fromStdString(pose_.reason);
+  if (!showsOverlay()) return {};
+  const QString prefix = pose_.status == core::KinStatus::Singular
+                             ? QStringLiteral("singular configuration: ")
+                             : QStringLiteral("configuration out of reach: ");
+  return prefix + QString::fromStdString(pose_.reason);
 }
 
 double MechanismView::horizontal(const Vec3& p) const {
@@ -92,7 +99,8 @@ std::vector<LegendItem> legendItems() {
           {QStringLiteral("forearms"), palette::kForearm, LegendItem::Line},
           {QStringLiteral("platform"), palette::kPlatform, LegendItem::Fill},
           {QStringLiteral("wrist links"), palette::kWrist, LegendItem::Line},
-          {QStringLiteral("handle point"), palette::kHandle, LegendItem::Dot}};
+          {QStringLiteral("handle point"), palette::kHandle, LegendItem::Dot},
+          {QStringLiteral("handle axes x y z"), palette::kAxis, LegendItem::Axes}};
 }
 
 // Lays the legend out in rows across `width`; returns the height used and fills positions.
@@ -123,7 +131,11 @@ double MechanismView::pixelsPerMetre() const {
                     height() - legend - kMarginBottom);
   const double h_lo = projection_ == Projection::Front ? -bounds_.max.y() : bounds_.min.z();
   const double h_hi = projection_ == Projection::Front ? -bounds_.min.y() : bounds_.max.z();
-  const double h_span = (h_hi - h_lo) * (1.0 + 2.0 * kPadding);
+  // The same horizontal span in both projections (the larger of the y and z extents), so a
+  // front and a side view of equal size share one scale.
+  const double h_span = std::max(h_hi - h_lo, std::max(bounds_.max.y() - bounds_.min.y(),
+                                                       bounds_.max.z() - bounds_.min.z())) *
+                        (1.0 + 2.0 * kPadding);
   const double v_span = (bounds_.max.x() - bounds_.min.x()) * (1.0 + 2.0 * kPadding);
   return std::max(
       1.0, std::min(plot.width() / std::max(h_span, 1e-3), plot.height() / std::max(v_span, 1e-3)));
@@ -251,23 +263,32 @@ void MechanismView::paintEvent(QPaintEvent* /*event*/) {
     joint(pose_.joint5, palette::kWrist, 4.5);
     joint(pose_.joint6, palette::kWrist, 4.5);
     // Handle axes (x, y, z of the handle frame), 40 mm long.
-    const std::array<QColor, 3> axis_colors{QColor(0xd3, 0x2f, 0x2f), QColor(0x38, 0x8e, 0x3c),
-                                            QColor(0x19, 0x76, 0xd2)};
     for (int k = 2; k >= 0; --k) {
       const Vec3 tip = pose_.handle + 0.04 * pose_.handle_rotation.col(k);
-      painter.setPen(pen(axis_colors[k], 1.8));
+      painter.setPen(pen(kAxisColors[k], 2.0));
       painter.drawLine(toScreen(pose_.handle), toScreen(tip));
     }
     painter.setPen(pen(palette::kHandle.darker(140), 1.5));
     painter.setBrush(palette::kHandle);
     painter.drawEllipse(toScreen(pose_.handle), 6.0, 6.0);
   }
-  // Arm numbers beside the shoulders.
+  // Arm numbers beside the shoulders; shoulders that project onto one point share a label.
   painter.setPen(text);
-  for (int i = 0; i < 3; ++i) {
-    const QPointF a = toScreen(pose_.shoulder[i]);
-    painter.drawText(QRectF(a.x() + 7, a.y() + 2, 40, fm.height()), Qt::AlignLeft,
-                     QStringLiteral("A%1").arg(i + 1));
+  {
+    std::array<bool, 3> done{};
+    for (int i = 0; i < 3; ++i) {
+      if (done[i]) continue;
+      const QPointF a = toScreen(pose_.shoulder[i]);
+      QString label = QStringLiteral("A%1").arg(i + 1);
+      for (int j = i + 1; j < 3; ++j) {
+        if (QLineF(a, toScreen(pose_.shoulder[j])).length() < 4.0) {
+          label += QStringLiteral(", A%1").arg(j + 1);
+          done[j] = true;
+        }
+      }
+      painter.drawText(QRectF(a.x() + 8, a.y() + 2, fm.horizontalAdvance(label) + 4, fm.height()),
+                       Qt::AlignLeft, label);
+    }
   }
 
   // Scale bar, bottom left inside the plot.
@@ -306,7 +327,7 @@ void MechanismView::paintEvent(QPaintEvent* /*event*/) {
   painter.restore();
 
   // Plot frame, ticks and axis titles.
-  const bool bad = showsOutOfReach();
+  const bool bad = showsOverlay();
   painter.setPen(QPen(bad ? palette::kError : palette::kAxis, bad ? 2.5 : 1.0));
   painter.setBrush(Qt::NoBrush);
   painter.drawRect(plot);
@@ -358,6 +379,12 @@ void MechanismView::paintEvent(QPaintEvent* /*event*/) {
       painter.setPen(pen(item.color, 1.5));
       painter.setBrush(fill);
       painter.drawRect(QRectF(at.x() + 2, cy - 5, 18, 10));
+    } else if (item.kind == LegendItem::Axes) {
+      for (int axis = 0; axis < 3; ++axis) {
+        painter.setPen(pen(kAxisColors[axis], 2.5));
+        painter.drawLine(QPointF(at.x() + 2 + 6 * axis, cy + 5),
+                         QPointF(at.x() + 6 + 6 * axis, cy - 5));
+      }
     } else {
       painter.setPen(pen(item.color.darker(140), 1.2));
       painter.setBrush(item.color);

@@ -7,6 +7,8 @@
 #include <QHBoxLayout>
 #include <QLabel>
 #include <QPushButton>
+#include <QScrollArea>
+#include <QScrollBar>
 #include <QSlider>
 #include <QVBoxLayout>
 #include <cmath>
@@ -108,7 +110,14 @@ ModelPanel::ModelPanel(DeviceSession& session, QWidget* parent)
   auto* left_widget = new QWidget;
   left_widget->setLayout(left);
   left->setContentsMargins(0, 0, 0, 0);
-  left_widget->setFixedWidth(kLeftColumnWidth);
+  // The column scrolls vertically when the window is short, so nothing is ever clipped.
+  auto* left_scroll = new QScrollArea;
+  left_scroll->setWidget(left_widget);
+  left_scroll->setWidgetResizable(true);
+  left_scroll->setFrameShape(QFrame::NoFrame);
+  left_scroll->setHorizontalScrollBarPolicy(Qt::ScrollBarAlwaysOff);
+  left_scroll->setFixedWidth(kLeftColumnWidth +
+                             left_scroll->verticalScrollBar()->sizeHint().width());
 
   front_ = new MechanismView(Projection::Front);
   front_->setObjectName(QStringLiteral("frontView"));
@@ -129,7 +138,7 @@ ModelPanel::ModelPanel(DeviceSession& session, QWidget* parent)
   auto* root = new QHBoxLayout(this);
   root->setContentsMargins(10, 10, 10, 10);
   root->setSpacing(12);
-  root->addWidget(left_widget);
+  root->addWidget(left_scroll);
   root->addLayout(views, 1);
 
   connect(&session_, &DeviceSession::modelChanged, this, &ModelPanel::onModelChanged);
@@ -363,7 +372,7 @@ void ModelPanel::refreshPose() {
   side_->setSceneBounds(vm_.sceneBounds());
   front_->setPose(pose);
   side_->setPose(pose);
-  const bool ok = pose.status == core::KinStatus::Ok;
+  const bool ok = pose.delta_valid;
   const std::array<core::Vec3, 3> rows{
       pose.handle * 1000.0, pose.platform * 1000.0,
       core::Vec3(toDegrees(pose.euler_zyx(0)), toDegrees(pose.euler_zyx(1)),
@@ -378,7 +387,7 @@ void ModelPanel::refreshPose() {
   cond_jd_value_->setText(ok ? QString::number(pose.cond_jd, 'f', 3) : QStringLiteral("\u2014"));
   cond_jx_value_->setText(ok ? QString::number(pose.cond_jx, 'f', 3) : QStringLiteral("\u2014"));
   QPalette pal = status_label_->palette();
-  if (ok) {
+  if (pose.status == core::KinStatus::Ok) {
     const bool gimbal = std::abs(std::abs(pose.euler_zyx(1)) - core::kPi / 2) < 1e-6;
     status_label_->setText(
         gimbal ? QStringLiteral("\u2713 reachable (gimbal lock: q5 = \u00b190\u00b0)")

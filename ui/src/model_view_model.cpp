@@ -59,10 +59,6 @@ std::string describe(KinStatus status) {
   return std::string(core::toString(status));
 }
 
-bool allFinite(const Mat3& m) {
-  return m.allFinite();
-}
-
 }  // namespace
 
 MechanismPose computeMechanismPose(const core::DeviceModel& model, const Vec7& q) {
@@ -75,22 +71,32 @@ MechanismPose computeMechanismPose(const core::DeviceModel& model, const Vec7& q
   core::DeltaState state;
   const KinStatus delta_status = core::deltaState(model, theta, state);
 
-  // The elbows depend only on the shoulder angles, so core fills them even when the delta
-  // cannot close; draw them whenever core produced finite values.
-  pose.elbows_valid = allFinite(state.elbow) && q.head<3>().allFinite();
+  // core fills DeltaState only when the delta closes. The upper arms are rigid rods about the
+  // shoulders, so they can still be drawn when it does not: E_i = A_i + l d_i with
+  // d_i = cos(theta_i) u_i + sin(theta_i) z (docs/device-model.md).
+  pose.elbows_valid = theta.allFinite();
   if (pose.elbows_valid) {
-    for (int i = 0; i < 3; ++i)
-      pose.elbow[i] = state.elbow.col(i);
+    for (int i = 0; i < 3; ++i) {
+      pose.elbow[i] =
+          delta_status == KinStatus::Ok
+              ? Vec3(state.elbow.col(i))
+              : Vec3(pose.shoulder[i] +
+                     model.delta.upper_arm * (std::cos(theta(i)) * model.armDirection(i) +
+                                              std::sin(theta(i)) * Vec3::UnitZ()));
+    }
   }
 
   core::HandlePose handle;
-  KinStatus status = delta_status;
-  if (status == KinStatus::Ok) status = core::handleForward(model, q.head<6>(), handle);
+  const KinStatus fk_status = core::handleForward(model, q.head<6>(), handle);
   core::Singularity sing;
+  KinStatus status = fk_status;
+  if (status == KinStatus::Ok) status = delta_status;
   if (status == KinStatus::Ok) status = core::deltaSingularity(model, theta, sing);
   pose.status = status;
   pose.reason = describe(status);
-  if (status != KinStatus::Ok) return pose;
+  // A singular delta still has a valid position, so it is drawn (with the warning); a delta
+  // that cannot close has none, and nothing beyond the upper arms is drawn.
+  if (fk_status != KinStatus::Ok) return pose;
 
   pose.delta_valid = true;
   pose.platform = handle.platform;
@@ -112,36 +118,40 @@ MechanismPose computeMechanismPose(const core::DeviceModel& model, const Vec7& q
   return pose;
 }
 
+void extendByPose(SceneBounds& bounds, const MechanismPose& pose) {
+  for (const Vec3& a : pose.shoulder)
+    bounds.extend(a);
+  if (pose.elbows_valid) {
+    for (const Vec3& e : pose.elbow)
+      bounds.extend(e);
+  }
+  if (!pose.delta_valid) return;
+  for (const Vec3& c : pose.attach)
+    bounds.extend(c);
+  bounds.extend(pose.platform);
+  bounds.extend(pose.joint5);
+  bounds.extend(pose.joint6);
+  bounds.extend(pose.handle);
+}
+
 SceneBounds mechanismSceneBounds(const core::DeviceModel& model) {
   SceneBounds bounds;
   const double radius = model.delta.base_radius;
   bounds.extend(Vec3(-radius, -radius, 0.0));
   bounds.extend(Vec3(radius, radius, 0.0));
-  std::array<std::array<double, 3>, 7> grid{};
-  for (int j = 0; j < 7; ++j) {
-    const double lo = model.limits.lower(j);
-    const double hi = model.limits.upper(j);
-    grid[j] = {lo, std::clamp(0.0, lo, hi), hi};
-  }
+  constexpr int kSteps = 5;  // grid points per delta joint, limits included
   Vec7 q = Vec7::Zero();
-  constexpr int kCombinations = 3 * 3 * 3 * 3 * 3 * 3;
-  for (int index = 0; index < kCombinations; ++index) {
+  for (int j = 3; j < 7; ++j)
+    q(j) = std::clamp(0.0, model.limits.lower(j), model.limits.upper(j));
+  for (int index = 0; index < kSteps * kSteps * kSteps; ++index) {
     int rest = index;
-    for (int j = 0; j < 6; ++j) {
-      q(j) = grid[j][rest % 3];
-      rest /= 3;
+    for (int j = 0; j < 3; ++j) {
+      const double lo = model.limits.lower(j);
+      const double hi = model.limits.upper(j);
+      q(j) = lo + (hi - lo) * (rest % kSteps) / (kSteps - 1);
+      rest /= kSteps;
     }
-    const MechanismPose pose = computeMechanismPose(model, q);
-    if (pose.elbows_valid) {
-      for (const Vec3& e : pose.elbow)
-        bounds.extend(e);
-    }
-    if (!pose.delta_valid) continue;
-    for (const Vec3& c : pose.attach)
-      bounds.extend(c);
-    bounds.extend(pose.joint5);
-    bounds.extend(pose.joint6);
-    bounds.extend(pose.handle);
+    extendByPose(bounds, computeMechanismPose(model, q));
   }
   return bounds;
 }
@@ -158,7 +168,7 @@ ModelViewModel::ModelViewModel(core::DeviceModel model) {
 
 void ModelViewModel::setModel(core::DeviceModel model) {
   model_ = std::move(model);
-  bounds_ = mechanismSceneBounds(model_);
+  delta_bounds_ = mechanismSceneBounds(model_);
   home();
 }
 
@@ -199,6 +209,8 @@ double ModelViewModel::upperDegrees(int i) const {
 
 void ModelViewModel::update() {
   pose_ = computeMechanismPose(model_, q_);
+  bounds_ = delta_bounds_;
+  extendByPose(bounds_, pose_);
 }
 
 }  // namespace hapticon::ui

@@ -32,14 +32,14 @@ class MechanismView : public QWidget {
   // Region of the base frame [m] the view always shows (fixes the scale).
   void setSceneBounds(const SceneBounds& bounds);
   const MechanismPose& pose() const { return pose_; }
-  // True while the drawn pose is out of reach (the red overlay is shown).
-  bool showsOutOfReach() const { return pose_.status != core::KinStatus::Ok; }
-  // The overlay text while out of reach, else empty.
+  // True while the pose is out of reach or singular (the red overlay is shown).
+  bool showsOverlay() const { return pose_.status != core::KinStatus::Ok; }
+  // The overlay text ("configuration out of reach: <reason>"), else empty.
   QString overlayText() const;
   // Drawing scale [pixels per metre] at the current size.
   double pixelsPerMetre() const;
 
-  QSize minimumSizeHint() const override { return {320, 320}; }
+  QSize minimumSizeHint() const override { return {260, 260}; }
   QSize sizeHint() const override { return {560, 640}; }
 
  protected:

@@ -25,10 +25,11 @@ struct SceneBounds {
 };
 
 // The mechanism at one joint configuration, all points in the base frame [m].
-// When `status` is not Ok, only the members flagged valid may be drawn.
+// When `status` is not Ok, only the members flagged valid may be drawn: out of reach (the delta
+// cannot close) leaves the base and the upper arms; Singular keeps everything valid.
 struct MechanismPose {
   core::KinStatus status = core::KinStatus::Ok;
-  std::string reason;  // empty when status is Ok; else why the configuration is out of reach
+  std::string reason;  // empty when status is Ok; else what is wrong with the configuration
 
   std::array<core::Vec3, 3> shoulder{};  // A_i on the base circle; always valid
   bool elbows_valid = false;
@@ -56,10 +57,12 @@ core::Vec3 eulerZyx(const core::Mat3& rotation);
 // Computes the mechanism at joint angles q [rad] (joints 1-7) using hapticon::core only.
 MechanismPose computeMechanismPose(const core::DeviceModel& model, const core::Vec7& q);
 
-// Box around everything the mechanism drawing can show for this device: the base circle and
-// every valid pose on a 3-point grid per joint over the joint limits. Used to fix the drawing
-// scale so it does not jump while the sliders move.
+// Box around the base circle and every valid pose of the delta on a 5-point grid per delta joint
+// over its limits (wrist and gripper at home). It fixes the drawing scale, so the drawing does
+// not jump while the delta joints move; see ModelViewModel::sceneBounds().
 SceneBounds mechanismSceneBounds(const core::DeviceModel& model);
+// Extends `bounds` by every drawable point of `pose`.
+void extendByPose(SceneBounds& bounds, const MechanismPose& pose);
 
 // Human-readable name of joint i in 0..6 ("Shoulder 1", ..., "Gripper").
 std::string jointName(int i);
@@ -89,6 +92,8 @@ class ModelViewModel {
 
   // The mechanism at the current joints (recomputed by every setter).
   const MechanismPose& pose() const { return pose_; }
+  // mechanismSceneBounds() of the device extended by the current pose: the scale only changes
+  // when the wrist swings the handle outside the delta's reach box.
   const SceneBounds& sceneBounds() const { return bounds_; }
 
  private:
@@ -97,6 +102,7 @@ class ModelViewModel {
   core::DeviceModel model_;
   core::Vec7 q_ = core::Vec7::Zero();
   MechanismPose pose_;
+  SceneBounds delta_bounds_;
   SceneBounds bounds_;
 };
 
