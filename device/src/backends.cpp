@@ -1,11 +1,13 @@
 #include "hapticon/device/backends.hpp"
 
+#include "hapticon/device/canopen_device.hpp"
 #include "hapticon/device/sim_device.hpp"
 
 namespace hapticon::device {
 
 void registerBuiltinBackends() {
   registerSimBackend();
+  registerCanopenBackend();
 }
 
 }  // namespace hapticon::device

@@ -866,6 +866,12 @@ void DriveEmulator::setBusOff(int bus, bool off) {
     err.len = 8;
     b.channel->send(err);
     b.bus_off = true;
+    // Its drives lose the RPDOs: they stop applying torque (RPDO timeout reaction).
+    for (Node& n : b.nodes) {
+      n.target = 0;
+      n.latched = 0;
+      n.pending_has.fill(false);
+    }
   } else if (!off && b.bus_off) {
     b.bus_off = false;
     CanFrame err;
