@@ -135,6 +135,8 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
 
   registerKinematicsCommands(app, ctx);
   registerSimulateCommands(app, ctx);
+  registerEstimateCommands(app, ctx);
+  registerAnalysisCommands(app, ctx);
 
   try {
     app.parse(argc, argv);

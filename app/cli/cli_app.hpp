@@ -73,6 +73,8 @@ nlohmann::json toJson(const Eigen::MatrixBase<Derived>& m) {
 // Subcommand groups (one cmd_*.cpp each).
 void registerKinematicsCommands(CLI::App& app, CliContext& ctx);  // fk, ik, jacobian, dynamics
 void registerSimulateCommands(CLI::App& app, CliContext& ctx);    // simulate
+void registerEstimateCommands(CLI::App& app, CliContext& ctx);    // estimate, benchmark, autotune
+void registerAnalysisCommands(CLI::App& app, CliContext& ctx);  // workspace, accuracy, springs
 
 // Runs the command line; returns the exit status.
 int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& err);
