@@ -137,6 +137,7 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
   registerSimulateCommands(app, ctx);
   registerEstimateCommands(app, ctx);
   registerAnalysisCommands(app, ctx);
+  registerRunCommands(app, ctx);
 
   try {
     app.parse(argc, argv);

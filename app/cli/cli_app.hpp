@@ -75,6 +75,7 @@ void registerKinematicsCommands(CLI::App& app, CliContext& ctx);  // fk, ik, jac
 void registerSimulateCommands(CLI::App& app, CliContext& ctx);    // simulate
 void registerEstimateCommands(CLI::App& app, CliContext& ctx);    // estimate, benchmark, autotune
 void registerAnalysisCommands(CLI::App& app, CliContext& ctx);  // workspace, accuracy, springs
+void registerRunCommands(CLI::App& app, CliContext& ctx);       // run (the real-time engine)
 
 // Runs the command line; returns the exit status.
 int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& err);

@@ -401,11 +401,12 @@ void MechanismView::paintEvent(QPaintEvent* /*event*/) {
     big.setPointSizeF(big.pointSizeF() * 1.15);
     painter.setFont(big);
     const QFontMetrics bfm(big);
-    const QRectF text_area(plot.left() + 24, 0, plot.width() - 48, 1000);
+    // At the top of the plot, left of the gravity arrow, so the valid part stays visible.
+    const double banner_width = plot.width() - 12 - 64;
+    const QRectF text_area(0, 0, banner_width - 24, 1000);
     const QRect needed =
         bfm.boundingRect(text_area.toRect(), Qt::TextWordWrap | Qt::AlignCenter, overlayText());
-    const QRectF banner(plot.left() + 12, plot.top() + plot.height() * 0.38, plot.width() - 24,
-                        needed.height() + 24);
+    const QRectF banner(plot.left() + 12, plot.top() + 12, banner_width, needed.height() + 24);
     painter.setPen(QPen(palette::kError, 2.0));
     painter.setBrush(QColor(0xfd, 0xec, 0xea, 235));
     painter.drawRoundedRect(banner, 6, 6);

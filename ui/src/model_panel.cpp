@@ -64,6 +64,23 @@ QString vectorMm(const core::Vec3& v) {
   return QStringLiteral("(%1, %2, %3)").arg(mm(v.x()), mm(v.y()), mm(v.z()));
 }
 
+// Breaks `text` into lines no wider than `width` pixels, at spaces.
+QString wrapWords(const QString& text, const QFontMetrics& fm, int width) {
+  QStringList lines;
+  QString line;
+  for (const QString& word : text.split(QLatin1Char(' '), Qt::SkipEmptyParts)) {
+    const QString candidate = line.isEmpty() ? word : line + QLatin1Char(' ') + word;
+    if (!line.isEmpty() && fm.horizontalAdvance(candidate) > width) {
+      lines << line;
+      line = word;
+    } else {
+      line = candidate;
+    }
+  }
+  if (!line.isEmpty()) lines << line;
+  return lines.join(QLatin1Char('\n'));
+}
+
 QLabel* keyLabel(const QString& text) {
   auto* label = new QLabel(text);
   label->setAlignment(Qt::AlignLeft | Qt::AlignTop);
@@ -268,7 +285,6 @@ QWidget* ModelPanel::buildPoseBox() {
   grid->addWidget(cond_jx_value_, row++, 3);
   status_label_ = new QLabel;
   status_label_->setObjectName(QStringLiteral("poseStatus"));
-  status_label_->setWordWrap(true);
   QFont bold = status_label_->font();
   bold.setBold(true);
   status_label_->setFont(bold);
@@ -389,14 +405,16 @@ void ModelPanel::refreshPose() {
   QPalette pal = status_label_->palette();
   if (pose.status == core::KinStatus::Ok) {
     const bool gimbal = std::abs(std::abs(pose.euler_zyx(1)) - core::kPi / 2) < 1e-6;
-    status_label_->setText(
-        gimbal ? QStringLiteral("\u2713 reachable (gimbal lock: q5 = \u00b190\u00b0)")
-               : QStringLiteral("\u2713 reachable"));
+    status_text_ = gimbal ? QStringLiteral("\u2713 reachable (gimbal lock: q5 = \u00b190\u00b0)")
+                          : QStringLiteral("\u2713 reachable");
     pal.setColor(QPalette::WindowText, palette::kOk);
   } else {
-    status_label_->setText(front_->overlayText());
+    status_text_ = front_->overlayText();
     pal.setColor(QPalette::WindowText, palette::kError);
   }
+  // Wrapped by hand: a word-wrapping QLabel in a grid under-reports its height and gets clipped.
+  status_label_->setText(
+      wrapWords(status_text_, QFontMetrics(status_label_->font()), kLeftColumnWidth - 40));
   status_label_->setPalette(pal);
   emit poseChanged();
 }

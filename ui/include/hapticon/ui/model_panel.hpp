@@ -79,6 +79,7 @@ class ModelPanel : public QWidget {
   QLabel* cond_jd_value_ = nullptr;
   QLabel* cond_jx_value_ = nullptr;
   QLabel* status_label_ = nullptr;
+  QString status_text_;
   MechanismView* front_ = nullptr;
   MechanismView* side_ = nullptr;
 };
