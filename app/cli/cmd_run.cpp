@@ -1,0 +1,251 @@
+// hapticon-cli run: runs the real-time engine headless with a device backend (the simulated
+// device now) and prints a JSON report of the run: cycles, deadline misses, period jitter and
+// compute time percentiles, the real-time scheduling obtained, faults and the final state.
+//
+// `run --device NAME` names the backend; it is an option of the `run` subcommand, distinct from
+// the global `--device FILE` (the device description), which goes before the subcommand.
+
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "cli_app.hpp"
+#include "hapticon/core/device_io.hpp"
+#include "hapticon/core/engine.hpp"
+#include "hapticon/core/estimator.hpp"
+#include "hapticon/core/plant_simulator.hpp"
+#include "hapticon/core/recorder.hpp"
+#include "hapticon/device/backends.hpp"
+
+namespace hapticon::cli {
+namespace {
+
+struct RunOptions {
+  std::string backend = "sim";
+  std::string scenario = "static";
+  std::uint64_t seed = 1;
+  double rate_hz = 1000.0;
+  double duration_s = 10.0;
+  std::string record;
+  std::string estimator;  // empty: the factory's first
+  std::string compare;
+  bool enable_force = false;
+  bool free_run = false;
+  bool scenario_controller = false;
+  bool no_realtime = false;
+  int priority = 80;
+};
+
+nlohmann::json percentiles(const core::Percentiles& p) {
+  return {{"p50", p.p50}, {"p99", p.p99}, {"max", p.max}};
+}
+
+std::vector<std::string> splitNames(const std::string& text) {
+  std::vector<std::string> names;
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    std::size_t end = text.find(',', start);
+    if (end == std::string::npos) end = text.size();
+    std::string item = text.substr(start, end - start);
+    while (!item.empty() && item.front() == ' ')
+      item.erase(0, 1);
+    while (!item.empty() && item.back() == ' ')
+      item.pop_back();
+    if (item.empty()) throw CliError("--compare: empty estimator name in '" + text + "'");
+    names.push_back(item);
+    start = end + 1;
+  }
+  return names;
+}
+
+std::unique_ptr<core::Estimator> estimatorOrError(const std::string& name,
+                                                  const core::DeviceModel& m, double rate,
+                                                  const std::string& option) {
+  try {
+    return core::makeEstimator(name, m, rate);
+  } catch (const std::invalid_argument& e) {
+    throw CliError(option + ": " + e.what());
+  }
+}
+
+void runEngine(CliContext& ctx, const RunOptions& o) {
+  if (!(std::isfinite(o.duration_s) && o.duration_s > 0.0)) {
+    throw CliError("--duration: expected a positive number of seconds, got " +
+                   std::to_string(o.duration_s));
+  }
+  if (!(o.rate_hz >= core::kMinEngineRate && o.rate_hz <= core::kMaxEngineRate)) {
+    throw CliError("--rate: " + std::to_string(o.rate_hz) + " Hz is out of range (expected " +
+                   std::to_string(int(core::kMinEngineRate)) + " to " +
+                   std::to_string(int(core::kMaxEngineRate)) + " Hz)");
+  }
+  const auto cycles = static_cast<std::uint64_t>(std::llround(o.duration_s * o.rate_hz));
+  if (cycles < 1) throw CliError("--duration: shorter than one period at --rate");
+
+  const core::DeviceModel& model = ctx.model();
+  device::registerBuiltinBackends();
+  core::DeviceBackendConfig cfg;
+  cfg.rate_hz = o.rate_hz;
+  cfg.seed = o.seed;
+  if (o.backend == "sim") {
+    cfg.options["scenario"] = o.scenario;
+    cfg.options["scenario_controller"] = o.scenario_controller ? "1" : "0";
+  }
+  std::unique_ptr<core::DeviceIo> dev;
+  try {
+    dev = core::makeDeviceBackend(o.backend, model, cfg);
+  } catch (const std::invalid_argument& e) {
+    throw CliError(std::string("run --device: ") + e.what());
+  }
+
+  const std::string primary_name =
+      o.estimator.empty() ? core::estimatorNames().front() : o.estimator;
+  auto primary = estimatorOrError(primary_name, model, o.rate_hz, "--estimator");
+  std::vector<std::string> compare_names;
+  if (!o.compare.empty()) compare_names = splitNames(o.compare);
+  if (compare_names.size() > std::size_t(core::kMaxComparisonEstimators)) {
+    throw CliError("--compare: " + std::to_string(compare_names.size()) + " estimators, at most " +
+                   std::to_string(core::kMaxComparisonEstimators));
+  }
+  std::vector<std::unique_ptr<core::Estimator>> comparisons;
+  for (const std::string& n : compare_names) {
+    comparisons.push_back(estimatorOrError(n, model, o.rate_hz, "--compare"));
+  }
+
+  core::EngineOptions eo;
+  eo.rate_hz = o.rate_hz;
+  eo.free_run = o.free_run;
+  eo.try_realtime = !o.no_realtime;
+  eo.lock_memory = !o.no_realtime;
+  eo.rt_priority = o.priority;
+  eo.max_cycles = cycles;
+  if (o.enable_force && dev->simulated() && o.backend == "sim") {
+    // Gravity compensation plus a soft joint spring holding the scenario's initial pose.
+    eo.control.spring_mode = core::SpringMode::Joint;
+    eo.control.joint_setpoint = core::makeScenario(o.scenario, o.seed)->initialState(model).q;
+    eo.control.joint_stiffness = core::Vec7::Constant(1.0);
+    eo.control.joint_damping = core::Vec7::Constant(0.02);
+  }
+  std::unique_ptr<core::Engine> engine;
+  try {
+    engine = std::make_unique<core::Engine>(model, std::move(dev), std::move(primary), eo);
+  } catch (const std::invalid_argument& e) {
+    throw CliError(std::string("run: ") + e.what());
+  }
+  for (std::size_t i = 0; i < comparisons.size(); ++i) {
+    const auto t = engine->setComparisonEstimator(static_cast<int>(i), std::move(comparisons[i]));
+    if (!t.posted()) throw std::runtime_error(t.error);
+  }
+  engine->connect();
+  if (o.enable_force) {
+    const auto t = engine->enableForce(true);
+    if (!t.posted()) throw std::runtime_error(t.error);
+  }
+  std::unique_ptr<core::Recorder> recorder;
+  if (!o.record.empty()) {
+    core::RecorderOptions ro;
+    ro.ground_truth = engine->simulatedDevice();
+    try {
+      recorder = std::make_unique<core::Recorder>(engine->subscribe(), o.record, ro);
+    } catch (const std::runtime_error& e) {
+      throw CliError(std::string("--record: ") + e.what());
+    }
+  }
+
+  const auto wall_start = std::chrono::steady_clock::now();
+  engine->start();
+  engine->wait();
+  const double wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  if (recorder) recorder->stop();
+
+  const core::EngineStatus st = engine->status();
+  nlohmann::json faults = nlohmann::json::array();
+  for (const core::FaultInfo& f : engine->faults()) {
+    nlohmann::json jf;
+    jf["code"] = std::string(core::toString(f.code));
+    jf["text"] = f.text;
+    jf["joint"] = f.joint >= 0 ? nlohmann::json(f.joint + 1) : nlohmann::json(nullptr);
+    jf["value"] = std::isfinite(f.value) ? nlohmann::json(f.value) : nlohmann::json(nullptr);
+    jf["limit"] = f.limit;
+    jf["cycle"] = f.cycle;
+    jf["t"] = f.t;
+    faults.push_back(jf);
+  }
+  nlohmann::json doc;
+  doc["cycles"] = st.cycles;
+  doc["rate_hz"] = o.rate_hz;
+  doc["duration_s"] = o.duration_s;
+  doc["missed_deadlines"] = st.missed_deadlines;
+  doc["missed_fraction"] = st.cycles ? double(st.missed_deadlines) / double(st.cycles) : 0.0;
+  doc["skipped_periods"] = st.skipped_periods;
+  doc["period_jitter_us"] = percentiles(st.period_jitter_us);
+  doc["compute_us"] = percentiles(st.compute_us);
+  doc["wake_latency_us"] = percentiles(st.wake_latency_us);
+  doc["realtime"] = {
+      {"scheduler", st.scheduler}, {"memory_locked", st.memory_locked}, {"free_run", o.free_run}};
+  if (!st.memory_lock_error.empty()) doc["realtime"]["memory_lock_error"] = st.memory_lock_error;
+  doc["faults"] = faults;
+  doc["final_state"] = std::string(core::toString(st.state));
+  doc["force_enabled"] = st.force_enabled;
+  doc["sim_time_s"] = st.sim_time;
+  doc["wall_time_s"] = wall_s;
+  doc["realtime_factor"] = wall_s > 0.0 ? (double(st.cycles) / o.rate_hz) / wall_s : 0.0;
+  doc["device"] = o.backend;
+  if (o.backend == "sim") {
+    doc["scenario"] = o.scenario;
+    doc["seed"] = o.seed;
+    doc["scenario_controller"] = o.scenario_controller;
+  }
+  const core::EstimatorTable table = engine->estimatorTable();
+  doc["estimator"] = table.primary;
+  nlohmann::json cmp = nlohmann::json::array();
+  for (const std::string& n : table.comparison) {
+    if (!n.empty()) cmp.push_back(n);
+  }
+  doc["compare"] = cmp;
+  if (recorder) {
+    doc["record"] = {
+        {"file", o.record}, {"rows", recorder->rowsWritten()}, {"dropped", recorder->dropped()}};
+    if (!recorder->error().empty()) doc["record"]["error"] = recorder->error();
+  }
+  ctx.print(doc);
+}
+
+}  // namespace
+
+void registerRunCommands(CLI::App& app, CliContext& ctx) {
+  auto o = std::make_shared<RunOptions>();
+  CLI::App* sub = app.add_subcommand(
+      "run",
+      "Run the real-time engine headless with a device backend and print a JSON report:\n"
+      "{\"cycles\", \"rate_hz\", \"missed_deadlines\", \"period_jitter_us\": {\"p50\",\"p99\","
+      "\"max\"}, \"compute_us\": {...}, \"realtime\": {\"scheduler\", \"memory_locked\"}, "
+      "\"faults\": [...], \"final_state\", ...}.\n"
+      "Deadline miss: a cycle whose compute time exceeds the period, or that woke more than one "
+      "period late. Jitter: |period - 1/rate| between consecutive wake-ups.");
+  sub->add_option("--device", o->backend,
+                  "Device backend (registry name): sim. Distinct from the global --device FILE, "
+                  "which goes before 'run'");
+  sub->add_option("--scenario", o->scenario, "Simulated world: paper, operator, static");
+  sub->add_option("--seed", o->seed, "Seed of the simulated device (scenario, encoder noise)");
+  sub->add_option("--rate", o->rate_hz, "Control rate [Hz], 100 to 4000");
+  sub->add_option("--duration", o->duration_s, "Run length [s] (rate x duration cycles)");
+  sub->add_option("--record", o->record, "Record the telemetry to this CSV file");
+  sub->add_option("--estimator", o->estimator, "Primary estimator (default: the factory's first)");
+  sub->add_option("--compare", o->compare, "Comparison estimators, comma-separated (at most 8)");
+  sub->add_flag("--enable-force", o->enable_force,
+                "Enable force output: gravity compensation and a soft joint spring "
+                "(1 N*m/rad, 0.02 N*m*s/rad) holding the scenario's initial pose");
+  sub->add_flag("--free-run", o->free_run,
+                "No sleeping: cycle as fast as possible in simulated time (simulated devices)");
+  sub->add_flag("--scenario-controller", o->scenario_controller,
+                "Also apply the scenario's own controller at the simulated plant (e.g. the "
+                "paper scenario's holding impedance)");
+  sub->add_flag("--no-realtime", o->no_realtime, "Do not request SCHED_FIFO or mlockall");
+  sub->add_option("--priority", o->priority, "SCHED_FIFO priority, 1 to 99");
+  sub->callback([&ctx, o] { ctx.action = [&ctx, o] { runEngine(ctx, *o); }; });
+}
+
+}  // namespace hapticon::cli
