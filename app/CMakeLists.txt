@@ -15,6 +15,12 @@ target_link_libraries(hapticon-cli PRIVATE hapticon::cli)
 hapticon_target_defaults(hapticon-cli)
 install(TARGETS hapticon-cli RUNTIME DESTINATION bin)
 
+# The CANopen drive emulator (library code in device/).
+add_executable(hapticon-devsim devsim/main.cpp)
+target_link_libraries(hapticon-devsim PRIVATE hapticon::device CLI11::CLI11)
+hapticon_target_defaults(hapticon-devsim)
+install(TARGETS hapticon-devsim RUNTIME DESTINATION bin)
+
 if(HAPTICON_BUILD_UI)
   add_executable(hapticon hapticon/main.cpp)
   target_link_libraries(hapticon PRIVATE hapticon::ui)

@@ -138,6 +138,7 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
   registerEstimateCommands(app, ctx);
   registerAnalysisCommands(app, ctx);
   registerRunCommands(app, ctx);
+  registerCanCommands(app, ctx);
 
   try {
     app.parse(argc, argv);
