@@ -140,9 +140,12 @@ KinStatus deltaState(const DeviceModel& m, const Vec3& theta, DeltaState& s) {
     return KinStatus::Singular;
   }
   s.Jd = lu.solve(Mat3(s.Jtheta.asDiagonal()));
-  const Eigen::JacobiSVD<Mat3> svd(s.Jd);
-  const Vec3 sv = svd.singularValues();
-  s.cond = sv[2] > 0.0 ? sv[0] / sv[2] : std::numeric_limits<double>::infinity();
+  // cond(Jd) = sqrt(lambda_max / lambda_min) of Jd^T Jd, by the closed-form 3x3 symmetric
+  // eigensolver: a tenth of the cost of an SVD, and this runs in every dynamics call.
+  Eigen::SelfAdjointEigenSolver<Mat3> es;
+  es.computeDirect(s.Jd.transpose() * s.Jd, Eigen::EigenvaluesOnly);
+  const Vec3 ev = es.eigenvalues();  // ascending
+  s.cond = ev[0] > 0.0 ? std::sqrt(ev[2] / ev[0]) : std::numeric_limits<double>::infinity();
   return KinStatus::Ok;
 }
 
