@@ -68,12 +68,13 @@ DeviceNoise deviceNoise(const DeviceModel& model) {
   n.lsb = 2.0 * kPi / std::ldexp(1.0, bits);
   n.sigma_quant = n.lsb / std::sqrt(12.0);
   n.accuracy = degToRad(model.encoders.accuracy_arcsec / 3600.0);
-  // The accuracy error is bounded and a smooth function of the angle: within the memory of a
-  // filter it is mostly a slowly varying offset that no filter can remove, and only its change
-  // over that memory looks like noise. One tenth of its uniform-distribution std (a/sqrt(3))
-  // is counted as white (docs/estimators.md, "Defaults"); quantisation and additive noise in full.
-  const double accuracy_white = 0.1 * n.accuracy / std::sqrt(3.0);
-  n.sigma_q = std::sqrt(n.sigma_quant * n.sigma_quant + accuracy_white * accuracy_white +
+  // The accuracy error is bounded and a smooth function of the angle; to a filter it is an
+  // error it cannot tell from motion. Counting it with the std of a uniform error on [-a, a],
+  // a/sqrt(3), makes the filter trust the encoder only as far as its accuracy: on the
+  // `operator` scenario this is also the best hand-found value (docs/estimation-results.md).
+  // Quantisation (LSB/sqrt(12)) and additive noise add in quadrature.
+  const double accuracy_std = n.accuracy / std::sqrt(3.0);
+  n.sigma_q = std::sqrt(n.sigma_quant * n.sigma_quant + accuracy_std * accuracy_std +
                         model.encoders.noise_std * model.encoders.noise_std);
   double tau = 0.0;
   for (int i = 0; i < kModelJoints; ++i)

@@ -3,7 +3,7 @@
 #include "hapticon/core/estimator_evaluation.hpp"
 
 #include <algorithm>
-#include <chrono>
+#include <ctime>
 #include <stdexcept>
 #include <string>
 
@@ -24,11 +24,17 @@ EvaluationReport evaluateEstimator(Estimator& estimator, std::span<const Estimat
   EvaluationReport r;
   if (n == 0) return r;
   estimator.reset(in.front().q_meas);
-  const auto t0 = std::chrono::steady_clock::now();
-  for (std::size_t k = 0; k < n; ++k)
+  // Thread CPU time, not wall time: the figure is the filter's cost, not the machine's load.
+  auto cpuNs = [] {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return double(ts.tv_sec) * 1e9 + double(ts.tv_nsec);
+  };
+  const double t0 = cpuNs();
+  for (std::size_t k = 0; k < n; ++k) {
     estimator.step(in[k], out[k]);
-  const auto t1 = std::chrono::steady_clock::now();
-  r.step_ns = std::chrono::duration<double, std::nano>(t1 - t0).count() / double(n);
+  }
+  r.step_ns = (cpuNs() - t0) / double(n);
 
   const std::size_t first =
       std::min(n, std::size_t(std::lround(std::max(0.0, warmup_s) * rate_hz)));

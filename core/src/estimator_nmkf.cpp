@@ -71,10 +71,13 @@ double nmkfCorrect(const Vec6& y, double r, Vec18& x, Mat18& p, Vec6& innovation
   const Mat18x6 k = llt.solve(p.leftCols<6>().transpose()).transpose();
   const double nis = innovation.dot(llt.solve(innovation));
   x += k * innovation;
-  // (I - K Z) P = P - K P(0:6, :);  then (.)(I - K Z)^T = L - L(:, 0:6) K^T.
-  const Mat18 l = p - k * p.topRows<6>();
-  p = l - l.leftCols<6>() * k.transpose();
-  p.noalias() += r * (k * k.transpose());
+  // Joseph form (I - K Z) P (I - K Z)^T + r K K^T, grouped as L - (L(:, 0:6) - r K) K^T with
+  // L = (I - K Z) P = P - K P(0:6, :): the same expression with one 18x6x18 product fewer.
+  Mat18 l = p;
+  l.noalias() -= k * p.topRows<6>();
+  const Mat18x6 g = l.leftCols<6>() - r * k;
+  p = l;
+  p.noalias() -= g * k.transpose();
   p = 0.5 * (p + p.transpose()).eval();
   return nis;
 }
@@ -97,9 +100,10 @@ std::vector<ParameterInfo> nmkfSchema(const DeviceNoise& n) {
       {"sigma_q", "rad", "measurement noise std of the joint encoders (V = sigma_q² I)", n.sigma_q,
        1e-8, 1.0, true, false},
       {"tau_ext_rw", "N·m/s^0.5",
-       "random-walk intensity of tau_ext (every joint): square root of the PSD of its rate, "
-       "i.e. how fast the estimated external torque may move",
-       10.0 * n.tau_scale, 1e-9, 1e4, true, false},
+       "random-walk intensity of tau_ext (every joint), square root of the PSD of its rate: how "
+       "fast the estimated external torque may move. Default: the device's mean torque limit "
+       "per sqrt(0.3 s)",
+       n.tau_scale / std::sqrt(0.3), 1e-9, 1e4, true, false},
       {"torque_noise", "N·m·s^0.5",
        "white input-torque noise (model uncertainty, every joint), square root of its PSD",
        1e-3 * n.tau_scale, 1e-12, 1e2, true, false},

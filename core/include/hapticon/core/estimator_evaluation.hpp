@@ -33,7 +33,7 @@ struct EvaluationReport {
   NisStats nis;  // dof 6, over the scored samples
   double whiteness_outside =
       0;                    // mean over joints of the share of lags 1..20 outside +-1.96/sqrt N
-  double step_ns = 0.0;     // mean wall time of one step (all 7 joints) [ns]
+  double step_ns = 0.0;     // mean thread CPU time of one step (all 7 joints) [ns]
   std::size_t samples = 0;  // scored samples (after the warm-up)
   std::size_t invalid = 0;  // outputs with valid == false after the warm-up
 };
