@@ -1,0 +1,496 @@
+// hapticon-cli estimate | benchmark | autotune: the estimators of hapticon::core offline.
+//   estimate   runs one estimator over a recording (the `simulate` CSV format) and scores it;
+//   benchmark  simulates a scenario once and runs every estimator on the same samples;
+//   autotune   chooses an estimator's noise parameters from measurements alone.
+// Each prints one JSON document on stdout (SI units); bad input is a CliError (exit 2).
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <iomanip>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "cli_app.hpp"
+#include "hapticon/core/autotune.hpp"
+#include "hapticon/core/estimator.hpp"
+#include "hapticon/core/estimator_evaluation.hpp"
+#include "hapticon/core/estimator_presets.hpp"
+#include "hapticon/core/recording_csv.hpp"
+#include "hapticon/core/simulation.hpp"
+
+namespace hapticon::cli {
+namespace {
+
+constexpr double kWarmupS = 1.0;
+
+std::string knownEstimators() {
+  std::string known;
+  for (const std::string& n : core::estimatorNames())
+    known += (known.empty() ? "" : ", ") + n;
+  return known;
+}
+
+struct Samples {
+  std::vector<core::EstimatorInput> in;
+  bool has_truth = false;
+  core::EvaluationTruth truth;
+  double rate_hz = 0.0;
+};
+
+double rateFromTimes(const std::vector<double>& t, const std::string& origin) {
+  if (t.size() < 2) {
+    throw CliError(origin + ": " + std::to_string(t.size()) +
+                   " rows (expected at least 2 samples to find the sample rate)");
+  }
+  const double dt = (t.back() - t.front()) / double(t.size() - 1);
+  if (!(dt > 0.0) || !std::isfinite(dt)) {
+    throw CliError(origin + ": column t is not increasing (expected uniformly sampled times)");
+  }
+  for (std::size_t k = 1; k < t.size(); ++k) {
+    if (std::abs((t[k] - t[k - 1]) - dt) > 0.01 * dt) {
+      std::ostringstream os;
+      os << origin << ": line " << k + 2 << ": time step " << t[k] - t[k - 1]
+         << " s differs from the mean step " << dt << " s by more than 1 % (expected uniform "
+         << "sampling)";
+      throw CliError(os.str());
+    }
+  }
+  return 1.0 / dt;
+}
+
+Samples loadSamples(const std::string& path) {
+  core::Recording rec;
+  try {
+    rec = core::Recording::read(path, core::recordingInputColumns());
+  } catch (const core::RecordingCsvError& e) {
+    throw CliError(std::string("--input: ") + e.what());
+  }
+  Samples s;
+  s.rate_hz = rateFromTimes(rec.values("t"), path);
+  const std::size_t n = rec.rows();
+  s.in.resize(n);
+  const std::vector<double>& t = rec.values("t");
+  for (std::size_t k = 0; k < n; ++k) {
+    s.in[k].t = t[k];
+    s.in[k].q_meas = rec.joints7(k, "qm");
+    s.in[k].tau_m = rec.joints7(k, "tau");
+  }
+  if (rec.hasTruth()) {
+    s.has_truth = true;
+    s.truth.q.resize(n);
+    s.truth.qd.resize(n);
+    s.truth.qdd.resize(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      s.truth.q[k] = rec.joints7(k, "q");
+      s.truth.qd[k] = rec.joints7(k, "qd");
+      s.truth.qdd[k] = rec.joints7(k, "qdd");
+    }
+  }
+  return s;
+}
+
+std::unique_ptr<core::Estimator> makeEstimatorOrFail(const std::string& name,
+                                                     const core::DeviceModel& m, double rate) {
+  try {
+    return core::makeEstimator(name, m, rate);
+  } catch (const std::invalid_argument& e) {
+    throw CliError(std::string("--estimator: ") + e.what());
+  }
+}
+
+core::EstimatorPreset presetOrFail(const std::string& spec, const core::DeviceModel& m,
+                                   double rate) {
+  const auto names = core::estimatorPresetNames();
+  if (std::find(names.begin(), names.end(), spec) != names.end()) {
+    return core::builtinPreset(spec, m, rate);
+  }
+  if (!std::filesystem::exists(spec)) {
+    std::string known;
+    for (const std::string& n : names)
+      known += (known.empty() ? "" : ", ") + n;
+    throw CliError("--preset: '" + spec + "' is neither a built-in preset (" + known +
+                   ") nor an existing preset file");
+  }
+  try {
+    return core::loadPreset(spec);
+  } catch (const core::PresetError& e) {
+    throw CliError(std::string("--preset: ") + e.what());
+  }
+}
+
+// "key=value" (or "estimator.key=value" when `qualified`).
+struct Assignment {
+  std::string estimator, key;
+  double value = 0.0;
+};
+
+Assignment parseAssignment(const std::string& text, bool qualified) {
+  const std::size_t eq = text.find('=');
+  const char* form = qualified ? "ESTIMATOR.KEY=VALUE" : "KEY=VALUE";
+  if (eq == std::string::npos || eq == 0) {
+    throw CliError("--set: '" + text + "' (expected " + form + ")");
+  }
+  Assignment a;
+  a.key = text.substr(0, eq);
+  if (qualified) {
+    const std::size_t dot = a.key.find('.');
+    if (dot == std::string::npos || dot == 0 || dot + 1 == a.key.size()) {
+      throw CliError("--set: '" + text + "' (expected " + form + ")");
+    }
+    a.estimator = a.key.substr(0, dot);
+    a.key = a.key.substr(dot + 1);
+  }
+  a.value = parseNumberList(text.substr(eq + 1), 1, "--set " + a.key)[0];
+  return a;
+}
+
+void applyOrFail(core::Estimator& e, const std::string& key, double value) {
+  try {
+    e.setParameter(key, value);
+  } catch (const std::invalid_argument& ex) {
+    throw CliError(std::string("--set: ") + ex.what());
+  }
+}
+
+void applyPresetOrFail(core::Estimator& e, const core::EstimatorPreset& p) {
+  try {
+    core::applyPreset(e, p);
+  } catch (const std::invalid_argument& ex) {
+    throw CliError(std::string("--preset: ") + ex.what());
+  }
+}
+
+nlohmann::json parametersJson(const core::Estimator& e) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const core::ParameterInfo& p : e.parameters())
+    j[p.key] = e.parameter(p.key);
+  return j;
+}
+
+nlohmann::json signalJson(const core::SignalSummary& s) {
+  nlohmann::json j;
+  nlohmann::json rmse = nlohmann::json::array(), mx = nlohmann::json::array(),
+                 lag = nlohmann::json::array();
+  for (const core::SignalScore& sc : s.per_joint) {
+    rmse.push_back(sc.rmse);
+    mx.push_back(sc.max_abs);
+    lag.push_back(sc.lag_s * 1e3);
+  }
+  j["rmse"] = s.rmse;
+  j["rmse_per_joint"] = rmse;
+  j["max"] = s.max_abs;
+  j["max_per_joint"] = mx;
+  j["lag_ms"] = s.lag_s * 1e3;
+  j["lag_ms_per_joint"] = lag;
+  return j;
+}
+
+nlohmann::json reportJson(const core::EvaluationReport& r) {
+  nlohmann::json j;
+  if (r.has_truth) {
+    j["q"] = signalJson(r.q);
+    j["qd"] = signalJson(r.qd);
+    j["qdd"] = signalJson(r.qdd);
+  }
+  if (r.has_nis) {
+    j["nis"] = {{"mean", r.nis.mean},
+                {"lo", r.nis.lo},
+                {"hi", r.nis.hi},
+                {"dof", r.nis.dof},
+                {"consistent", r.nis.consistent()},
+                {"whiteness_outside", r.whiteness_outside}};
+  } else {
+    j["nis"] = nullptr;
+  }
+  j["step_ns"] = r.step_ns;
+  j["scored_samples"] = r.samples;
+  j["invalid_samples"] = r.invalid;
+  return j;
+}
+
+// ---------------------------------------------------------------- estimate
+
+struct EstimateArgs {
+  std::string input, out, estimator = "nmkf", preset;
+  std::vector<std::string> sets;
+};
+
+void registerEstimate(CLI::App& app, CliContext& ctx) {
+  auto a = std::make_shared<EstimateArgs>();
+  CLI::App* sub = app.add_subcommand(
+      "estimate",
+      "Runs an estimator offline over a recording in the `simulate` CSV format (t, qm1..qm7, "
+      "tau1..tau7 needed; the ground-truth columns q*, qd*, qdd* are used for scores when "
+      "present). Writes OUT.csv with t, q_hat1..6, qd_hat1..6, qdd_hat1..6 and prints "
+      "{\"estimator\", \"rate_hz\", \"samples\", \"warmup_s\", \"parameters\", \"scores\": "
+      "{\"q\"|\"qd\"|\"qdd\": {\"rmse\", \"rmse_per_joint\", \"max\", \"lag_ms\", ...}, "
+      "\"nis\": {\"mean\", \"lo\", \"hi\"}, \"step_ns\"}}. Scores skip a 1 s warm-up.");
+  sub->add_option("--input", a->input, "Recording CSV (simulate format)")->required();
+  sub->add_option("--out", a->out, "Output CSV of the estimates")->required();
+  sub->add_option("--estimator", a->estimator, "Estimator: " + knownEstimators());
+  sub->add_option("--preset", a->preset,
+                  "Built-in preset (device-default, paper) or a preset JSON file");
+  sub->add_option("--set", a->sets, "Parameter KEY=VALUE (repeatable; after --preset)");
+  sub->callback([&ctx, a] {
+    ctx.action = [&ctx, a] {
+      const Samples s = loadSamples(a->input);
+      const core::DeviceModel& m = ctx.model();
+      auto e = makeEstimatorOrFail(a->estimator, m, s.rate_hz);
+      if (!a->preset.empty()) applyPresetOrFail(*e, presetOrFail(a->preset, m, s.rate_hz));
+      for (const std::string& t : a->sets) {
+        const Assignment as = parseAssignment(t, false);
+        applyOrFail(*e, as.key, as.value);
+      }
+      std::vector<core::EstimatorOutput> out;
+      const core::EvaluationReport r = core::evaluateEstimator(
+          *e, s.in, s.has_truth ? &s.truth : nullptr, s.rate_hz, kWarmupS, &out);
+      std::vector<std::string> cols{"t"};
+      for (const char* p : {"q_hat", "qd_hat", "qdd_hat"}) {
+        for (const std::string& c : core::jointColumnNames(p, 6))
+          cols.push_back(c);
+      }
+      try {
+        core::CsvWriter w(a->out, cols);
+        for (std::size_t k = 0; k < out.size(); ++k) {
+          w.add(s.in[k].t);
+          w.add(out[k].q.head<6>());
+          w.add(out[k].qd.head<6>());
+          w.add(out[k].qdd.head<6>());
+          w.endRow();
+        }
+        w.close();
+      } catch (const core::RecordingCsvError& ex) {
+        throw CliError(std::string("--out: ") + ex.what());
+      }
+      nlohmann::json doc;
+      doc["estimator"] = a->estimator;
+      doc["input"] = a->input;
+      doc["output"] = a->out;
+      doc["rate_hz"] = s.rate_hz;
+      doc["samples"] = s.in.size();
+      doc["warmup_s"] = kWarmupS;
+      doc["has_truth"] = s.has_truth;
+      doc["parameters"] = parametersJson(*e);
+      doc["scores"] = reportJson(r);
+      ctx.print(doc);
+    };
+  });
+}
+
+// ---------------------------------------------------------------- benchmark
+
+struct BenchmarkArgs {
+  std::string scenario = "operator", estimators, preset;
+  double duration = 10.0, rate = 1000.0;
+  std::uint64_t seed = 1;
+  bool markdown = false;
+  std::vector<std::string> sets;
+};
+
+std::vector<std::string> splitNames(const std::string& text) {
+  std::vector<std::string> names;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    if (!item.empty()) names.push_back(item);
+  }
+  return names;
+}
+
+std::string markdownTable(const nlohmann::json& doc) {
+  std::ostringstream os;
+  os << "Scenario `" << doc["scenario"].get<std::string>() << "`, "
+     << doc["duration_s"].get<double>() << " s at " << doc["rate_hz"].get<double>() << " Hz, seed "
+     << doc["seed"].get<std::uint64_t>()
+     << "; RMSE mean over joints 1-6 after a 1 s warm-up; lag mean over joints.\n\n";
+  os << "| estimator | q RMSE [rad] | q̇ RMSE [rad/s] | q̈ RMSE [rad/s²] | q̈ max [rad/s²] | "
+        "q̇ lag [ms] | q̈ lag [ms] | NIS mean [95 % bounds] | step [ns] |\n";
+  os << "|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& [name, e] : doc["estimators"].items()) {
+    auto num = [](double v, int prec) {
+      std::ostringstream s;
+      s << std::setprecision(prec) << v;
+      return s.str();
+    };
+    os << "| " << name << " | " << num(e["q"]["rmse"].get<double>(), 3) << " | "
+       << num(e["qd"]["rmse"].get<double>(), 3) << " | " << num(e["qdd"]["rmse"].get<double>(), 3)
+       << " | " << num(e["qdd"]["max"].get<double>(), 3) << " | "
+       << num(e["qd"]["lag_ms"].get<double>(), 3) << " | "
+       << num(e["qdd"]["lag_ms"].get<double>(), 3) << " | ";
+    if (e["nis"].is_null()) {
+      os << "- | ";
+    } else {
+      os << num(e["nis"]["mean"].get<double>(), 4) << " [" << num(e["nis"]["lo"].get<double>(), 4)
+         << ", " << num(e["nis"]["hi"].get<double>(), 4) << "] | ";
+    }
+    os << num(e["step_ns"].get<double>(), 4) << " |\n";
+  }
+  return os.str();
+}
+
+void registerBenchmark(CLI::App& app, CliContext& ctx) {
+  auto a = std::make_shared<BenchmarkArgs>();
+  CLI::App* sub = app.add_subcommand(
+      "benchmark",
+      "Simulates a scenario once and runs every estimator (or --estimators a,b) on the same "
+      "samples. Prints {\"scenario\", \"seed\", \"duration_s\", \"rate_hz\", \"estimators\": "
+      "{NAME: {\"q\"|\"qd\"|\"qdd\": {\"rmse\" (mean over joints 1-6, SI), \"rmse_per_joint\": "
+      "[6], \"max\", \"lag_ms\"}, \"nis\": {\"mean\", \"lo\", \"hi\"} or null, \"step_ns\" (all "
+      "joints), \"parameters\"}}}; scores after a 1 s warm-up. --markdown prints a table instead.");
+  sub->add_option("--scenario", a->scenario, "Scenario (paper, operator, static)");
+  sub->add_option("--duration", a->duration, "Simulated time [s]");
+  sub->add_option("--seed", a->seed, "Scenario and encoder seed");
+  sub->add_option("--rate", a->rate, "Control and sample rate [Hz]");
+  sub->add_option("--estimators", a->estimators, "Comma-separated estimator names (default all)");
+  sub->add_option("--preset", a->preset, "Built-in preset or preset file applied to each");
+  sub->add_option("--set", a->sets, "ESTIMATOR.KEY=VALUE (repeatable; after --preset)");
+  sub->add_flag("--markdown", a->markdown, "Print a Markdown table instead of JSON");
+  sub->callback([&ctx, a] {
+    ctx.action = [&ctx, a] {
+      if (!(a->duration > kWarmupS)) {
+        throw CliError("--duration: " + std::to_string(a->duration) +
+                       " s (expected more than the 1 s warm-up)");
+      }
+      const core::DeviceModel& m = ctx.model();
+      std::vector<std::string> names =
+          a->estimators.empty() ? core::estimatorNames() : splitNames(a->estimators);
+      std::vector<std::unique_ptr<core::Estimator>> ests;
+      for (const std::string& n : names)
+        ests.push_back(makeEstimatorOrFail(n, m, a->rate));
+      if (!a->preset.empty()) {
+        const core::EstimatorPreset p = presetOrFail(a->preset, m, a->rate);
+        for (auto& e : ests)
+          applyPresetOrFail(*e, p);
+      }
+      for (const std::string& t : a->sets) {
+        const Assignment as = parseAssignment(t, true);
+        bool found = false;
+        for (auto& e : ests) {
+          if (e->name() == as.estimator) {
+            applyOrFail(*e, as.key, as.value);
+            found = true;
+          }
+        }
+        if (!found) throw CliError("--set: estimator '" + as.estimator + "' is not benchmarked");
+      }
+
+      core::SimulationSettings settings;
+      settings.scenario = a->scenario;
+      settings.duration_s = a->duration;
+      settings.rate_hz = a->rate;
+      settings.seed = a->seed;
+      Samples s;
+      s.rate_hz = a->rate;
+      s.has_truth = true;
+      core::SimulationResult sim;
+      try {
+        sim = core::runSimulation(m, settings, [&](const core::SimulationRow& row) {
+          core::EstimatorInput in;
+          in.t = row.t;
+          in.q_meas = row.qm;
+          in.tau_m = row.tau;
+          s.in.push_back(in);
+          s.truth.q.push_back(row.q);
+          s.truth.qd.push_back(row.qd);
+          s.truth.qdd.push_back(row.qdd);
+        });
+      } catch (const std::invalid_argument& e) {
+        throw CliError(e.what());
+      }
+      if (sim.status != core::KinStatus::Ok) {
+        throw std::runtime_error("simulation stopped at t = " + std::to_string(sim.failure_time) +
+                                 " s: " + std::string(core::toString(sim.status)));
+      }
+      nlohmann::json doc;
+      doc["scenario"] = a->scenario;
+      doc["seed"] = a->seed;
+      doc["duration_s"] = a->duration;
+      doc["rate_hz"] = a->rate;
+      doc["warmup_s"] = kWarmupS;
+      nlohmann::json table = nlohmann::json::object();
+      for (auto& e : ests) {
+        const core::EvaluationReport r =
+            core::evaluateEstimator(*e, s.in, &s.truth, s.rate_hz, kWarmupS);
+        nlohmann::json j = reportJson(r);
+        j["parameters"] = parametersJson(*e);
+        table[std::string(e->name())] = j;
+      }
+      doc["estimators"] = table;
+      if (a->markdown) {
+        ctx.out << markdownTable(doc);
+      } else {
+        ctx.print(doc);
+      }
+    };
+  });
+}
+
+// ---------------------------------------------------------------- autotune
+
+struct AutotuneArgs {
+  std::string input, estimator = "nmkf", preset;
+  double seconds = 10.0;
+};
+
+void registerAutotune(CLI::App& app, CliContext& ctx) {
+  auto a = std::make_shared<AutotuneArgs>();
+  CLI::App* sub = app.add_subcommand(
+      "autotune",
+      "Chooses an estimator's noise parameters from the last --seconds of a recording's "
+      "measurements (t, qm*, tau*; no ground truth used) by innovation maximum likelihood: a "
+      "log grid, then Nelder-Mead. Prints {\"estimator\", \"parameters\" (chosen), \"initial\", "
+      "\"log_likelihood\", \"initial_log_likelihood\", \"evaluations\", \"samples\", "
+      "\"seconds\"}.");
+  sub->add_option("--input", a->input, "Recording CSV (simulate format)")->required();
+  sub->add_option("--seconds", a->seconds, "Use the last N seconds of the recording [s]");
+  sub->add_option("--estimator", a->estimator, "nmkf, ti-kf or kf-pll");
+  sub->add_option("--preset", a->preset, "Start from a built-in preset or preset file");
+  sub->callback([&ctx, a] {
+    ctx.action = [&ctx, a] {
+      if (!(a->seconds > 0.0)) throw CliError("--seconds: expected a positive number of seconds");
+      const Samples s = loadSamples(a->input);
+      const core::DeviceModel& m = ctx.model();
+      auto e = makeEstimatorOrFail(a->estimator, m, s.rate_hz);
+      core::AutotuneOptions opt;
+      opt.estimator = a->estimator;
+      if (!a->preset.empty()) {
+        const core::EstimatorPreset p = presetOrFail(a->preset, m, s.rate_hz);
+        const auto it = p.values.find(a->estimator);
+        if (it != p.values.end()) opt.start = it->second;
+      }
+      const std::size_t want = std::size_t(std::lround(a->seconds * s.rate_hz));
+      const std::size_t take = std::min(want, s.in.size());
+      const std::span<const core::EstimatorInput> tail(s.in.data() + (s.in.size() - take), take);
+      core::AutotuneResult r;
+      try {
+        r = core::autotune(m, s.rate_hz, tail, opt);
+      } catch (const std::invalid_argument& ex) {
+        throw CliError(ex.what());
+      }
+      nlohmann::json doc;
+      doc["estimator"] = r.estimator;
+      doc["parameters"] = r.parameters;
+      doc["initial"] = r.initial;
+      doc["log_likelihood"] = r.log_likelihood;
+      doc["initial_log_likelihood"] = r.initial_log_likelihood;
+      doc["evaluations"] = r.evaluations;
+      doc["samples"] = r.samples;
+      doc["seconds"] = double(take) / s.rate_hz;
+      doc["rate_hz"] = s.rate_hz;
+      ctx.print(doc);
+    };
+  });
+}
+
+}  // namespace
+
+void registerEstimateCommands(CLI::App& app, CliContext& ctx) {
+  registerEstimate(app, ctx);
+  registerBenchmark(app, ctx);
+  registerAutotune(app, ctx);
+}
+
+}  // namespace hapticon::cli
