@@ -17,10 +17,10 @@ enum FdParam : std::size_t { kCutoffV, kCutoffA };
 std::vector<ParameterInfo> fdSchema(double rate_hz) {
   const double fmax = 0.45 * rate_hz;
   return {
-      {"cutoff_hz", "Hz", "cut-off of the 2nd-order Butterworth on the velocity difference", 50.0,
+      {"cutoff_hz", "Hz", "cut-off of the 2nd-order Butterworth on the velocity difference", 100.0,
        0.1, fmax, true, false},
       {"cutoff_acc_hz", "Hz",
-       "cut-off of the 2nd-order Butterworth on the difference of the filtered velocity", 25.0, 0.1,
+       "cut-off of the 2nd-order Butterworth on the difference of the filtered velocity", 50.0, 0.1,
        fmax, true, false},
   };
 }

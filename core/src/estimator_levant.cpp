@@ -24,11 +24,11 @@ std::vector<ParameterInfo> levantSchema(bool tanh_variant, const DeviceNoise& n)
       {"lipschitz", "rad/s³",
        "L: bound on the third derivative of the joint angle (sets k1 = 2 L^1/3, k2 = 2.12 L^2/3, "
        "k3 = 1.1 L)",
-       2.0e4, 1.0, 1.0e9, true, false},
+       3.0e3, 1.0, 1.0e9, true, false},
   };
   if (tanh_variant) {
-    s.push_back({"eps", "rad", "width of the tanh boundary layer replacing sign(e)",
-                 10.0 * n.sigma_q, 1e-9, 1.0, true, false});
+    s.push_back({"eps", "rad", "width of the tanh boundary layer replacing sign(e)", n.lsb, 1e-9,
+                 1.0, true, false});
   }
   return s;
 }

@@ -28,7 +28,7 @@ std::vector<ParameterInfo> tiKfSchema(const DeviceNoise& n) {
       {"jerk_noise", "rad/s^2.5",
        "square root of the white-jerk PSD driving the triple integrator (larger: faster, "
        "noisier)",
-       3.0e3, 1.0, 1.0e8, true, false},
+       1.0e3, 1.0, 1.0e8, true, false},
       {"bias_p0", "rad",
        "initial std of the constant position bias b (y = q + b + v); 0 drops the bias state. "
        "With no input b is not observable apart from q: a nonzero value only splits the "
@@ -88,7 +88,7 @@ std::vector<ParameterInfo> kfPllSchema(const DeviceNoise& n) {
       {"sigma_q", "rad", "measurement noise std of the joint encoders", n.sigma_q, 1e-8, 1.0, true,
        false},
       {"accel_noise", "rad/s^1.5",
-       "square root of the white-acceleration PSD of the constant-velocity KF", 30.0, 1e-3, 1e7,
+       "square root of the white-acceleration PSD of the constant-velocity KF", 3.0, 1e-3, 1e7,
        true, false},
       {"omega_n", "rad/s", "PLL natural frequency (K_p = 2 zeta omega_n, K_i = omega_n²)", 300.0,
        1.0, 1e5, true, false},
