@@ -494,7 +494,8 @@ void addSprings(CLI::App& app, CliContext& ctx) {
   sub->add_option("--cond-max", o->s.cond_max,
                   "Keep samples whose J_d condition number is at most this");
   sub->add_option("--max-windup", o->s.max_windup,
-                  "Largest spring wind-up |theta* - theta_0| [rad] (bounds the softest spring)");
+                  "Largest spring wind-up |theta* - theta_0| [rad] (bounds the softest spring; the "
+                  "rest angle also stays within +-pi)");
   sub->add_option("--keep", o->s.keep, "Samples kept for --out");
   sub->add_option("--out", o->out, "Write the kept samples (q, p, G, residual) as CSV");
   sub->add_option("--write-device", o->write_device,

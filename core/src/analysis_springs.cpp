@@ -157,7 +157,11 @@ SpringResult runSprings(const DeviceModel& m, const SpringSettings& settings,
     const double n = double(std::max<std::uint64_t>(1, a.valid));
     for (int j = 0; j < 3; ++j) {
       const double kj = a.dt2[j] > 0.0 ? -a.dgdt[j] / a.dt2[j] : 0.0;
-      const double kmin = std::abs(res.gravity_at_set[j]) / s.max_windup;
+      const double g = res.gravity_at_set[j];
+      // A hair inside +-pi, so that the angle survives the description's degree round trip.
+      const double edge = kPi - 1e-9;
+      const double room = g >= 0.0 ? edge - tset[j] : tset[j] + edge;
+      const double kmin = std::abs(g) / std::min(s.max_windup, room);
       res.unconstrained[j] = kj;
       res.at_bound[std::size_t(j)] = !(kj >= kmin);
       k[j] = std::max(kj, kmin);

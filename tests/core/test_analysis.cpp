@@ -460,10 +460,13 @@ TEST(AnalysisSprings, TheFitIsTheConstrainedMinimumOfTheCost) {
       EXPECT_NEAR(r.stiffness[i], r.unconstrained[i], 1e-15);
       some_free = true;
     } else {
-      // The bound is the wind-up limit; the unconstrained optimum lies below it.
+      // The bound is the wind-up limit (or the rest angle at +-pi); the unconstrained optimum
+      // lies below it.
       EXPECT_LT(r.unconstrained[i], r.stiffness[i]);
-      EXPECT_NEAR(std::abs(r.rest_angle[i] - r.settings.set_position[i]), r.settings.max_windup,
-                  1e-9);
+      const double g = r.gravity_at_set[i], t = r.settings.set_position[i];
+      const double room = g >= 0.0 ? kPi - t : t + kPi;
+      EXPECT_NEAR(std::abs(r.rest_angle[i] - t), std::min(r.settings.max_windup, room), 1e-8);
+      EXPECT_LT(std::abs(r.rest_angle[i]), kPi);
     }
   }
   EXPECT_TRUE(some_free);

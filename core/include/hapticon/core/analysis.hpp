@@ -203,7 +203,7 @@ struct OrientationCell {
 };
 
 struct WorkspaceResult {
-  WorkspaceSettings settings;  // as run: threads and grid_step resolved
+  WorkspaceSettings settings;  // as run: threads resolved, samples = grid size in Grid mode
   std::uint64_t samples = 0;   // evaluated (less than requested when cancelled)
   std::uint64_t valid = 0;
   std::uint64_t rejected_closure = 0;   // the delta does not close (or IK unreachable, Grid)
@@ -313,16 +313,18 @@ AccuracyResult runAccuracy(const DeviceModel& m, const AccuracySettings& s,
 //   r_i(q) = G_i(q) - tau_s,i(q) = (G_i(q) - G_i(q*)) + k_i (theta_i - theta*_i),
 // linear in k_i and separate per joint, so the least-squares k over the workspace samples is
 //   k_i = -sum (G_i(q) - G_i(q*)) (theta_i - theta*_i) / sum (theta_i - theta*_i)².
-// A torsion spring has k_i > 0, and its wind-up at the set position |theta*_i - theta_0,i| =
-// |G_i(q*)| / k_i is bounded by max_windup, so k_i >= k_min,i = |G_i(q*)| / max_windup. The cost is
-// a convex quadratic in each k_i, so the constrained optimum is max(k_i, k_min,i); at_bound[i]
-// says the bound is active (the unconstrained optimum would need a softer, or negative, spring:
-// gravity's torque then grows, not falls, away from the set position, and the best a spring can do
-// is a nearly constant torque G_i(q*)).
+// A torsion spring has k_i > 0, and its rest angle theta_0,i = theta*_i + G_i(q*) / k_i must stay
+// in [-pi, pi] (the description format stores it as a joint angle) with a wind-up |theta*_i -
+// theta_0,i| of at most max_windup: so k_i >= k_min,i = |G_i(q*)| / w_i, w_i the smaller of
+// max_windup and the room from theta*_i to -pi or pi on the side of sign G_i(q*). The cost is a
+// convex quadratic in each k_i, so the constrained optimum is max(k_i, k_min,i); at_bound[i] says
+// the bound is active (the unconstrained optimum would need a softer, or negative, spring:
+// gravity's torque then grows, not falls, away from the set position, and the best a spring can
+// do is a nearly constant torque G_i(q*)).
 struct SpringSettings {
   Vec3 set_position = Vec3::Zero();  // theta* of joints 1-3 [rad]
   Vec3 set_wrist = Vec3::Zero();     // q4-q6 at the set position [rad]
-  double max_windup = 2.0 * kPi;     // largest |theta*_i - theta_0,i| [rad]
+  double max_windup = kPi;           // largest |theta*_i - theta_0,i| [rad]
   std::uint64_t samples = 50'000;
   std::uint64_t seed = 1;
   unsigned threads = 0;
