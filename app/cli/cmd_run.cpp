@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <memory>
 #include <string>
 #include <vector>
@@ -18,6 +19,7 @@
 #include "hapticon/core/plant_simulator.hpp"
 #include "hapticon/core/recorder.hpp"
 #include "hapticon/device/backends.hpp"
+#include "hapticon/device/canopen_device.hpp"
 
 namespace hapticon::cli {
 namespace {
@@ -33,9 +35,11 @@ struct RunOptions {
   std::string compare;
   bool enable_force = false;
   bool free_run = false;
-  bool scenario_controller = false;
   bool no_realtime = false;
   int priority = 80;
+  std::string can;  // canopen: endpoints, one per bus
+  std::string
+      can_mapping;  // canopen: mapping file (default: the description's, else the reference)
 };
 
 nlohmann::json percentiles(const core::Percentiles& p) {
@@ -90,7 +94,18 @@ void runEngine(CliContext& ctx, const RunOptions& o) {
   cfg.seed = o.seed;
   if (o.backend == "sim") {
     cfg.options["scenario"] = o.scenario;
-    cfg.options["scenario_controller"] = o.scenario_controller ? "1" : "0";
+    // The scenario's own controller holds the simulated device unless the engine drives it.
+    cfg.options["scenario_controller"] = o.enable_force ? "0" : "1";
+  }
+  std::string can_mapping = o.can_mapping;
+  if (o.backend == "canopen") {
+    if (!o.can.empty()) cfg.options["can"] = o.can;
+    if (can_mapping.empty() && model.can.json.empty()) {
+      can_mapping = (std::filesystem::path(core::referenceDevicePath()).parent_path() /
+                     "reference-canopen.json")
+                        .string();
+    }
+    if (!can_mapping.empty()) cfg.options["mapping"] = can_mapping;
   }
   std::unique_ptr<core::DeviceIo> dev;
   try {
@@ -127,6 +142,7 @@ void runEngine(CliContext& ctx, const RunOptions& o) {
     eo.control.joint_stiffness = core::Vec7::Constant(1.0);
     eo.control.joint_damping = core::Vec7::Constant(0.02);
   }
+  auto* canopen = dynamic_cast<device::CanopenDevice*>(dev.get());
   std::unique_ptr<core::Engine> engine;
   try {
     engine = std::make_unique<core::Engine>(model, std::move(dev), std::move(primary), eo);
@@ -137,7 +153,12 @@ void runEngine(CliContext& ctx, const RunOptions& o) {
     const auto t = engine->setComparisonEstimator(static_cast<int>(i), std::move(comparisons[i]));
     if (!t.posted()) throw std::runtime_error(t.error);
   }
-  engine->connect();
+  try {
+    engine->connect();
+  } catch (const std::runtime_error& e) {
+    if (canopen == nullptr) throw;
+    throw std::runtime_error(std::string(e.what()) + ": " + canopen->lastErrorDetail());
+  }
   if (o.enable_force) {
     const auto t = engine->enableForce(true);
     if (!t.posted()) throw std::runtime_error(t.error);
@@ -196,7 +217,50 @@ void runEngine(CliContext& ctx, const RunOptions& o) {
   if (o.backend == "sim") {
     doc["scenario"] = o.scenario;
     doc["seed"] = o.seed;
-    doc["scenario_controller"] = o.scenario_controller;
+    doc["scenario_controller"] = !o.enable_force;
+  }
+  if (canopen != nullptr) {
+    // Per-bus frame counts, errors and load; the drives' last state.
+    device::CanopenStatus cs;
+    const bool have = canopen->pollStatus(cs);
+    const auto loads = canopen->busLoads();
+    const auto counters = canopen->counters();
+    nlohmann::json buses = nlohmann::json::array();
+    for (std::size_t b = 0; b < loads.size(); ++b) {
+      const device::CanCountersSnapshot& c =
+          have ? cs.buses[b].counters
+               : (b < counters.size() ? counters[b] : device::CanCountersSnapshot{});
+      buses.push_back({{"interface", loads[b].interface_name},
+                       {"rx_frames", c.rx_frames},
+                       {"tx_frames", c.tx_frames},
+                       {"error_frames", c.rx_errors},
+                       {"malformed", c.malformed},
+                       {"tx_dropped", c.tx_dropped},
+                       {"rx_overflow", c.rx_overflow},
+                       {"io_errors", c.io_errors},
+                       {"load_unstuffed_percent", 100.0 * loads[b].load_unstuffed},
+                       {"load_worst_percent", 100.0 * loads[b].load_worst},
+                       {"bus_off", have && cs.buses[b].bus_off}});
+    }
+    nlohmann::json drives = nlohmann::json::array();
+    if (have) {
+      for (int j = 0; j < cs.drive_count && j < core::kAllJoints; ++j) {
+        const device::DriveStatusView& d = cs.drives[static_cast<std::size_t>(j)];
+        drives.push_back(
+            {{"joint", d.joint + 1},
+             {"node_id", d.node_id},
+             {"bus", d.bus},
+             {"nmt", device::canopen::toString(d.nmt)},
+             {"cia402", device::canopen::toString(d.state)},
+             {"last_emcy", d.emcy_count > 0 ? nlohmann::json({{"code", d.last_emcy_code},
+                                                              {"text", d.last_emcy_text}})
+                                            : nlohmann::json(nullptr)},
+             {"missed_tpdos", d.missed_tpdos}});
+      }
+    }
+    doc["can"] = {{"buses", buses}, {"drives", drives}};
+    if (!can_mapping.empty()) doc["can"]["mapping"] = can_mapping;
+    if (have && cs.fault) doc["can"]["fault"] = std::string(cs.fault_detail.data());
   }
   const core::EstimatorTable table = engine->estimatorTable();
   doc["estimator"] = table.primary;
@@ -225,9 +289,10 @@ void registerRunCommands(CLI::App& app, CliContext& ctx) {
       "\"faults\": [...], \"final_state\", ...}.\n"
       "Deadline miss: a cycle whose compute time exceeds the period, or that woke more than one "
       "period late. Jitter: |period - 1/rate| between consecutive wake-ups.");
-  sub->add_option("--device", o->backend,
-                  "Device backend (registry name): sim. Distinct from the global --device FILE, "
-                  "which goes before 'run'");
+  sub->add_option(
+      "--device", o->backend,
+      "Device backend (registry name): sim, canopen. Distinct from the global --device FILE, "
+      "which goes before 'run'");
   sub->add_option("--scenario", o->scenario, "Simulated world: paper, operator, static");
   sub->add_option("--seed", o->seed, "Seed of the simulated device (scenario, encoder noise)");
   sub->add_option("--rate", o->rate_hz, "Control rate [Hz], 100 to 4000");
@@ -236,15 +301,21 @@ void registerRunCommands(CLI::App& app, CliContext& ctx) {
   sub->add_option("--estimator", o->estimator, "Primary estimator (default: the factory's first)");
   sub->add_option("--compare", o->compare, "Comparison estimators, comma-separated (at most 8)");
   sub->add_flag("--enable-force", o->enable_force,
-                "Enable force output: gravity compensation and a soft joint spring "
-                "(1 N*m/rad, 0.02 N*m*s/rad) holding the scenario's initial pose");
+                "Enable force output: the engine's control law (gravity compensation and a soft "
+                "joint spring, 1 N*m/rad, 0.02 N*m*s/rad, holding the scenario's initial pose) "
+                "drives the motors. Without it the simulated device is held by the scenario's "
+                "own controller (its holding impedance; the operator scenario's floor) and the "
+                "engine writes zero torque");
   sub->add_flag("--free-run", o->free_run,
                 "No sleeping: cycle as fast as possible in simulated time (simulated devices)");
-  sub->add_flag("--scenario-controller", o->scenario_controller,
-                "Also apply the scenario's own controller at the simulated plant (e.g. the "
-                "paper scenario's holding impedance)");
   sub->add_flag("--no-realtime", o->no_realtime, "Do not request SCHED_FIFO or mlockall");
   sub->add_option("--priority", o->priority, "SCHED_FIFO priority, 1 to 99");
+  sub->add_option("--can", o->can,
+                  "canopen: CAN endpoints, one per bus of the mapping, comma-separated "
+                  "(can0, vcan0, unix:PATH)");
+  sub->add_option("--can-mapping", o->can_mapping,
+                  "canopen: CAN mapping file (default: the description's \"can\" section, else "
+                  "reference-canopen.json)");
   sub->callback([&ctx, o] { ctx.action = [&ctx, o] { runEngine(ctx, *o); }; });
 }
 

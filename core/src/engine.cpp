@@ -339,7 +339,18 @@ void Engine::computeHandle(const Vec7& q, const Vec7& qd, const Vec7& qdd, bool 
   handle_accel_ = handle_.J * qdd.head<6>() + jdot_qd;
 }
 
+namespace {
+// With HAPTICON_EIGEN_NO_MALLOC_CHECK, Eigen aborts on a heap allocation inside the cycle.
+struct EigenNoMalloc {
+#ifdef HAPTICON_EIGEN_NO_MALLOC_CHECK
+  EigenNoMalloc() { Eigen::internal::set_is_malloc_allowed(false); }
+  ~EigenNoMalloc() { Eigen::internal::set_is_malloc_allowed(true); }
+#endif
+};
+}  // namespace
+
 void Engine::cycle(double period, double wake_latency, double wake_time) {
+  [[maybe_unused]] const EigenNoMalloc no_malloc{};
   const double t_start = monotonicNow();
   ++cycle_;
   const IoResult read = device_.read(sample_);

@@ -1,5 +1,6 @@
 #include "hapticon/device/sim_device.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <limits>
@@ -23,20 +24,28 @@ SimDevice::SimDevice(const core::DeviceModel& model, SimDeviceOptions options)
   }
   dt_ = 1.0 / options_.rate_hz;
   scenario_ = core::makeScenario(options_.scenario, options_.seed);  // throws for unknown names
-  plant_ = std::make_unique<core::PlantSimulator>(
-      *model_, options_.plant ? *options_.plant : scenario_->plantOptions());
+  plant_ = std::make_unique<core::PlantSimulator>(*model_, plantOptions(*scenario_));
   encoder_ = std::make_unique<core::EncoderModel>(*model_, options_.seed);
   last_.valid.fill(true);
 }
 
 SimDevice::~SimDevice() = default;
 
+core::PlantOptions SimDevice::plantOptions(const core::Scenario& scenario) const {
+  if (options_.plant) return *options_.plant;
+  // The scenario's options are meant for 1 kHz; keep its sub-step length at other rates
+  // (e.g. 10 sub-steps at 1 kHz = 0.1 ms: 3 sub-steps at 4 kHz, 20 at 500 Hz).
+  core::PlantOptions p = scenario.plantOptions();
+  p.substeps =
+      std::max(1, static_cast<int>(std::ceil(p.substeps * 1000.0 / options_.rate_hz - 1e-9)));
+  return p;
+}
+
 IoResult SimDevice::configure() {
   // A fresh scenario and encoder each time, so every connection replays the same seeded run.
   scenario_ = core::makeScenario(options_.scenario, options_.seed);
   scenario_->setControlPeriod(dt_);
-  plant_ = std::make_unique<core::PlantSimulator>(
-      *model_, options_.plant ? *options_.plant : scenario_->plantOptions());
+  plant_ = std::make_unique<core::PlantSimulator>(*model_, plantOptions(*scenario_));
   encoder_ = std::make_unique<core::EncoderModel>(*model_, options_.seed);
   scenario_->configureEncoder(*encoder_);
   plant_->reset(scenario_->initialState(*model_));

@@ -31,7 +31,8 @@ struct SimDeviceOptions {
   std::string scenario = "static";  // core::scenarioNames()
   std::uint64_t seed = 1;           // scenario and encoder noise
   double rate_hz = 1000.0;          // control rate [Hz]: one plant step of 1/rate per read
-  // Plant options (integrator sub-steps, friction, end stops); unset: the scenario's own.
+  // Plant options (integrator sub-steps, friction, end stops); unset: the scenario's own, with
+  // its sub-step length (its sub-steps per 1 ms) kept at the device's rate.
   std::optional<core::PlantOptions> plant;
   // Adds the scenario's own controller torque (its holding impedance, the operator scenario's
   // rendered floor) to the engine's torque at the plant, as a second controller sharing the
@@ -71,6 +72,8 @@ class SimDevice final : public core::DeviceIo {
   const core::Vec7& appliedTorque() const { return applied_; }
 
  private:
+  core::PlantOptions plantOptions(const core::Scenario& scenario) const;
+
   const core::DeviceModel* model_;
   SimDeviceOptions options_;
   double dt_;

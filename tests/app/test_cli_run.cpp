@@ -1,0 +1,164 @@
+// hapticon-cli run, in-process through runCli(): the JSON report's shape and counts, option
+// parsing (the subcommand's --device backend beside the global --device description file, in
+// both orders), errors, and --record. Free-run or a few real-time cycles only: no timing is
+// asserted.
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "cli_app.hpp"
+#include "hapticon/core/device_model.hpp"
+
+namespace hapticon::cli {
+namespace {
+
+using nlohmann::json;
+
+struct Result {
+  int code = -1;
+  std::string out;
+  std::string err;
+};
+
+Result run(std::vector<std::string> args) {
+  args.insert(args.begin(), "hapticon-cli");
+  std::vector<const char*> argv;
+  for (const std::string& a : args)
+    argv.push_back(a.c_str());
+  std::ostringstream out, err;
+  Result r;
+  r.code = runCli(static_cast<int>(argv.size()), argv.data(), out, err);
+  r.out = out.str();
+  r.err = err.str();
+  return r;
+}
+
+void expectPercentiles(const json& j) {
+  ASSERT_TRUE(j.is_object());
+  for (const char* k : {"p50", "p99", "max"}) {
+    ASSERT_TRUE(j.contains(k)) << k;
+    EXPECT_TRUE(j[k].is_number());
+    EXPECT_GE(j[k].get<double>(), 0.0);
+  }
+  EXPECT_LE(j["p50"].get<double>(), j["p99"].get<double>());
+  EXPECT_LE(j["p99"].get<double>(), j["max"].get<double>());
+}
+
+TEST(CliRun, FreeRunReportHasTheDocumentedShape) {
+  const Result r = run({"run", "--device", "sim", "--free-run", "--rate", "2000", "--duration",
+                        "0.25", "--scenario", "static", "--seed", "4"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json j = json::parse(r.out);
+  EXPECT_EQ(j["cycles"], 500);
+  EXPECT_EQ(j["rate_hz"], 2000.0);
+  EXPECT_EQ(j["missed_deadlines"], 0);
+  expectPercentiles(j["period_jitter_us"]);
+  expectPercentiles(j["compute_us"]);
+  ASSERT_TRUE(j["realtime"].is_object());
+  EXPECT_TRUE(j["realtime"]["scheduler"].is_string());
+  EXPECT_TRUE(j["realtime"]["memory_locked"].is_boolean());
+  EXPECT_EQ(j["realtime"]["free_run"], true);
+  EXPECT_TRUE(j["faults"].is_array());
+  EXPECT_EQ(j["final_state"], "enabled");
+  EXPECT_EQ(j["force_enabled"], false);
+  EXPECT_NEAR(j["sim_time_s"].get<double>(), 499.0 / 2000.0, 1e-12);
+  EXPECT_EQ(j["device"], "sim");
+  EXPECT_EQ(j["scenario"], "static");
+  EXPECT_EQ(j["seed"], 4);
+  EXPECT_TRUE(j["estimator"].is_string());
+  EXPECT_TRUE(j["compare"].empty());
+}
+
+TEST(CliRun, ForceComparisonEstimatorsAndRecording) {
+  const std::string path = (std::filesystem::path(HAPTICON_TEST_BINARY_DIR) /
+                            ("cli_run_" + std::to_string(::getpid()) + ".csv"))
+                               .string();
+  const Result r =
+      run({"run", "--device", "sim", "--free-run", "--duration", "0.2", "--enable-force",
+           "--estimator", "nmkf", "--compare", "ti-kf,fd-lpf", "--record", path});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json j = json::parse(r.out);
+  EXPECT_EQ(j["cycles"], 200);
+  EXPECT_EQ(j["force_enabled"], true);
+  EXPECT_EQ(j["estimator"], "nmkf");
+  EXPECT_EQ(j["compare"], json::array({"ti-kf", "fd-lpf"}));
+  EXPECT_EQ(j["faults"].size(), 0u) << j["faults"].dump();
+  EXPECT_EQ(j["record"]["rows"], 200);
+  EXPECT_EQ(j["record"]["dropped"], 0);
+  std::ifstream in(path);
+  std::string header, line;
+  std::getline(in, header);
+  EXPECT_EQ(header.rfind("t,qm1,", 0), 0u);
+  EXPECT_NE(header.find(",text6,period_us,compute_us,"), std::string::npos);
+  int rows = 0;
+  while (std::getline(in, line))
+    ++rows;
+  EXPECT_EQ(rows, 200);
+  std::filesystem::remove(path);
+}
+
+TEST(CliRun, RealTimeRunReportsItsScheduler) {
+  const Result r = run({"run", "--device", "sim", "--rate", "1000", "--duration", "0.02"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json j = json::parse(r.out);
+  EXPECT_EQ(j["cycles"], 20);
+  EXPECT_EQ(j["realtime"]["free_run"], false);
+  EXPECT_EQ(j["realtime"]["scheduler"].get<std::string>().rfind("SCHED_", 0), 0u);
+}
+
+// The subcommand's --device is the backend, the global one (before `run`) the description file:
+// both orders parse, each option reaching its own owner.
+TEST(CliRun, BackendOptionAndGlobalDeviceFileDoNotCollide) {
+  const std::string ref = core::referenceDevicePath();
+  Result r = run({"--device", ref, "run", "--device", "sim", "--free-run", "--duration", "0.01"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(json::parse(r.out)["device"], "sim");
+  r = run({"run", "--free-run", "--duration", "0.01", "--device", "sim"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(json::parse(r.out)["cycles"], 10);
+  // A bad description file before `run` is the description's error, not the backend's.
+  r = run({"--device", "/nonexistent/device.json", "run", "--device", "sim", "--free-run",
+           "--duration", "0.01"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("/nonexistent/device.json"), std::string::npos) << r.err;
+  EXPECT_TRUE(r.out.empty());
+  // An unknown backend names the known ones.
+  r = run({"run", "--device", "canbus", "--free-run", "--duration", "0.01"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("unknown device backend 'canbus'"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("sim"), std::string::npos);
+}
+
+TEST(CliRun, BadInputIsExitTwoWithOneLine) {
+  struct Case {
+    std::vector<std::string> args;
+    std::string expect;
+  };
+  for (const Case& c : std::vector<Case>{
+           {{"run", "--rate", "5000", "--duration", "1"}, "--rate: 5000"},
+           {{"run", "--rate", "50", "--duration", "1"}, "expected 100 to 4000 Hz"},
+           {{"run", "--duration", "0", "--free-run"}, "--duration"},
+           {{"run", "--duration", "0.01", "--estimator", "magic"}, "--estimator"},
+           {{"run", "--duration", "0.01", "--compare", "nmkf,,ti-kf"}, "--compare: empty"},
+           {{"run", "--duration", "0.01", "--scenario", "mars", "--free-run"}, "mars"},
+           {{"run", "--duration", "0.01", "--record", "/nonexistent-dir/x.csv", "--free-run"},
+            "--record"},
+       }) {
+    const Result r = run(c.args);
+    EXPECT_EQ(r.code, 2) << c.args[1] << ": " << r.err;
+    EXPECT_NE(r.err.find(c.expect), std::string::npos) << r.err;
+    EXPECT_TRUE(r.out.empty());
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  }
+}
+
+}  // namespace
+}  // namespace hapticon::cli
