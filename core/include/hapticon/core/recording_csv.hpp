@@ -26,7 +26,7 @@ namespace hapticon::core {
 
 // prefix + 1..count, e.g. jointColumnNames("qm", 7) = {"qm1", ..., "qm7"}.
 std::vector<std::string> jointColumnNames(std::string_view prefix, int count);
-// The 43 columns of `simulate`, in order:
+// The 42 columns of `simulate`, in order:
 //   t,qm1..qm7,tau1..tau7,q1..q7,qd1..qd7,qdd1..qdd7,text1..text6
 std::vector<std::string> simulationCsvColumns();
 // The columns an estimator needs: t, qm1..qm7, tau1..tau7.
@@ -80,7 +80,7 @@ class CsvWriter {
   }
   // Ends the current row. Throws std::logic_error if it does not have one field per column.
   void endRow();
-  // A whole row of `simulate` (needs the 43 simulationCsvColumns()).
+  // A whole row of `simulate` (needs the 42 simulationCsvColumns()).
   void writeRow(const SimulationRow& row);
 
   void flush();  // hands the buffer to the OS; throws RecordingCsvError on a write error

@@ -1,0 +1,139 @@
+// hapticon-cli simulate, driven in-process through runCli(): the file's header and row count,
+// the JSON summary checked against the file itself, and the exit status of bad input.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "cli_app.hpp"
+#include "hapticon/core/recording_csv.hpp"
+
+namespace hapticon::cli {
+namespace {
+
+struct Result {
+  int code = -1;
+  std::string out;
+  std::string err;
+};
+
+Result run(const std::vector<std::string>& args) {
+  std::vector<const char*> argv{"hapticon-cli"};
+  for (const std::string& a : args)
+    argv.push_back(a.c_str());
+  std::ostringstream out;
+  std::ostringstream err;
+  Result r;
+  r.code = runCli(static_cast<int>(argv.size()), argv.data(), out, err);
+  r.out = out.str();
+  r.err = err.str();
+  return r;
+}
+
+std::string tempCsv(const std::string& name) {
+  return (std::filesystem::temp_directory_path() / ("hapticon_cli_sim_" + name + ".csv")).string();
+}
+
+const char* kHeader =
+    "t,qm1,qm2,qm3,qm4,qm5,qm6,qm7,tau1,tau2,tau3,tau4,tau5,tau6,tau7,q1,q2,q3,q4,q5,q6,q7,qd1,"
+    "qd2,qd3,qd4,qd5,qd6,qd7,qdd1,qdd2,qdd3,qdd4,qdd5,qdd6,qdd7,text1,text2,text3,text4,text5,"
+    "text6";
+
+TEST(CliSimulate, WritesTheSpecifiedHeaderAndOneRowPerControlStep) {
+  const std::string path = tempCsv("paper");
+  const Result r = run({"simulate", "--scenario", "paper", "--duration", "0.25", "--seed", "3",
+                        "--rate", "2000", "--out", path});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["scenario"], "paper");
+  EXPECT_EQ(j["seed"], 3);
+  EXPECT_EQ(j["rate_hz"], 2000.0);
+  EXPECT_EQ(j["duration_s"], 0.25);
+  EXPECT_EQ(j["rows"], 500);  // duration * rate, first row at t = 0
+  EXPECT_EQ(j["file"], path);
+  EXPECT_GT(j["wall_time_s"].get<double>(), 0.0);
+  EXPECT_NEAR(j["speed_up"].get<double>(), 0.25 / j["wall_time_s"].get<double>(), 1e-9);
+  ASSERT_EQ(j["joint_ranges"].size(), 7u);
+
+  std::ifstream in(path);
+  std::string header;
+  std::getline(in, header);
+  EXPECT_EQ(header, kHeader);
+  const core::Recording rec = core::Recording::read(path, core::simulationCsvColumns());
+  ASSERT_EQ(rec.rows(), 500u);
+  const std::vector<double>& t = rec.values("t");
+  for (std::size_t k = 0; k < t.size(); ++k)
+    ASSERT_DOUBLE_EQ(t[k], static_cast<double>(k) / 2000.0);
+  // The summary's ranges are those of the file's truth columns.
+  for (int i = 0; i < 7; ++i) {
+    const std::vector<double>& q = rec.values("q" + std::to_string(i + 1));
+    const auto [lo, hi] = std::minmax_element(q.begin(), q.end());
+    EXPECT_EQ(j["joint_ranges"][std::size_t(i)]["joint"], i + 1);
+    EXPECT_EQ(j["joint_ranges"][std::size_t(i)]["min"].get<double>(), *lo);
+    EXPECT_EQ(j["joint_ranges"][std::size_t(i)]["max"].get<double>(), *hi);
+    EXPECT_TRUE(j["joint_ranges"][std::size_t(i)]["within_limits"].get<bool>());
+  }
+  // sigma = 0.1 rad measurement noise in `paper`.
+  double s2 = 0.0;
+  for (std::size_t k = 0; k < rec.rows(); ++k) {
+    s2 += (rec.joints7(k, "qm") - rec.joints7(k, "q")).squaredNorm();
+  }
+  EXPECT_NEAR(std::sqrt(s2 / (7.0 * double(rec.rows()))), 0.1, 0.01);
+  std::filesystem::remove(path);
+}
+
+TEST(CliSimulate, SameSeedSameFile) {
+  auto bytes = [](const std::string& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  const std::string a = tempCsv("a"), b = tempCsv("b");
+  for (const std::string& p : {a, b}) {
+    ASSERT_EQ(
+        run({"simulate", "--scenario", "operator", "--duration", "0.1", "--seed", "8", "--out", p})
+            .code,
+        0);
+  }
+  EXPECT_EQ(bytes(a), bytes(b));
+  const Result r = run({"simulate", "--scenario", "static", "--duration", "0.1", "--out", a});
+  ASSERT_EQ(r.code, 0);
+  EXPECT_EQ(nlohmann::json::parse(r.out)["rows"], 100);  // default rate 1 kHz
+  std::filesystem::remove(a);
+  std::filesystem::remove(b);
+}
+
+void expectBadInput(const std::vector<std::string>& args, const std::string& fragment) {
+  const Result r = run(args);
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_EQ(r.out, "");
+  EXPECT_NE(r.err.find(fragment), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+}
+
+TEST(CliSimulate, BadInputExitsWithStatus2) {
+  const std::string path = tempCsv("bad");
+  std::filesystem::remove(path);
+  expectBadInput({"simulate", "--scenario", "nope", "--duration", "1", "--out", path},
+                 "unknown scenario 'nope' (expected one of: paper, operator, static)");
+  expectBadInput({"simulate", "--duration", "1", "--rate", "0", "--out", path}, "--rate");
+  expectBadInput({"simulate", "--duration", "1", "--rate", "-100", "--out", path}, "--rate");
+  expectBadInput({"simulate", "--duration", "0", "--out", path}, "--duration");
+  expectBadInput({"simulate", "--duration", "1", "--substeps", "0", "--out", path}, "--substeps");
+  expectBadInput({"simulate", "--duration", "abc", "--out", path}, "--duration");
+  expectBadInput({"simulate", "--duration", "1"}, "--out");
+  // Nothing was written for the refused commands.
+  EXPECT_FALSE(std::filesystem::exists(path));
+  expectBadInput({"simulate", "--duration", "0.01", "--out", "/nonexistent-dir/x.csv"},
+                 "--out: /nonexistent-dir/x.csv: cannot open for writing");
+}
+
+}  // namespace
+}  // namespace hapticon::cli
