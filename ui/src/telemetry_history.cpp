@@ -151,6 +151,7 @@ TelemetryHistory::TelemetryHistory(std::size_t capacity) {
 void TelemetryHistory::reset(std::size_t capacity) {
   capacity_ = std::clamp<std::size_t>(capacity, 1, kMaxHistorySamples);
   end_ = 0;
+  ++generation_;
   t_.assign(capacity_, 0.0);
   state_.assign(capacity_, 0);
   force_.assign(capacity_, 0);

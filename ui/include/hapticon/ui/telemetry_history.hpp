@@ -69,6 +69,8 @@ class TelemetryHistory {
   void clear() { reset(capacity_); }
 
   void append(const core::TelemetrySample& s);
+  // Incremented by every reset()/clear(), so consumers notice the history started over.
+  std::uint64_t generation() const { return generation_; }
 
   std::size_t capacity() const { return capacity_; }
   std::size_t size() const { return static_cast<std::size_t>(end_ - first()); }
@@ -124,6 +126,7 @@ class TelemetryHistory {
 
   std::size_t capacity_ = 1;
   std::uint64_t end_ = 0;
+  std::uint64_t generation_ = 0;
   std::vector<double> t_;
   std::vector<std::uint8_t> state_;
   std::vector<std::uint8_t> force_;
