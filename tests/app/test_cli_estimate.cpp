@@ -1,0 +1,190 @@
+// hapticon-cli estimate / benchmark / autotune, in-process through runCli(). Recordings are
+// written here from an analytic trajectory (closed-form derivatives as the truth), so the scores
+// printed can be checked against numbers computed in the test.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "cli_app.hpp"
+#include "hapticon/core/estimator.hpp"
+#include "hapticon/core/recording_csv.hpp"
+
+namespace hapticon::cli {
+namespace {
+
+using nlohmann::json;
+
+struct Result {
+  int code = -1;
+  std::string out, err;
+};
+
+Result run(const std::vector<std::string>& args) {
+  std::vector<const char*> argv{"hapticon-cli"};
+  for (const std::string& a : args)
+    argv.push_back(a.c_str());
+  std::ostringstream out, err;
+  Result r;
+  r.code = runCli(int(argv.size()), argv.data(), out, err);
+  r.out = out.str();
+  r.err = err.str();
+  return r;
+}
+
+std::string tempPath(const std::string& name) {
+  return (std::filesystem::path(HAPTICON_TEST_BINARY_DIR) / ("cli_est_" + name)).string();
+}
+
+// q_j = 0.1 + 0.2 sin(2 pi f_j t) on all joints, 3 s at 1 kHz, with or without truth columns.
+std::string writeRecording(const std::string& name, bool truth, double noise_shift = 0.0) {
+  const std::string path = tempPath(name);
+  std::vector<std::string> cols =
+      truth ? core::simulationCsvColumns() : core::recordingInputColumns();
+  core::CsvWriter w(path, cols);
+  for (int k = 0; k < 3000; ++k) {
+    core::SimulationRow row;
+    row.t = k * 1e-3;
+    for (int j = 0; j < 7; ++j) {
+      const double om = 2 * core::kPi * (0.8 + 0.2 * j);
+      row.q(j) = 0.1 + 0.2 * std::sin(om * row.t);
+      row.qd(j) = 0.2 * om * std::cos(om * row.t);
+      row.qdd(j) = -0.2 * om * om * std::sin(om * row.t);
+      row.qm(j) = row.q(j) + noise_shift * ((k * 7919 + j * 104729) % 17 - 8) / 8.0;
+    }
+    if (truth) {
+      w.writeRow(row);
+    } else {
+      w.add(row.t);
+      w.add(row.qm);
+      w.add(row.tau);
+      w.endRow();
+    }
+  }
+  w.close();
+  return path;
+}
+
+TEST(CliEstimate, WritesEstimatesAndScoresAgainstTruth) {
+  const std::string in = writeRecording("truth.csv", true);
+  const std::string out = tempPath("truth_out.csv");
+  const Result r = run({"estimate", "--input", in, "--estimator", "ti-kf", "--out", out});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+  const json doc = json::parse(r.out);
+  EXPECT_EQ(doc["estimator"], "ti-kf");
+  EXPECT_NEAR(doc["rate_hz"].get<double>(), 1000.0, 1e-6);
+  EXPECT_EQ(doc["samples"], 3000);
+  ASSERT_TRUE(doc["scores"].contains("qd"));
+  EXPECT_EQ(doc["scores"]["qd"]["rmse_per_joint"].size(), 6u);
+  EXPECT_TRUE(doc["scores"]["nis"].is_object());
+  EXPECT_TRUE(doc["parameters"].contains("sigma_q"));
+
+  // Recompute the velocity RMSE of joint 1 from OUT.csv and the closed form.
+  const core::Recording est = core::Recording::read(out, {"t", "q_hat1", "qd_hat1", "qdd_hat6"});
+  ASSERT_EQ(est.rows(), 3000u);
+  EXPECT_EQ(est.columns().size(), 19u);
+  double sum = 0;
+  int n = 0;
+  for (std::size_t k = 1000; k < est.rows(); ++k) {
+    const double t = est.value(k, est.column("t"));
+    const double om = 2 * core::kPi * 0.8;
+    sum += std::pow(est.value(k, est.column("qd_hat1")) - 0.2 * om * std::cos(om * t), 2);
+    ++n;
+  }
+  EXPECT_NEAR(doc["scores"]["qd"]["rmse_per_joint"][0].get<double>(), std::sqrt(sum / n), 1e-9);
+  EXPECT_LT(doc["scores"]["qd"]["rmse"].get<double>(), 0.05);
+  EXPECT_LT(std::abs(doc["scores"]["qd"]["lag_ms"].get<double>()), 2.0);
+}
+
+TEST(CliEstimate, WithoutTruthReportsNisOnlyAndAppliesSetAndPreset) {
+  const std::string in = writeRecording("meas.csv", false, 1e-5);
+  const std::string out = tempPath("meas_out.csv");
+  const Result r =
+      run({"estimate", "--input", in, "--out", out, "--preset", "paper", "--set", "sigma_q=0.001"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json doc = json::parse(r.out);
+  EXPECT_EQ(doc["estimator"], "nmkf");
+  EXPECT_FALSE(doc["scores"].contains("q"));
+  EXPECT_TRUE(doc["scores"]["nis"]["mean"].is_number());
+  EXPECT_DOUBLE_EQ(doc["parameters"]["sigma_q"].get<double>(), 0.001);    // --set after --preset
+  EXPECT_DOUBLE_EQ(doc["parameters"]["tau_ext_rw"].get<double>(), 1e-9);  // from "paper"
+}
+
+TEST(CliEstimate, BadInputIsExitTwoWithOneLine) {
+  const std::string in = writeRecording("bad.csv", false);
+  auto expectError = [](const Result& r, const std::string& needle) {
+    EXPECT_EQ(r.code, 2);
+    EXPECT_EQ(r.out, "");
+    EXPECT_NE(r.err.find(needle), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  };
+  expectError(run({"estimate", "--input", in, "--estimator", "nope", "--out", tempPath("x.csv")}),
+              "known: nmkf");
+  expectError(run({"estimate", "--input", in, "--set", "sigma_q", "--out", tempPath("x.csv")}),
+              "KEY=VALUE");
+  expectError(run({"estimate", "--input", in, "--set", "sigma_q=-1", "--out", tempPath("x.csv")}),
+              "sigma_q");
+  expectError(run({"estimate", "--input", in, "--set", "bogus=1", "--out", tempPath("x.csv")}),
+              "bogus");
+  expectError(run({"estimate", "--input", tempPath("missing.csv"), "--out", tempPath("x.csv")}),
+              "--input");
+  expectError(run({"estimate", "--input", in, "--preset", "nopreset", "--out", tempPath("x.csv")}),
+              "device-default");
+  expectError(run({"benchmark", "--scenario", "nowhere", "--duration", "2"}), "nowhere");
+  expectError(run({"benchmark", "--duration", "0.5"}), "--duration");
+  expectError(run({"autotune", "--input", in, "--estimator", "window"}), "window");
+}
+
+TEST(CliBenchmark, RunsEveryEstimatorOnOneSimulation) {
+  const Result r = run({"benchmark", "--scenario", "paper", "--duration", "1.5", "--seed", "3",
+                        "--estimators", "nmkf,window", "--set", "window.window_s=0.01"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json doc = json::parse(r.out);
+  EXPECT_EQ(doc["scenario"], "paper");
+  EXPECT_EQ(doc["seed"], 3);
+  EXPECT_EQ(doc["estimators"].size(), 2u);
+  for (const char* name : {"nmkf", "window"}) {
+    const json& e = doc["estimators"][name];
+    for (const char* sig : {"q", "qd", "qdd"}) {
+      EXPECT_EQ(e[sig]["rmse_per_joint"].size(), 6u) << name << sig;
+      double mean = 0;
+      for (const json& v : e[sig]["rmse_per_joint"])
+        mean += v.get<double>() / 6.0;
+      EXPECT_NEAR(e[sig]["rmse"].get<double>(), mean, 1e-12 * (1 + mean));
+      EXPECT_TRUE(e[sig]["lag_ms"].is_number());
+      EXPECT_GE(e[sig]["max"].get<double>(), e[sig]["rmse"].get<double>() / 6.0);
+    }
+    EXPECT_GT(e["step_ns"].get<double>(), 0.0);
+  }
+  EXPECT_TRUE(doc["estimators"]["nmkf"]["nis"]["lo"].is_number());
+  EXPECT_TRUE(doc["estimators"]["window"]["nis"].is_null());
+  EXPECT_DOUBLE_EQ(doc["estimators"]["window"]["parameters"]["window_s"].get<double>(), 0.01);
+
+  const Result md = run({"benchmark", "--scenario", "paper", "--duration", "1.5", "--estimators",
+                         "window", "--markdown"});
+  ASSERT_EQ(md.code, 0) << md.err;
+  EXPECT_NE(md.out.find("| window |"), std::string::npos) << md.out;
+}
+
+TEST(CliAutotune, PrintsChosenParameters) {
+  const std::string in = writeRecording("tune.csv", false, 2e-4);
+  const Result r = run({"autotune", "--input", in, "--seconds", "2", "--estimator", "ti-kf"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json doc = json::parse(r.out);
+  EXPECT_EQ(doc["estimator"], "ti-kf");
+  EXPECT_TRUE(doc["parameters"]["sigma_q"].is_number());
+  EXPECT_TRUE(doc["parameters"]["jerk_noise"].is_number());
+  EXPECT_NEAR(doc["seconds"].get<double>(), 2.0, 1e-9);
+  EXPECT_GE(doc["log_likelihood"].get<double>(), doc["initial_log_likelihood"].get<double>());
+}
+
+}  // namespace
+}  // namespace hapticon::cli
