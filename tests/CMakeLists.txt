@@ -25,5 +25,15 @@ if(HAPTICON_BUILD_UI)
     hapticon_test(hapticon_ui_tests SOURCES ${ui_tests} DEPS hapticon::ui Qt6::Test
                   ENV "QT_QPA_PLATFORM=offscreen")
     target_include_directories(hapticon_ui_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+    # The Workspace tab's 3D view needs OpenGL: the same test under a virtual X server (Mesa
+    # software rendering), where it must find OpenGL and show the point cloud.
+    find_program(HAPTICON_XVFB_RUN xvfb-run)
+    if(HAPTICON_XVFB_RUN)
+      add_test(NAME hapticon_ui_workspace_3d_xvfb
+               COMMAND ${HAPTICON_XVFB_RUN} -a $<TARGET_FILE:hapticon_ui_tests>
+                       --gtest_filter=WorkspacePanel3d.*)
+      set_tests_properties(hapticon_ui_workspace_3d_xvfb PROPERTIES
+        ENVIRONMENT "QT_QPA_PLATFORM=xcb;HAPTICON_EXPECT_OPENGL=1" TIMEOUT 120)
+    endif()
   endif()
 endif()

@@ -8,10 +8,14 @@
 #include <cstdio>
 
 #include "hapticon/core/device_model.hpp"
+#include "hapticon/ui/accuracy_panel.hpp"
 #include "hapticon/ui/device_session.hpp"
 #include "hapticon/ui/main_window.hpp"
 #include "hapticon/ui/model_panel.hpp"
+#include "hapticon/ui/panel_busy.hpp"
+#include "hapticon/ui/springs_panel.hpp"
 #include "hapticon/ui/style.hpp"
+#include "hapticon/ui/workspace_panel.hpp"
 
 namespace hapticon::ui {
 
@@ -119,6 +123,12 @@ void addStandardPanels(MainWindow& window, DeviceSession& session) {
   QAction* home = window.toolsMenu()->addAction(QStringLiteral("Model: joints to &home"), model,
                                                 &ModelPanel::home);
   home->setShortcut(QKeySequence(QStringLiteral("Ctrl+H")));
+  window.addPanel(QString::fromLatin1(WorkspacePanel::kId), QStringLiteral("Workspace"),
+                  new WorkspacePanel(session));
+  window.addPanel(QString::fromLatin1(AccuracyPanel::kId), QStringLiteral("Accuracy"),
+                  new AccuracyPanel(session));
+  window.addPanel(QString::fromLatin1(SpringsPanel::kId), QStringLiteral("Springs"),
+                  new SpringsPanel(session));
 }
 
 int runConsole(QApplication& app, const QStringList& arguments) {
@@ -173,13 +183,20 @@ int runConsole(QApplication& app, const QStringList& arguments) {
   if (o.screenshot.isEmpty()) return app.exec();
 
   int status = 0;
+  // Panels still computing their picture (an analysis started when shown) are waited for.
   QTimer::singleShot(o.after_ms, &window, [&] {
-    const QString error = window.saveScreenshot(o.screenshot);
-    if (!error.isEmpty()) {
-      printLine(stderr, QStringLiteral("hapticon: --screenshot: ") + error);
-      status = 1;
-    }
-    app.exit(status);
+    whenPanelsIdle(window, 180000, [&](bool late) {
+      if (late) {
+        printLine(stderr, QStringLiteral("hapticon: --screenshot: still busy after 180 s: ") +
+                              busyPanels(window).join(QStringLiteral(", ")));
+      }
+      const QString error = window.saveScreenshot(o.screenshot);
+      if (!error.isEmpty()) {
+        printLine(stderr, QStringLiteral("hapticon: --screenshot: ") + error);
+        status = 1;
+      }
+      app.exit(status);
+    });
   });
   app.exec();
   return status;

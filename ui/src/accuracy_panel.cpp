@@ -1,0 +1,242 @@
+#include "hapticon/ui/accuracy_panel.hpp"
+
+#include <QComboBox>
+#include <QDoubleSpinBox>
+#include <QFileDialog>
+#include <QFormLayout>
+#include <QGridLayout>
+#include <QGroupBox>
+#include <QHBoxLayout>
+#include <QHeaderView>
+#include <QLabel>
+#include <QMessageBox>
+#include <QPixmap>
+#include <QPushButton>
+#include <QScrollArea>
+#include <QSpinBox>
+#include <QTableWidget>
+#include <QVBoxLayout>
+#include <limits>
+
+#include "hapticon/ui/analysis_plots.hpp"
+#include "hapticon/ui/analysis_run_bar.hpp"
+#include "hapticon/ui/device_session.hpp"
+#include "hapticon/ui/panel_busy.hpp"
+#include "hapticon/ui/style.hpp"
+
+namespace hapticon::ui {
+
+namespace {
+constexpr int kLeftWidth = 330;
+
+QTableWidgetItem* cell(const QString& text, bool paper = false) {
+  auto* item = new QTableWidgetItem(text);
+  item->setTextAlignment(Qt::AlignCenter);
+  item->setFlags(Qt::ItemIsEnabled | Qt::ItemIsSelectable);
+  if (paper) item->setForeground(QColor(0x55, 0x5d, 0x66));
+  return item;
+}
+}  // namespace
+
+AccuracyPanel::AccuracyPanel(DeviceSession& session, QWidget* parent)
+    : QWidget(parent), session_(session) {
+  auto* layout = new QHBoxLayout(this);
+  auto* scroll = new QScrollArea(this);
+  scroll->setWidget(buildSettings());
+  scroll->setWidgetResizable(true);
+  scroll->setFixedWidth(kLeftWidth + 20);
+  scroll->setHorizontalScrollBarPolicy(Qt::ScrollBarAlwaysOff);
+  layout->addWidget(scroll);
+
+  views_area_ = new QWidget(this);
+  auto* right = new QVBoxLayout(views_area_);
+  right->setContentsMargins(0, 0, 0, 0);
+  auto* maps = new QHBoxLayout;
+  static const char* const kPlanes[3] = {"x\u2013y", "x\u2013z", "y\u2013z"};
+  for (std::size_t k = 0; k < 3; ++k) {
+    maps_[k] = new GridMapView(views_area_);
+    maps_[k]->setTitle(QStringLiteral("Platform error map, %1 plane (mean |e| per cell)")
+                           .arg(QString::fromUtf8(kPlanes[k])));
+    maps_[k]->setEmptyText(QStringLiteral("No result yet: press Run."));
+    maps->addWidget(maps_[k]);
+  }
+  right->addLayout(maps, 5);
+  auto* bottom = new QHBoxLayout;
+  auto* hists = new QVBoxLayout;
+  histogram_ = new HistogramView(views_area_);
+  histogram_->setEmptyText(QStringLiteral("No result yet."));
+  orientation_ = new HistogramView(views_area_);
+  orientation_->setEmptyText(QStringLiteral("No result yet."));
+  hists->addWidget(histogram_, 3);
+  hists->addWidget(orientation_, 2);
+  bottom->addLayout(hists, 1);
+
+  auto* table_box =
+      new QGroupBox(QStringLiteral("Table 1: measurement error statistics"), views_area_);
+  auto* tv = new QVBoxLayout(table_box);
+  table_ = new QTableWidget(7, 7, table_box);
+  table_->setHorizontalHeaderLabels({QStringLiteral("Quantity"), QStringLiteral("Paper X"),
+                                     QStringLiteral("Paper Y"), QStringLiteral("Paper Z"),
+                                     QStringLiteral("Ours X"), QStringLiteral("Ours Y"),
+                                     QStringLiteral("Ours Z")});
+  table_->verticalHeader()->setVisible(false);
+  table_->horizontalHeader()->setSectionResizeMode(0, QHeaderView::ResizeToContents);
+  for (int c = 1; c < 7; ++c) {
+    table_->horizontalHeader()->setSectionResizeMode(c, QHeaderView::Stretch);
+  }
+  table_->setEditTriggers(QAbstractItemView::NoEditTriggers);
+  table_->setSizeAdjustPolicy(QAbstractScrollArea::AdjustToContents);
+  tv->addWidget(table_);
+  auto* note = new QLabel(AccuracyViewModel::table1Note(), table_box);
+  note->setWordWrap(true);
+  tv->addWidget(note);
+  bottom->addWidget(table_box, 1);
+  right->addLayout(bottom, 4);
+  layout->addWidget(views_area_, 1);
+
+  connect(&vm_, &AccuracyViewModel::resultChanged, this, &AccuracyPanel::refresh);
+  connect(&vm_.runner(), &AnalysisRunner::busyChanged, this,
+          [this](bool busy) { setPanelBusy(this, busy); });
+  connect(run_bar_, &AnalysisRunBar::runRequested, this, [this] { startRun(); });
+  connect(&session_, &DeviceSession::modelChanged, this, [this] {
+    if (!vm_.result()) return;
+    run_bar_->setStatus(
+        QStringLiteral("The device description changed: the views show the "
+                       "previous device; press Run to update."));
+  });
+  refresh();
+}
+
+QWidget* AccuracyPanel::buildSettings() {
+  auto* box = new QWidget;
+  box->setMaximumWidth(kLeftWidth);
+  auto* v = new QVBoxLayout(box);
+  auto* settings = new QGroupBox(QStringLiteral("Monte Carlo (encoder errors)"), box);
+  auto* form = new QFormLayout(settings);
+  const core::AccuracySettings& s = vm_.settings();
+  samples_ = new QSpinBox(settings);
+  samples_->setRange(100, std::numeric_limits<int>::max());
+  samples_->setSingleStep(10'000);
+  samples_->setGroupSeparatorShown(true);
+  samples_->setValue(int(s.samples));
+  seed_ = new QSpinBox(settings);
+  seed_->setRange(0, std::numeric_limits<int>::max());
+  seed_->setValue(int(s.seed));
+  threads_ = new QSpinBox(settings);
+  threads_->setRange(0, 256);
+  threads_->setSpecialValueText(QStringLiteral("all cores"));
+  threads_->setValue(int(s.threads));
+  cond_ = new QDoubleSpinBox(settings);
+  cond_->setRange(1.01, 1e6);
+  cond_->setValue(s.cond_max);
+  arcsec_ = new QDoubleSpinBox(settings);
+  arcsec_->setRange(0.1, 36000.0);
+  arcsec_->setDecimals(1);
+  arcsec_->setSuffix(QStringLiteral(" \u2033"));
+  arcsec_->setValue(vm_.encoderArcsec());
+  mode_ = new QComboBox(settings);
+  mode_->addItem(QStringLiteral("uniform in \u00b1e"));
+  mode_->addItem(QStringLiteral("worst of 64 corners"));
+  form->addRow(QStringLiteral("Poses"), samples_);
+  form->addRow(QStringLiteral("Seed"), seed_);
+  form->addRow(QStringLiteral("Threads"), threads_);
+  form->addRow(QStringLiteral("Max cond(J_d)"), cond_);
+  form->addRow(QStringLiteral("Encoder error \u00b1"), arcsec_);
+  form->addRow(QStringLiteral("Error model"), mode_);
+  v->addWidget(settings);
+  run_bar_ = new AnalysisRunBar(vm_.runner(), box);
+  v->addWidget(run_bar_);
+
+  auto* exports = new QGroupBox(QStringLiteral("Export"), box);
+  auto* eg = new QGridLayout(exports);
+  auto* csv = new QPushButton(QStringLiteral("Samples CSV\u2026"), exports);
+  auto* maps = new QPushButton(QStringLiteral("Maps CSV\u2026"), exports);
+  auto* png = new QPushButton(QStringLiteral("Views PNG\u2026"), exports);
+  eg->addWidget(csv, 0, 0);
+  eg->addWidget(maps, 0, 1);
+  eg->addWidget(png, 1, 0);
+  v->addWidget(exports);
+  auto save = [this](const QString& title, const QString& name, const QString& filter,
+                     auto writer) {
+    const QString path = QFileDialog::getSaveFileName(this, title, name, filter);
+    if (path.isEmpty()) return;
+    const QString error = writer(path);
+    if (!error.isEmpty()) QMessageBox::warning(this, QStringLiteral("Export failed"), error);
+  };
+  connect(csv, &QPushButton::clicked, this, [this, save] {
+    save(QStringLiteral("Export samples"), QStringLiteral("accuracy.csv"),
+         QStringLiteral("CSV (*.csv)"),
+         [this](const QString& p) { return vm_.exportSamplesCsv(p); });
+  });
+  connect(maps, &QPushButton::clicked, this, [this, save] {
+    save(QStringLiteral("Export maps"), QStringLiteral("accuracy-maps.csv"),
+         QStringLiteral("CSV (*.csv)"), [this](const QString& p) { return vm_.exportMapsCsv(p); });
+  });
+  connect(png, &QPushButton::clicked, this, [this, save] {
+    save(QStringLiteral("Export views"), QStringLiteral("accuracy.png"),
+         QStringLiteral("PNG (*.png)"), [this](const QString& p) { return exportPng(p); });
+  });
+  summary_ = new QLabel(box);
+  summary_->setWordWrap(true);
+  summary_->setTextInteractionFlags(Qt::TextSelectableByMouse);
+  v->addWidget(summary_);
+  v->addStretch(1);
+  return box;
+}
+
+bool AccuracyPanel::startRun() {
+  core::AccuracySettings& s = vm_.settings();
+  s.samples = std::uint64_t(samples_->value());
+  s.seed = std::uint64_t(seed_->value());
+  s.threads = unsigned(threads_->value());
+  s.cond_max = cond_->value();
+  vm_.setEncoderArcsec(arcsec_->value());
+  s.mode = mode_->currentIndex() == 1 ? core::ErrorMode::Corners : core::ErrorMode::Uniform;
+  return vm_.run(session_.model());
+}
+
+void AccuracyPanel::showEvent(QShowEvent* event) {
+  QWidget::showEvent(event);
+  if (!auto_started_ && !vm_.result() && !vm_.busy()) {
+    auto_started_ = true;
+    startRun();
+  }
+}
+
+void AccuracyPanel::refresh() {
+  for (int k = 0; k < 3; ++k)
+    maps_[std::size_t(k)]->setImage(vm_.errorMap(k));
+  histogram_->setPlot(vm_.histogram());
+  orientation_->setPlot(vm_.orientationHistogram());
+  summary_->setText(vm_.summaryText());
+  const std::vector<Table1Row> rows = vm_.table1();
+  table_->clearSpans();
+  for (int r = 0; r < int(rows.size()); ++r) {
+    const Table1Row& row = rows[std::size_t(r)];
+    table_->setItem(r, 0, cell(row.quantity));
+    const bool span = row.paper.size() == 1;
+    for (int c = 0; c < 3; ++c) {
+      table_->setItem(r, 1 + c, cell(c < row.paper.size() ? row.paper[c] : QString(), true));
+      const bool have = std::size_t(c) < row.ours.size();
+      const int decimals = r == 6 ? 0 : 3;
+      table_->setItem(
+          r, 4 + c,
+          cell(have ? QString::number(row.ours[std::size_t(c)], 'f', decimals)
+                    : (row.ours.empty() && c == 0 ? QStringLiteral("\u2014") : QString())));
+    }
+    if (span) {
+      table_->setSpan(r, 1, 1, 3);
+      table_->setSpan(r, 4, 1, 3);
+    }
+  }
+  table_->resizeRowsToContents();
+}
+
+QString AccuracyPanel::exportPng(const QString& path) {
+  const QPixmap pixmap = views_area_->grab();
+  if (pixmap.isNull()) return QStringLiteral("could not render the views");
+  if (!pixmap.save(path, "PNG")) return QStringLiteral("cannot write '%1'").arg(path);
+  return {};
+}
+
+}  // namespace hapticon::ui
