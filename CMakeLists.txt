@@ -12,6 +12,8 @@ option(HAPTICON_BUILD_UI "Build the Qt console (needs Qt 6)" ON)
 option(HAPTICON_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(HAPTICON_BUILD_BENCH "Build the Google Benchmark micro-benchmarks" ON)
 option(HAPTICON_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(HAPTICON_EIGEN_NO_MALLOC_CHECK
+       "Eigen aborts on any heap allocation inside an engine cycle (needs assertions: Debug)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(HapticonHelpers)

@@ -6,3 +6,9 @@ hapticon_library(hapticon_core ALIAS hapticon::core
   PRIVATE_DEPS nlohmann_json::nlohmann_json)
 target_compile_definitions(hapticon_core PUBLIC
   HAPTICON_DEFAULT_RESOURCE_DIR="${HAPTICON_RESOURCE_DIR}")
+if(HAPTICON_EIGEN_NO_MALLOC_CHECK)
+  # Every user of core sees the same Eigen configuration; the engine forbids Eigen allocation
+  # around each cycle (engine.cpp), and eigen_assert aborts on one (assertions on: Debug).
+  target_compile_definitions(hapticon_core PUBLIC EIGEN_RUNTIME_NO_MALLOC
+                                                  HAPTICON_EIGEN_NO_MALLOC_CHECK)
+endif()

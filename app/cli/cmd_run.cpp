@@ -37,6 +37,7 @@ struct RunOptions {
   bool free_run = false;
   bool no_realtime = false;
   int priority = 80;
+  double spin_us = 0.0;
   std::string can;  // canopen: endpoints, one per bus
   std::string
       can_mapping;  // canopen: mapping file (default: the description's, else the reference)
@@ -134,6 +135,7 @@ void runEngine(CliContext& ctx, const RunOptions& o) {
   eo.try_realtime = !o.no_realtime;
   eo.lock_memory = !o.no_realtime;
   eo.rt_priority = o.priority;
+  eo.spin_s = o.spin_us * 1e-6;
   eo.max_cycles = cycles;
   if (o.enable_force && dev->simulated() && o.backend == "sim") {
     // Gravity compensation plus a soft joint spring holding the scenario's initial pose.
@@ -310,6 +312,9 @@ void registerRunCommands(CLI::App& app, CliContext& ctx) {
                 "No sleeping: cycle as fast as possible in simulated time (simulated devices)");
   sub->add_flag("--no-realtime", o->no_realtime, "Do not request SCHED_FIFO or mlockall");
   sub->add_option("--priority", o->priority, "SCHED_FIFO priority, 1 to 99");
+  sub->add_option("--spin-us", o->spin_us,
+                  "Sleep until this many µs before each deadline, then spin to it (0: sleep "
+                  "only; at most half a period)");
   sub->add_option("--can", o->can,
                   "canopen: CAN endpoints, one per bus of the mapping, comma-separated "
                   "(can0, vcan0, unix:PATH)");

@@ -138,6 +138,10 @@ Engine::Engine(const DeviceModel& model, std::unique_ptr<DeviceIo> device,
     throw std::invalid_argument("rt_priority " + std::to_string(options_.rt_priority) +
                                 " out of range (expected 1 to 99)");
   }
+  if (!(options_.spin_s >= 0.0 && options_.spin_s <= 0.5 * period_)) {
+    throw std::invalid_argument("spin_s " + std::to_string(options_.spin_s) +
+                                " s out of range (expected 0 to half a period)");
+  }
   if (const char* why = validate(options_.control)) {
     throw std::invalid_argument(std::string("control parameters: ") + why);
   }
@@ -248,6 +252,7 @@ void Engine::threadMain() {
   setupRealtime();
   realtime_done_.store(true, std::memory_order_release);
   const auto period_ns = static_cast<std::int64_t>(std::llround(period_ * 1e9));
+  const auto spin_ns = static_cast<std::int64_t>(std::llround(options_.spin_s * 1e9));
   std::uint64_t done = 0;
   if (options_.free_run) {
     while (!stop_requested_.load(std::memory_order_relaxed) &&
@@ -261,10 +266,12 @@ void Engine::threadMain() {
     std::int64_t prev_wake = -1;
     while (!stop_requested_.load(std::memory_order_relaxed) &&
            (options_.max_cycles == 0 || done < options_.max_cycles)) {
-      const timespec ts = toTimespec(next);
+      const timespec ts = toTimespec(next - spin_ns);
       while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
       }
-      const std::int64_t wake = monotonicNs();
+      std::int64_t wake = monotonicNs();
+      while (wake < next)
+        wake = monotonicNs();
       const double latency = 1e-9 * static_cast<double>(wake - next);
       const double period = prev_wake < 0 ? period_ : 1e-9 * static_cast<double>(wake - prev_wake);
       prev_wake = wake;
@@ -343,8 +350,12 @@ namespace {
 // With HAPTICON_EIGEN_NO_MALLOC_CHECK, Eigen aborts on a heap allocation inside the cycle.
 struct EigenNoMalloc {
 #ifdef HAPTICON_EIGEN_NO_MALLOC_CHECK
-  EigenNoMalloc() { Eigen::internal::set_is_malloc_allowed(false); }
-  ~EigenNoMalloc() { Eigen::internal::set_is_malloc_allowed(true); }
+  EigenNoMalloc() {
+    Eigen::internal::set_is_malloc_allowed(false);
+  }
+  ~EigenNoMalloc() {
+    Eigen::internal::set_is_malloc_allowed(true);
+  }
 #endif
 };
 }  // namespace

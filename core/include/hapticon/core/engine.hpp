@@ -62,6 +62,10 @@ struct EngineOptions {
   bool try_realtime = true;      // request SCHED_FIFO at rt_priority for the worker
   int rt_priority = 80;          // 1..99
   bool lock_memory = true;       // mlockall(MCL_CURRENT | MCL_FUTURE)
+  // Real-time mode: sleep until this long before each deadline, then spin on the clock to the
+  // deadline (trades CPU for wake-up precision where timer wake-ups are coarse) [s].
+  // 0: sleep to the deadline. At most half a period.
+  double spin_s = 0.0;
   std::uint64_t max_cycles = 0;  // the worker stops by itself after this many cycles (0: never)
   ControlParams control;
   SafetyLimits safety;
