@@ -200,6 +200,17 @@ class Nmkf final : public EstimatorBase {
     x_.segment<6>(6) += t * qdd;
     nmkfProcessNoise(binv_, t, w_psd_, tau_psd_, qd_);
     nmkfPredictCovariance(binv_, t, qd_, p_);
+    // A diverged filter (e.g. a constant tau_ext that cannot follow the load, and C(q, qd) qd
+    // growing with the runaway velocity) restarts from the measurement instead of emitting NaN.
+    if (!x_.allFinite() || !p_.allFinite() || !qdd.allFinite()) {
+      resetState(in.q_meas);
+      out.q.head<6>() = in.q_meas.head<6>();
+      out.qd.head<6>().setZero();
+      out.qdd.head<6>().setZero();
+      out.tau_ext.setZero();
+      out.valid = false;
+      ++divergences_;
+    }
   }
 
  private:
@@ -215,6 +226,7 @@ class Nmkf final : public EstimatorBase {
   Mat6 binv_ = Mat6::Identity();
   Vec6 u_rest_ = Vec6::Zero();
   bool have_model_ = false;
+  long divergences_ = 0;  // restarts after a non-finite state
   DynamicsWorkspace ws_;
   TripleIntegratorKf gripper_;
 };

@@ -226,6 +226,32 @@ TEST(Nmkf, ModelBasedAccelerationBeatsTripleIntegratorOnAPlant) {
   EXPECT_LT(en.qd, 0.05);
 }
 
+// A diverging nmkf (an absurd but finite torque drives the state to infinity) restarts from the
+// measurement instead of emitting NaN, and is valid again on the next sane sample.
+TEST(Nmkf, DivergenceRestartsInsteadOfNan) {
+  auto e = hc::makeEstimator("nmkf", model(), 1000.0);
+  hc::EstimatorInput in;
+  in.q_meas << 0.3, 0.2, 0.25, 0.1, -0.2, 0.15, 0.1;
+  hc::EstimatorOutput out;
+  for (int k = 0; k < 10; ++k)
+    e->step(in, out);
+  ASSERT_TRUE(out.valid);
+  in.tau_m.setConstant(1e300);
+  bool restarted = false;
+  for (int k = 0; k < 5; ++k) {
+    e->step(in, out);
+    EXPECT_TRUE(out.q.allFinite() && out.qd.allFinite() && out.qdd.allFinite()) << k;
+    restarted = restarted || !out.valid;
+  }
+  EXPECT_TRUE(restarted);
+  in.tau_m.setZero();
+  for (int k = 0; k < 3; ++k)
+    e->step(in, out);
+  EXPECT_TRUE(out.valid);
+  EXPECT_TRUE(out.qdd.allFinite());
+  EXPECT_NEAR(out.q(0), 0.3, 1e-3);
+}
+
 TEST(Estimators, DeterministicAndResettable) {
   const auto data = hapticon::test::sineSignals(0.5, 1000.0, 1e-4, 0.0, 5);
   for (const std::string& n : hc::estimatorNames()) {
