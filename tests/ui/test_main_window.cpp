@@ -62,6 +62,7 @@ class MainWindowTest : public ::testing::Test {
   void saveShot(const QString& name) {
     const QString dir = qEnvironmentVariable("HAPTICON_TEST_SHOT_DIR");
     if (!dir.isEmpty()) {
+      QApplication::processEvents();  // let pending layout requests settle before grabbing
       EXPECT_TRUE(window_.grab().save(dir + QLatin1Char('/') + name));
     }
   }

@@ -135,10 +135,7 @@ QWidget* MainWindow::panel(const QString& id) const {
 
 bool MainWindow::openDeviceDescription(const QString& path) {
   const QString error = session_.load(path);
-  if (error.isEmpty()) {
-    statusBar()->showMessage(QStringLiteral("Loaded ") + path, 5000);
-    return true;
-  }
+  if (error.isEmpty()) return true;  // the status bar's file label follows modelChanged()
   auto* box =
       new QMessageBox(QMessageBox::Critical, QStringLiteral("Cannot load device description"),
                       QStringLiteral("The device description could not be loaded; the "
