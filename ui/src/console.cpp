@@ -2,13 +2,16 @@
 
 #include <QApplication>
 #include <QCommandLineParser>
+#include <QJsonDocument>
 #include <QMenu>
 #include <QRegularExpression>
 #include <QTimer>
 #include <cstdio>
 
 #include "hapticon/core/device_model.hpp"
+#include "hapticon/core/plant_simulator.hpp"
 #include "hapticon/ui/accuracy_panel.hpp"
+#include "hapticon/ui/device_console.hpp"
 #include "hapticon/ui/device_session.hpp"
 #include "hapticon/ui/main_window.hpp"
 #include "hapticon/ui/model_panel.hpp"
@@ -58,8 +61,22 @@ ParsedOptions parseConsoleOptions(const QStringList& arguments) {
   const QCommandLineOption size_option(QStringLiteral("size"),
                                        QStringLiteral("Window size in pixels (default 1600x1000)."),
                                        QStringLiteral("WxH"), QStringLiteral("1600x1000"));
+  const QCommandLineOption rate_option(
+      QStringLiteral("rate"), QStringLiteral("Control rate of --connect [Hz]: 1000, 2000 or 4000."),
+      QStringLiteral("HZ"), QStringLiteral("1000"));
+  const QCommandLineOption scenario_option(
+      QStringLiteral("scenario"),
+      QStringLiteral("Simulated world of --connect sim: paper, operator or static (default "
+                     "operator)."),
+      QStringLiteral("NAME"), QStringLiteral("operator"));
+  const QCommandLineOption stats_option(
+      QStringLiteral("stats-after-ms"),
+      QStringLiteral("After N ms, print the run's counters as JSON (GUI-thread CPU time, engine "
+                     "deadline misses, plot frames) and exit."),
+      QStringLiteral("N"));
   parser.addOptions({help_option, version_option, device_option, shot_option, tab_option,
-                     after_option, connect_option, size_option});
+                     after_option, connect_option, size_option, rate_option, scenario_option,
+                     stats_option});
 
   auto fail = [&](const QString& message) {
     parsed.action = ParsedOptions::Action::Error;
@@ -103,6 +120,27 @@ ParsedOptions parseConsoleOptions(const QStringList& arguments) {
   if (parser.isSet(connect_option) && o.connect != QStringLiteral("sim")) {
     return fail(QStringLiteral("--connect: unknown backend '%1' (known: sim)").arg(o.connect));
   }
+  const QString rate = parser.value(rate_option);
+  o.rate_hz = rate.toDouble(&ok);
+  if (!ok || (o.rate_hz != 1000.0 && o.rate_hz != 2000.0 && o.rate_hz != 4000.0)) {
+    return fail(QStringLiteral("--rate: expected 1000, 2000 or 4000 [Hz], got '%1'").arg(rate));
+  }
+  o.scenario = parser.value(scenario_option);
+  QStringList scenarios;
+  for (const std::string& n : core::scenarioNames()) scenarios << QString::fromStdString(n);
+  if (!scenarios.contains(o.scenario)) {
+    return fail(QStringLiteral("--scenario: unknown scenario '%1' (known: %2)")
+                    .arg(o.scenario, scenarios.join(QStringLiteral(", "))));
+  }
+  if (parser.isSet(stats_option)) {
+    const QString stats = parser.value(stats_option);
+    o.stats_after_ms = stats.toInt(&ok);
+    if (!ok || o.stats_after_ms < 0 || o.stats_after_ms > 3600000) {
+      return fail(QStringLiteral("--stats-after-ms: expected a whole number of milliseconds in "
+                                 "0..3600000, got '%1'")
+                      .arg(stats));
+    }
+  }
   const QString size = parser.value(size_option);
   static const QRegularExpression size_pattern(QStringLiteral("^(\\d{2,5})x(\\d{2,5})$"));
   const QRegularExpressionMatch match = size_pattern.match(size);
@@ -129,6 +167,7 @@ void addStandardPanels(MainWindow& window, DeviceSession& session) {
                   new AccuracyPanel(session));
   window.addPanel(QString::fromLatin1(SpringsPanel::kId), QStringLiteral("Springs"),
                   new SpringsPanel(session));
+  addDeviceConsole(window, session);
 }
 
 int runConsole(QApplication& app, const QStringList& arguments) {
@@ -165,10 +204,12 @@ int runConsole(QApplication& app, const QStringList& arguments) {
     return 2;
   }
   if (!o.connect.isEmpty()) {
-    printLine(stderr, QStringLiteral("hapticon: --connect %1: connecting to a device is not "
-                                     "available yet (the engine is wired by a later issue); "
-                                     "starting disconnected")
-                          .arg(o.connect));
+    const QString error = connectFromCommandLine(window, o.connect, o.rate_hz, o.scenario);
+    if (!error.isEmpty()) {
+      printLine(stderr, QStringLiteral("hapticon: --connect %1: ").arg(o.connect) + error);
+      return 2;
+    }
+    if (o.tab.isEmpty()) window.showPanel(QStringLiteral("plots"));
   }
   window.resize(o.size);
   window.show();
@@ -180,24 +221,34 @@ int runConsole(QApplication& app, const QStringList& arguments) {
                           .arg(window.width())
                           .arg(window.height()));
   }
-  if (o.screenshot.isEmpty()) return app.exec();
+  if (o.screenshot.isEmpty() && o.stats_after_ms < 0) return app.exec();
 
   int status = 0;
-  // Panels still computing their picture (an analysis started when shown) are waited for.
-  QTimer::singleShot(o.after_ms, &window, [&] {
-    whenPanelsIdle(window, 180000, [&](bool late) {
-      if (late) {
-        printLine(stderr, QStringLiteral("hapticon: --screenshot: still busy after 180 s: ") +
-                              busyPanels(window).join(QStringLiteral(", ")));
-      }
-      const QString error = window.saveScreenshot(o.screenshot);
-      if (!error.isEmpty()) {
-        printLine(stderr, QStringLiteral("hapticon: --screenshot: ") + error);
-        status = 1;
-      }
+  if (!o.screenshot.isEmpty()) {
+    // Panels still computing their picture (an analysis started when shown) are waited for.
+    QTimer::singleShot(o.after_ms, &window, [&] {
+      whenPanelsIdle(window, 180000, [&](bool late) {
+        if (late) {
+          printLine(stderr, QStringLiteral("hapticon: --screenshot: still busy after 180 s: ") +
+                                busyPanels(window).join(QStringLiteral(", ")));
+        }
+        const QString error = window.saveScreenshot(o.screenshot);
+        if (!error.isEmpty()) {
+          printLine(stderr, QStringLiteral("hapticon: --screenshot: ") + error);
+          status = 1;
+        }
+        if (o.stats_after_ms < 0) app.exit(status);
+      });
+    });
+  }
+  ConsoleStats stats(window);
+  if (o.stats_after_ms >= 0) {
+    QTimer::singleShot(o.stats_after_ms, &window, [&] {
+      printLine(stdout, QString::fromUtf8(QJsonDocument(stats.report()).toJson(
+                            QJsonDocument::Compact)));
       app.exit(status);
     });
-  });
+  }
   app.exec();
   return status;
 }

@@ -149,8 +149,6 @@ EngineController& addDeviceConsole(MainWindow& window, DeviceSession& session) {
   };
   QObject::connect(controller, &EngineController::statusChanged, win, refresh);
   QObject::connect(controller, &EngineController::engineChanged, win, refresh);
-  QObject::connect(device, &DevicePanel::message, win,
-                   [win](const QString& text) { win->statusBar()->showMessage(text, 8000); });
   refresh();
   return *controller;
 }

@@ -58,15 +58,19 @@ void LivePlotsModel::buildSeries() {
   const int j0 = joint_ < 0 ? 0 : joint_;
   const int j1 = joint_ < 0 ? core::kAllJoints : joint_ + 1;
   for (int j = j0; j < j1; ++j) {
-    const std::string name = "J" + std::to_string(j + 1);
+    // Appended piecewise: GCC 12 warns falsely (-Wrestrict) on "literal" + std::string.
+    std::string name(1, 'J');
+    name.append(std::to_string(j + 1));
     Series meas;
-    meas.label = name + " measured";
+    meas.label = name;
+    meas.label.append(" measured");
     meas.signal = {Quantity::MeasuredQ, j, -1};
     meas.scale = kRadToDeg;
     meas.joint = j;
     series_[Positions].push_back(std::move(meas));
     Series truth;
-    truth.label = name + " true";
+    truth.label = name;
+    truth.label.append(" true");
     truth.signal = {Quantity::TrueQ, j, -1};
     truth.scale = kRadToDeg;
     truth.joint = j;

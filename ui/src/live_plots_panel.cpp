@@ -15,6 +15,7 @@
 #include <QSplitter>
 #include <QVBoxLayout>
 #include <QValueAxis>
+#include <algorithm>
 #include <cmath>
 
 #include "hapticon/ui/engine_controller.hpp"
@@ -238,8 +239,9 @@ void LivePlotsPanel::showEvent(QShowEvent* event) {
 }
 
 void LivePlotsPanel::applyAxes(int plot) {
-  const double t1 = model_.windowEnd();
-  x_axes_[static_cast<std::size_t>(plot)]->setRange(t1 - model_.window(), t1);
+  // Until a window of data exists (device time starts at 0), show the first window.
+  const double t0 = std::max(model_.windowStart(), 0.0);
+  x_axes_[static_cast<std::size_t>(plot)]->setRange(t0, t0 + model_.window());
   if (!autoscale_) return;
   double lo = 0.0;
   double hi = 0.0;
