@@ -100,6 +100,10 @@ struct MapAccumulator {
     m.v0 = v0 + iv0 * cell;
     m.nu = iu1 - iu0 + 1;
     m.nv = iv1 - iv0 + 1;
+    const auto cells = std::size_t(m.nu) * std::size_t(m.nv);
+    m.count.reserve(cells);
+    m.mean_norm.reserve(cells);
+    m.max_norm.reserve(cells);
     for (int iv = iv0; iv <= iv1; ++iv) {
       for (int iu = iu0; iu <= iu1; ++iu) {
         const std::size_t k = std::size_t(iv) * std::size_t(nu) + std::size_t(iu);

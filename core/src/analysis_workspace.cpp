@@ -220,6 +220,10 @@ WorkspaceResult runWorkspace(const DeviceModel& m, const WorkspaceSettings& sett
   res.platform = stats(acc.platform, acc.platform_box);
   res.handle = stats(acc.handle, acc.handle_box);
 
+  std::size_t occupied = 0;
+  for (std::size_t c = 0; c < ocells; ++c)
+    occupied += acc.orientation[c].count ? 1 : 0;
+  res.orientation.reserve(occupied);
   for (std::size_t c = 0; c < ocells; ++c) {
     const OrientationAccumulator& a = acc.orientation[c];
     if (a.count == 0) continue;

@@ -9,6 +9,7 @@
 #include <random>
 #include <stdexcept>
 
+#include "alloc_guard.hpp"
 #include "hapticon/core/analysis.hpp"
 #include "hapticon/core/dynamics.hpp"
 #include "hapticon/core/kinematics.hpp"
@@ -313,6 +314,36 @@ AccuracySettings smallAccuracy() {
   s.threads = 2;
   s.keep = 2'000;
   return s;
+}
+
+// The inner loops allocate nothing: with one thread (worker 0 is the calling thread) the number
+// of allocations of a run does not depend on how many samples it draws.
+TEST(AnalysisAllocations, LoopsDoNotAllocatePerSample) {
+  const DeviceModel m;
+  auto workspaceAllocations = [&](std::uint64_t samples) {
+    WorkspaceSettings s = smallWorkspace();
+    s.threads = 1;
+    s.keep = 0;
+    s.samples = samples;
+    test::AllocationGuard guard;
+    const WorkspaceResult r = runWorkspace(m, s);
+    const long n = guard.count();
+    EXPECT_EQ(r.samples, samples);
+    return n;
+  };
+  EXPECT_EQ(workspaceAllocations(kAnalysisBlock), workspaceAllocations(12 * kAnalysisBlock));
+  auto accuracyAllocations = [&](std::uint64_t samples) {
+    AccuracySettings s = smallAccuracy();
+    s.threads = 1;
+    s.keep = 0;
+    s.samples = samples;
+    test::AllocationGuard guard;
+    const AccuracyResult r = runAccuracy(m, s);
+    const long n = guard.count();
+    EXPECT_EQ(r.samples, samples);
+    return n;
+  };
+  EXPECT_EQ(accuracyAllocations(kAnalysisBlock), accuracyAllocations(6 * kAnalysisBlock));
 }
 
 TEST(AnalysisAccuracy, DeterministicForASeedWhateverTheThreadCount) {
