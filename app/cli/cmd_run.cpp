@@ -39,8 +39,9 @@ struct RunOptions {
   int priority = 80;
   double spin_us = 0.0;
   std::string can;  // canopen: endpoints, one per bus
-  std::string
-      can_mapping;  // canopen: mapping file (default: the description's, else the reference)
+  bool can_lockstep = false;   // canopen: time by SYNC count, long TPDO wait
+  double tpdo_wait_ms = -1.0;  // canopen: TPDO wait budget (< 0: the backend's default)
+  std::string can_mapping;     // canopen: mapping file (default: description's, else reference)
 };
 
 nlohmann::json percentiles(const core::Percentiles& p) {
@@ -101,6 +102,8 @@ void runEngine(CliContext& ctx, const RunOptions& o) {
   std::string can_mapping = o.can_mapping;
   if (o.backend == "canopen") {
     if (!o.can.empty()) cfg.options["can"] = o.can;
+    if (o.can_lockstep) cfg.options["lockstep"] = "1";
+    if (o.tpdo_wait_ms > 0.0) cfg.options["tpdo_wait_ms"] = std::to_string(o.tpdo_wait_ms);
     if (can_mapping.empty() && model.can.json.empty()) {
       can_mapping = (std::filesystem::path(core::referenceDevicePath()).parent_path() /
                      "reference-canopen.json")
@@ -229,9 +232,8 @@ void runEngine(CliContext& ctx, const RunOptions& o) {
     const auto counters = canopen->counters();
     nlohmann::json buses = nlohmann::json::array();
     for (std::size_t b = 0; b < loads.size(); ++b) {
-      const device::CanCountersSnapshot& c =
-          have ? cs.buses[b].counters
-               : (b < counters.size() ? counters[b] : device::CanCountersSnapshot{});
+      const device::CanCountersSnapshot c =
+          b < counters.size() ? counters[b] : device::CanCountersSnapshot{};
       buses.push_back({{"interface", loads[b].interface_name},
                        {"rx_frames", c.rx_frames},
                        {"tx_frames", c.tx_frames},
@@ -260,7 +262,15 @@ void runEngine(CliContext& ctx, const RunOptions& o) {
              {"missed_tpdos", d.missed_tpdos}});
       }
     }
-    doc["can"] = {{"buses", buses}, {"drives", drives}};
+    const device::ProtocolStats ps = canopen->protocolStats();
+    doc["can"] = {
+        {"buses", buses},
+        {"drives", drives},
+        {"protocol",
+         {{"cycles", ps.cycles},
+          {"cpu_us", {{"p50", ps.cpu_p50_us}, {"p99", ps.cpu_p99_us}, {"max", ps.cpu_max_us}}},
+          {"tpdo_wait_us", {{"p50", ps.wait_p50_us}, {"p99", ps.wait_p99_us}, {"max", ps.wait_max_us}}},
+          {"late_cycles", ps.late_cycles}}}};
     if (!can_mapping.empty()) doc["can"]["mapping"] = can_mapping;
     if (have && cs.fault) doc["can"]["fault"] = std::string(cs.fault_detail.data());
   }
@@ -321,6 +331,12 @@ void registerRunCommands(CLI::App& app, CliContext& ctx) {
   sub->add_option("--can-mapping", o->can_mapping,
                   "canopen: CAN mapping file (default: the description's \"can\" section, else "
                   "reference-canopen.json)");
+  sub->add_flag("--can-lockstep", o->can_lockstep,
+                "canopen: time by SYNC count and a long TPDO wait (with hapticon-devsim "
+                "--lockstep: immune to the emulator's scheduling)");
+  sub->add_option("--tpdo-wait-ms", o->tpdo_wait_ms,
+                  "canopen: wait for the drives' TPDOs after each SYNC [ms] (default 0.6 period; "
+                  "lock-step 300)");
   sub->callback([&ctx, o] { ctx.action = [&ctx, o] { runEngine(ctx, *o); }; });
 }
 

@@ -77,6 +77,7 @@ int main(int argc, char** argv) {
   CLI::App app{"hapticon-devsim: CANopen drive emulator backed by the plant simulator"};
   std::string listen, can, device_file, scenario = "operator", mapping_file;
   double rate = 1000.0, drop = 0.0, delay_ms = 0.0, exit_after = -1.0;
+  bool lockstep = false;
   std::uint64_t seed = 1;
   std::vector<std::string> stop_hb, emcy, bus_off, leave, corrupt;
   app.add_option("--listen", listen, "unix:PATH[,unix:PATH...]: one listening endpoint per bus");
@@ -98,6 +99,8 @@ int main(int argc, char** argv) {
   app.add_option("--leave-enabled", leave, "JOINT@SECONDS: the drive leaves Operation enabled");
   app.add_option("--corrupt-length", corrupt, "JOINT@SECONDS: one TPDO one byte short");
   app.add_option("--exit-after", exit_after, "Exit (close every channel) after SECONDS");
+  app.add_flag("--lockstep", lockstep,
+               "Heartbeats by SYNC count instead of the wall clock (for a master in lock-step)");
   CLI11_PARSE(app, argc, argv);
 
   try {
@@ -134,7 +137,7 @@ int main(int argc, char** argv) {
     eo.scenario = scenario;
     eo.seed = seed;
     eo.rate_hz = rate;
-    eo.lockstep = false;
+    eo.lockstep = lockstep;
     eo.drop_fraction = drop;
     eo.delay_s = 1e-3 * delay_ms;
     device::DriveEmulator emu(model, mapping, eo);

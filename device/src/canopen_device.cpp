@@ -20,6 +20,12 @@ using core::IoStatus;
 
 namespace {
 
+double threadCpu() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
 double monotonic() {
   timespec ts{};
   clock_gettime(CLOCK_MONOTONIC, &ts);
@@ -104,7 +110,9 @@ CanopenDevice::CanopenDevice(const core::DeviceModel& model, CanopenMapping mapp
       period_(0.0),
       wait_budget_(0.0),
       frames_(std::make_unique<FrameRing>()),
-      status_ring_(std::make_unique<StatusRing>()) {
+      status_value_(std::make_unique<LatestValue<CanopenStatus>>()),
+      cpu_hist_(kHistBins, 0),
+      wait_hist_(kHistBins, 0) {
   if (!(std::isfinite(options_.rate_hz) && options_.rate_hz > 0.0)) {
     throw std::invalid_argument("canopen: rate " + std::to_string(options_.rate_hz) +
                                 " Hz is not a positive number");
@@ -582,6 +590,10 @@ IoResult CanopenDevice::configure() {
   target_enabled_ = false;
   enabling_ = false;
   quick_stop_.store(false);
+  std::fill(cpu_hist_.begin(), cpu_hist_.end(), 0u);
+  std::fill(wait_hist_.begin(), wait_hist_.end(), 0u);
+  cpu_max_ = wait_max_ = cycle_cpu_ = 0.0;
+  stat_cycles_ = late_cycles_ = 0;
   configured_ = true;
   publish();
   return IoResult::success();
@@ -765,6 +777,7 @@ void CanopenDevice::sendRpdos(Bus& bus, Node& n, bool force_event) {
 
 IoResult CanopenDevice::read(core::DeviceSample& sample) {
   if (!configured_) return {IoStatus::NotReady, "canopen: read before configure"};
+  const double cpu0 = threadCpu();
   ++cycle_;
   for (auto& b : buses_) {
     drain(*b);
@@ -777,7 +790,9 @@ IoResult CanopenDevice::read(core::DeviceSample& sample) {
     if (b->channel && !b->channel->closed() && !b->bus_off) sendFrame(*b, makeFrame(kSync, {}));
   }
   // Wait for this SYNC's TPDOs (bounded): nodes silent for several cycles are not waited for.
-  const double deadline = monotonic() + wait_budget_;
+  const double wait0 = monotonic();
+  const double deadline = wait0 + wait_budget_;
+  bool late = false;
   for (;;) {
     std::array<pollfd, kMaxCanBuses> fds{};
     nfds_t count = 0;
@@ -796,13 +811,19 @@ IoResult CanopenDevice::read(core::DeviceSample& sample) {
     }
     if (count == 0) break;
     const double left = deadline - monotonic();
-    if (left <= 0.0) break;
+    if (left <= 0.0) {
+      late = true;
+      break;
+    }
     timespec ts{};
     ts.tv_sec = static_cast<time_t>(left);
     ts.tv_nsec = static_cast<long>((left - static_cast<double>(ts.tv_sec)) * 1e9);
     const int r = ::ppoll(fds.data(), count, &ts, nullptr);
     if (r <= 0) {
-      if (r == 0) break;
+      if (r == 0) {
+        late = true;
+        break;
+      }
       continue;
     }
     for (nfds_t i = 0; i < count; ++i) {
@@ -813,6 +834,16 @@ IoResult CanopenDevice::read(core::DeviceSample& sample) {
         drain(*which[i]);
       }
     }
+  }
+  {
+    // Protocol CPU time includes the frames handled during the wait (thread CPU time).
+    const double waited = monotonic() - wait0;
+    cycle_cpu_ = threadCpu() - cpu0;
+    const auto bin =
+        static_cast<std::size_t>(std::min(1e6 * waited, static_cast<double>(kHistBins - 1)));
+    ++wait_hist_[bin];
+    wait_max_ = std::max(wait_max_, waited);
+    if (late) ++late_cycles_;
   }
   t_ = now();
   sample.t = t_;
@@ -879,6 +910,20 @@ IoResult CanopenDevice::read(core::DeviceSample& sample) {
 
 IoResult CanopenDevice::write(const core::Vec7& tau) {
   if (!configured_) return {IoStatus::NotReady, "canopen: write before configure"};
+  const double cpu0 = threadCpu();
+  struct CpuTally {
+    CanopenDevice& d;
+    double start;
+    ~CpuTally() {
+      const double c = d.cycle_cpu_ + (threadCpu() - start);
+      const auto bin =
+          static_cast<std::size_t>(std::min(1e6 * c, static_cast<double>(kHistBins - 1)));
+      ++d.cpu_hist_[bin];
+      d.cpu_max_ = std::max(d.cpu_max_, c);
+      ++d.stat_cycles_;
+      d.cycle_cpu_ = 0.0;
+    }
+  } tally{*this, cpu0};
   const bool torque_allowed = fault_reason_ == nullptr && target_enabled_ && !enabling_;
   for (auto& b : buses_) {
     for (Node& n : b->nodes) {
@@ -945,14 +990,34 @@ void CanopenDevice::publish() {
     v.bus_off = b.bus_off;
     v.connected = b.channel && !b.channel->closed();
   }
-  status_ring_->tryPush(s);
+  status_value_->publish(s);
 }
 
 bool CanopenDevice::pollStatus(CanopenStatus& out) {
-  bool any = false;
-  while (status_ring_->tryPop(out))
-    any = true;
-  return any;
+  return status_value_->take(out);
+}
+
+ProtocolStats CanopenDevice::protocolStats() const {
+  ProtocolStats st;
+  st.cycles = stat_cycles_;
+  st.late_cycles = late_cycles_;
+  auto pct = [&](const std::vector<std::uint32_t>& h, double q) {
+    const auto target =
+        static_cast<std::uint64_t>(std::ceil(q * static_cast<double>(stat_cycles_)));
+    std::uint64_t acc = 0;
+    for (std::size_t i = 0; i < h.size(); ++i) {
+      acc += h[i];
+      if (acc >= target && acc > 0) return static_cast<double>(i) + 1.0;
+    }
+    return 0.0;
+  };
+  st.cpu_p50_us = pct(cpu_hist_, 0.5);
+  st.cpu_p99_us = pct(cpu_hist_, 0.99);
+  st.cpu_max_us = 1e6 * cpu_max_;
+  st.wait_p50_us = pct(wait_hist_, 0.5);
+  st.wait_p99_us = pct(wait_hist_, 0.99);
+  st.wait_max_us = 1e6 * wait_max_;
+  return st;
 }
 
 // ---------------------------------------------------------------------------------------------

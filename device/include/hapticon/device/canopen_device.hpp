@@ -116,10 +116,47 @@ struct CanopenStatus {
   std::array<BusStatusView, kMaxCanBuses> buses{};
 };
 
+// Latest-value exchange between one writer and one reader (a triple buffer): the writer never
+// waits and the reader always gets the newest complete value. Lock-free, no allocation.
+template <typename T>
+class LatestValue {
+ public:
+  // Writer.
+  void publish(const T& v) {
+    buffers_[back_] = v;
+    const unsigned prev = middle_.exchange(back_ | kFresh, std::memory_order_acq_rel);
+    back_ = prev & kIndex;
+  }
+  // Reader: false when nothing new since the last take.
+  bool take(T& out) {
+    if ((middle_.load(std::memory_order_acquire) & kFresh) == 0) return false;
+    const unsigned prev = middle_.exchange(front_, std::memory_order_acq_rel);
+    front_ = prev & kIndex;
+    out = buffers_[front_];
+    return true;
+  }
+
+ private:
+  static constexpr unsigned kFresh = 4u;
+  static constexpr unsigned kIndex = 3u;
+  std::array<T, 3> buffers_{};
+  unsigned back_ = 0;
+  unsigned front_ = 1;
+  std::atomic<unsigned> middle_{2};
+};
+
+// Per-cycle cost of the protocol layer (thread CPU time of read() + write() without the wait
+// for the TPDOs, and the wait itself), 1 µs bins.
+struct ProtocolStats {
+  std::uint64_t cycles = 0;
+  double cpu_p50_us = 0.0, cpu_p99_us = 0.0, cpu_max_us = 0.0;
+  double wait_p50_us = 0.0, wait_p99_us = 0.0, wait_max_us = 0.0;
+  std::uint64_t late_cycles = 0;  // cycles whose TPDOs were not all in within the budget
+};
+
 class CanopenDevice final : public core::DeviceIo {
  public:
   using FrameRing = core::SpscRing<TimedFrame, 8192>;
-  using StatusRing = core::SpscRing<CanopenStatus, 16>;
 
   // Throws std::invalid_argument for more buses than kMaxCanBuses, a rate that is not positive
   // or endpoints that do not match the buses.
@@ -139,8 +176,11 @@ class CanopenDevice final : public core::DeviceIo {
   core::IoResult recover() override;
 
   // View API (any thread).
-  // Newest status snapshot (published every 10 cycles and on every fault); false if none new.
+  // Newest status snapshot (published every 10 cycles, on every fault and transition); false if
+  // nothing new since the last call.
   bool pollStatus(CanopenStatus& out);
+  // Protocol-layer cost since configure (call while the engine is stopped).
+  ProtocolStats protocolStats() const;
   FrameRing& frameLog() { return *frames_; }
   std::string lastErrorDetail() const;
   std::vector<BusLoad> busLoads() const { return loads_; }
@@ -182,7 +222,13 @@ class CanopenDevice final : public core::DeviceIo {
   std::vector<std::unique_ptr<Bus>> buses_;
   std::vector<Node*> by_joint_;  // joint -> node
   std::unique_ptr<FrameRing> frames_;
-  std::unique_ptr<StatusRing> status_ring_;
+  std::unique_ptr<LatestValue<CanopenStatus>> status_value_;
+  static constexpr std::size_t kHistBins = 20000;  // 1 µs bins, last bin: >= 20 ms
+  std::vector<std::uint32_t> cpu_hist_;
+  std::vector<std::uint32_t> wait_hist_;
+  double cpu_max_ = 0.0, wait_max_ = 0.0;
+  double cycle_cpu_ = 0.0;  // CPU time of the current cycle so far [s]
+  std::uint64_t stat_cycles_ = 0, late_cycles_ = 0;
   CanopenStatus status_;
 
   bool configured_ = false;
