@@ -76,8 +76,13 @@ TEST(LivePlotsModelTest, PointsRespectTheWindowAndMatchTheRawEnvelope) {
     // Handle in mm.
     double hlo = 0, hhi = 0;
     ASSERT_TRUE(m.valueRange(LivePlotsModel::Handle, hlo, hhi));
+    // x = 10 mm is the smallest coordinate; z = 200 + cos(t) mm peaks inside the window at
+    // the largest cos(t) over its samples.
+    double zmax = -1e9;
+    h.forEach({Quantity::HandlePosition, 2}, a, b,
+              [&](double t, float) { zmax = std::max(zmax, 200.0 + std::cos(t)); });
     EXPECT_NEAR(hlo, 10.0, 1e-3);
-    EXPECT_NEAR(hhi, 201.0, 1e-3);
+    EXPECT_NEAR(hhi, zmax, 1e-3);
   }
 }
 
