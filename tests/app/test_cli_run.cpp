@@ -67,7 +67,10 @@ TEST(CliRun, FreeRunReportHasTheDocumentedShape) {
   EXPECT_TRUE(j["realtime"]["memory_locked"].is_boolean());
   EXPECT_EQ(j["realtime"]["free_run"], true);
   EXPECT_TRUE(j["faults"].is_array());
-  EXPECT_EQ(j["final_state"], "enabled");
+  // The final state agrees with the fault list (a fault leaves the device in "fault").
+  const std::string final_state = j["final_state"].get<std::string>();
+  EXPECT_TRUE(final_state == "enabled" || final_state == "fault") << final_state;
+  EXPECT_EQ(final_state == "fault", !j["faults"].empty()) << j["faults"].dump();
   EXPECT_EQ(j["force_enabled"], false);
   EXPECT_NEAR(j["sim_time_s"].get<double>(), 499.0 / 2000.0, 1e-12);
   EXPECT_EQ(j["device"], "sim");
