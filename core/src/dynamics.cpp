@@ -6,15 +6,6 @@ namespace hapticon::core {
 
 namespace {
 
-// Adds the body with linear Jacobian Jv (3x6) of a point of mass `mass`, its bias acceleration
-// a (Jv_dot q_dot) and gravity.
-void addPointMass(double mass, const Mat36& Jv, const Vec3& a, const Vec3& g, bool want_b,
-                  DynamicsTerms& t) {
-  if (want_b) t.B.noalias() += mass * Jv.transpose() * Jv;
-  t.Cqd.noalias() += mass * Jv.transpose() * a;
-  t.G.noalias() -= mass * Jv.transpose() * g;
-}
-
 struct WristFrames {
   Mat3 R[3];      // link 4, 5, 6 rotations
   Vec3 o[3];      // link origins
@@ -67,52 +58,71 @@ KinStatus assemble(const DeviceModel& m, const Vec6& q, const Vec6& qd, bool wan
   t.Cqd.setZero();
   t.G.setZero();
 
-  Mat36 Jp = Mat36::Zero();  // platform (and every forearm's lower end C_i)
-  Jp.leftCols<3>() = s.Jd;
+  // Every translating point (platform, each forearm's lower end C_i, the wrist bodies) moves with
+  // p_dot = Jd theta_dot on the delta joints, so their delta-delta blocks share Jd^T Jd and are
+  // summed by mass first; the structure of each Jacobian is used instead of 3x6 products.
+  const Mat3& Jd = s.Jd;
   const Vec3 ap = deltaBiasAccel(m, s, qd.head<3>());
+  const double k = in.forearm_mass / 3.0;  // forearm: M = (m2/3)[[I, I/2], [I/2, I]]
 
-  // Platform.
-  addPointMass(in.platform_mass, Jp, ap, g, want_b, t);
-
+  double m_trans = in.platform_mass + in.forearm_mass;       // inertia: platform + 3k for the C_i
+  double m_grav = in.platform_mass + 1.5 * in.forearm_mass;  // gravity: half of each forearm
+  Vec3 f_delta = (in.platform_mass + 3.0 * k) * ap;          // sum of m a over translating points
+  Vec3 row_e;  // per arm: the E_i rows of the forearm terms
+  Mat3 X;      // row i: l d_i'^T
   for (int i = 0; i < 3; ++i) {
     const Vec3 d = s.arm_dir.col(i);
     const Vec3 dd = s.arm_ddir.col(i);
-    // Upper arm: uniform rod about its joint; gravity at its midpoint (l/2 d_i).
-    if (want_b) t.B(i, i) += in.upper_arm_mass * l * l / 3.0;
-    t.G[i] -= in.upper_arm_mass * g.dot(0.5 * l * dd);
-    // Forearm: T = (m2/6)(|E'|^2 + E'.C' + |C'|^2) = 1/2 [vE;vC]^T M [vE;vC],
-    // M = (m2/3)[[I, I/2], [I/2, I]]; gravity at the midpoint (E + C)/2.
-    Mat36 JE = Mat36::Zero();
-    JE.col(i) = l * dd;
+    X.row(i) = l * dd.transpose();
     const Vec3 aE = -l * d * qd[i] * qd[i];
-    const double k = in.forearm_mass / 3.0;
-    if (want_b) {
-      t.B.noalias() += k * (JE.transpose() * JE + Jp.transpose() * Jp);
-      const Mat6 cross = JE.transpose() * Jp;
-      t.B.noalias() += 0.5 * k * (cross + cross.transpose());
-    }
-    t.Cqd.noalias() += k * (JE.transpose() * (aE + 0.5 * ap) + Jp.transpose() * (0.5 * aE + ap));
-    t.G.noalias() -= 0.5 * in.forearm_mass * (JE + Jp).transpose() * g;
+    // Forearm E_i rows: J_E^T M (aE + a_C / 2); C_i side: J_p^T (aE / 2 + a_C).
+    row_e[i] = k * l * dd.dot(aE + 0.5 * ap);
+    f_delta += 0.5 * k * aE;
+    // Upper arm gravity at its midpoint (l/2 d_i); forearm gravity at (E + C)/2.
+    t.G[i] -= (0.5 * in.upper_arm_mass + 0.5 * in.forearm_mass) * l * g.dot(dd);
+  }
+  t.Cqd.head<3>() += row_e;
+  if (want_b) {
+    t.B.diagonal().head<3>().array() += (in.upper_arm_mass / 3.0 + k) * l * l;
+    const Mat3 cross = X * Jd;  // J_E^T J_p, delta block
+    t.B.topLeftCorner<3, 3>() += 0.5 * k * (cross + cross.transpose());
   }
 
-  // Wrist bodies: link 4, link 5, handle.
+  // Wrist bodies: link 4, link 5, handle. Linear Jacobian [Jd | W], angular [0 | Jw].
   WristFrames f;
   wristFrames(m, q, qd, s.p, ap, f);
+  Mat3 Bdw = Mat3::Zero();  // sum m W (delta-wrist coupling, before Jd^T)
   for (int b = 0; b < 3; ++b) {
     const WristBody& body = in.wrist[b];
     const Vec3 r = f.R[b] * body.com;
     const Vec3 c = f.o[b] + r;
-    Mat36 Jv = Jp;
-    Mat36 Jw = Mat36::Zero();
+    Mat3 W = Mat3::Zero();
+    Mat3 Jw = Mat3::Zero();
     for (int j = 0; j <= b; ++j) {
-      Jv.col(3 + j) = f.axis[j].cross(c - f.o[j]);
-      Jw.col(3 + j) = f.axis[j];
+      W.col(j) = f.axis[j].cross(c - f.o[j]);
+      Jw.col(j) = f.axis[j];
     }
     const Vec3 ac = f.ao[b] + f.alpha[b].cross(r) + f.w[b].cross(f.w[b].cross(r));
-    addPointMass(body.mass, Jv, ac, g, want_b, t);
     const Mat3 Iw = f.R[b] * body.inertia * f.R[b].transpose();
-    if (want_b) t.B.noalias() += Jw.transpose() * Iw * Jw;
-    t.Cqd.noalias() += Jw.transpose() * (Iw * f.alpha[b] + f.w[b].cross(Iw * f.w[b]));
+    m_trans += body.mass;
+    m_grav += body.mass;
+    f_delta += body.mass * ac;
+    t.Cqd.tail<3>().noalias() += body.mass * W.transpose() * ac;
+    t.Cqd.tail<3>().noalias() += Jw.transpose() * (Iw * f.alpha[b] + f.w[b].cross(Iw * f.w[b]));
+    t.G.tail<3>().noalias() -= body.mass * W.transpose() * g;
+    if (want_b) {
+      Bdw.noalias() += body.mass * W;
+      t.B.bottomRightCorner<3, 3>().noalias() += body.mass * W.transpose() * W;
+      t.B.bottomRightCorner<3, 3>().noalias() += Jw.transpose() * Iw * Jw;
+    }
+  }
+  t.Cqd.head<3>().noalias() += Jd.transpose() * f_delta;
+  t.G.head<3>().noalias() -= m_grav * (Jd.transpose() * g);
+  if (want_b) {
+    t.B.topLeftCorner<3, 3>().noalias() += m_trans * Jd.transpose() * Jd;
+    const Mat3 coupling = Jd.transpose() * Bdw;
+    t.B.topRightCorner<3, 3>() += coupling;
+    t.B.bottomLeftCorner<3, 3>() += coupling.transpose();
   }
   if (want_b) t.B = 0.5 * (t.B + t.B.transpose()).eval();
   t.spring = springTorques(m, q);
