@@ -188,11 +188,7 @@ KinStatus handleForward(const DeviceModel& m, const Vec6& q, HandlePose& pose) {
   return KinStatus::Ok;
 }
 
-KinStatus handleJacobian(const DeviceModel& m, const Vec6& q, Mat6& J) {
-  if (!finite(q)) return KinStatus::NotFinite;
-  DeltaState s;
-  const KinStatus st = deltaState(m, q.head<3>(), s);
-  if (st != KinStatus::Ok) return st;
+void handleJacobian(const DeviceModel& m, const DeltaState& s, const Vec6& q, Mat6& J) {
   const Mat3 R4 = rotZ(q[3]);
   const Mat3 R5 = R4 * rotY(q[4]);
   const Mat3 R6 = R5 * rotX(q[5]);
@@ -210,6 +206,14 @@ KinStatus handleJacobian(const DeviceModel& m, const Vec6& q, Mat6& J) {
   J.block<3, 1>(3, 3) = z4;
   J.block<3, 1>(3, 4) = y5;
   J.block<3, 1>(3, 5) = x6;
+}
+
+KinStatus handleJacobian(const DeviceModel& m, const Vec6& q, Mat6& J) {
+  if (!finite(q)) return KinStatus::NotFinite;
+  DeltaState s;
+  const KinStatus st = deltaState(m, q.head<3>(), s);
+  if (st != KinStatus::Ok) return st;
+  handleJacobian(m, s, q, J);
   return KinStatus::Ok;
 }
 

@@ -27,28 +27,6 @@ double endStopTorque(double q, double qd, double lower, double upper, double k, 
   return 0.0;
 }
 
-// The handle Jacobian of kinematics.hpp (handleJacobian) from an already computed delta state:
-// rows 0-2 the handle point's linear velocity, rows 3-5 the angular velocity, base frame.
-void handleJacobianFromDelta(const DeviceModel& m, const DeltaState& s, const Vec6& q, Mat6& J) {
-  const Mat3 R4 = rotZ(q[3]);
-  const Mat3 R5 = R4 * rotY(q[4]);
-  const Mat3 R6 = R5 * rotX(q[5]);
-  const Vec3 o5 = s.p + R4 * m.wrist.t5;
-  const Vec3 o6 = o5 + R5 * m.wrist.t6;
-  const Vec3 h = o6 + R6 * m.wrist.th;
-  const Vec3 z4 = Vec3::UnitZ();
-  const Vec3 y5 = R4.col(1);
-  const Vec3 x6 = R5.col(0);
-  J.setZero();
-  J.block<3, 3>(0, 0) = s.Jd;
-  J.block<3, 1>(0, 3) = z4.cross(h - s.p);
-  J.block<3, 1>(0, 4) = y5.cross(h - o5);
-  J.block<3, 1>(0, 5) = x6.cross(h - o6);
-  J.block<3, 1>(3, 3) = z4;
-  J.block<3, 1>(3, 4) = y5;
-  J.block<3, 1>(3, 5) = x6;
-}
-
 }  // namespace
 
 struct PlantSimulator::Impl {
@@ -105,7 +83,7 @@ struct PlantSimulator::Impl {
     Vec6 tau_ext = Vec6::Zero();
     if (!wrench.isZero(0.0)) {
       Mat6 J;
-      handleJacobianFromDelta(plant_model, ws.delta, q6, J);
+      handleJacobian(plant_model, ws.delta, q6, J);
       tau_ext.noalias() = J.transpose() * wrench;
       qdd6 += ws.llt.solve(tau_ext);
     }

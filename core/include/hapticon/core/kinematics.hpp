@@ -66,6 +66,9 @@ KinStatus handleForward(const DeviceModel& m, const Vec6& q, HandlePose& pose);
 // The 6x6 geometric Jacobian of the handle: rows 0-2 the handle point's linear velocity
 // [m/s], rows 3-5 the handle's angular velocity [rad/s], both in the base frame.
 KinStatus handleJacobian(const DeviceModel& m, const Vec6& q, Mat6& J);
+// The same from an already computed delta state (s = deltaState(m, q.head<3>())), for callers
+// such as the dynamics and the simulator that have one.
+void handleJacobian(const DeviceModel& m, const DeltaState& s, const Vec6& q, Mat6& J);
 
 // Joint torques [N·m] of a wrench (force f [N]; moment n [N·m] about the handle point, base
 // frame) applied at the handle: tau = J_h^T (f; n).
