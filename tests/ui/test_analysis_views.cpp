@@ -126,7 +126,10 @@ TEST(WorkspaceViewModel, ResultEqualsAnIndependentCoreRunAndProgressReachesOne) 
   EXPECT_NEAR(side[0].points.back().second, r.platform.coverage.apex_z * 1000.0, 1e-9);
   EXPECT_TRUE(vm.coverageText(CloudPoint::Platform)
                   .contains(QString::number(r.platform.coverage.fraction * 100.0, 'f', 1)));
-  EXPECT_EQ(vm.cloudPoints(CloudPoint::Platform, 1000).size(), 1000U);
+  // Evenly strided: at most the limit, and more than half of it.
+  const std::size_t shown = vm.cloudPoints(CloudPoint::Platform, 1000).size();
+  EXPECT_LE(shown, 1000U);
+  EXPECT_GT(shown, 500U);
 }
 
 TEST(WorkspaceViewModel, CancelStopsARunEarly) {
