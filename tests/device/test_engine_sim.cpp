@@ -89,8 +89,9 @@ TEST_F(EngineSimFixture, GravityCompensationHoldsTheDeviceWhereZeroTorqueLetsItF
   ASSERT_TRUE(s.has_truth);
   const double held = (s.true_q - q0).head<6>().cwiseAbs().maxCoeff();
   EXPECT_LT(held, 0.02);
-  // The primary estimate follows the truth.
-  EXPECT_LT((s.primary.q - s.true_q).cwiseAbs().maxCoeff(), 1e-3);
+  // The primary estimate of the held rigid-body joints follows the truth (the gripper is not held
+  // by the model-based filter; its per-joint filter is tested with the estimators).
+  EXPECT_LT((s.primary.q - s.true_q).head<6>().cwiseAbs().maxCoeff(), 1e-3);
 
   // The same start with force off: gravity pulls the delta away.
   make("static", false, o);

@@ -92,14 +92,22 @@ TEST_F(MainWindowTest, MenusToolBarAndPanelApi) {
   for (const char* title : {"File", "View", "Device", "Tools", "Help"}) {
     EXPECT_NE(findMenu(window_, QString::fromLatin1(title)), nullptr) << title;
   }
-  // Device actions exist but stay disabled until the engine is wired.
+  // Disconnected: Connect and the emergency stop are available, Disconnect and force are not.
   for (QAction* a : {window_.connectAction(), window_.disconnectAction(),
                      window_.enableForceAction(), window_.emergencyStopAction()}) {
     ASSERT_NE(a, nullptr);
-    EXPECT_FALSE(a->isEnabled()) << a->text().toStdString();
   }
+  EXPECT_TRUE(window_.connectAction()->isEnabled());
+  EXPECT_TRUE(window_.emergencyStopAction()->isEnabled());
+  EXPECT_FALSE(window_.disconnectAction()->isEnabled());
+  EXPECT_FALSE(window_.enableForceAction()->isEnabled());
   ASSERT_NE(model_, nullptr);
-  EXPECT_EQ(window_.panelIds(), QStringList{QStringLiteral("model")});
+  const QStringList standard = window_.panelIds();
+  ASSERT_FALSE(standard.isEmpty());
+  EXPECT_EQ(standard.first(), QStringLiteral("model"));
+  for (const char* id : {"device", "plots", "workspace", "accuracy", "springs"}) {
+    EXPECT_TRUE(standard.contains(QString::fromLatin1(id))) << id;
+  }
   EXPECT_EQ(window_.currentPanelId(), QStringLiteral("model"));
 
   // A later issue's panel slots in with one call and gets a View entry.
@@ -111,7 +119,7 @@ TEST_F(MainWindowTest, MenusToolBarAndPanelApi) {
   EXPECT_EQ(window_.currentPanelId(), QStringLiteral("estimation"));
   EXPECT_FALSE(window_.showPanel(QStringLiteral("nope")));
   QMenu* view = findMenu(window_, QStringLiteral("View"))->menu();
-  ASSERT_EQ(view->actions().size(), 2);
+  ASSERT_EQ(view->actions().size(), standard.size() + 1);
   view->actions().at(0)->trigger();
   EXPECT_EQ(window_.currentPanelId(), QStringLiteral("model"));
 }
