@@ -74,9 +74,9 @@ nlohmann::json toJson(const Eigen::MatrixBase<Derived>& m) {
 void registerKinematicsCommands(CLI::App& app, CliContext& ctx);  // fk, ik, jacobian, dynamics
 void registerSimulateCommands(CLI::App& app, CliContext& ctx);    // simulate
 void registerEstimateCommands(CLI::App& app, CliContext& ctx);    // estimate, benchmark, autotune
-void registerAnalysisCommands(CLI::App& app, CliContext& ctx);  // workspace, accuracy, springs
-void registerRunCommands(CLI::App& app, CliContext& ctx);       // run (the real-time engine)
-void registerCanCommands(CLI::App& app, CliContext& ctx);       // busload, can-interfaces
+void registerAnalysisCommands(CLI::App& app, CliContext& ctx);    // workspace, accuracy, springs
+void registerRunCommands(CLI::App& app, CliContext& ctx);         // run (the real-time engine)
+void registerCanCommands(CLI::App& app, CliContext& ctx);         // busload, can-interfaces
 
 // Runs the command line; returns the exit status.
 int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& err);

@@ -38,7 +38,7 @@ struct RunOptions {
   bool no_realtime = false;
   int priority = 80;
   double spin_us = 0.0;
-  std::string can;  // canopen: endpoints, one per bus
+  std::string can;             // canopen: endpoints, one per bus
   bool can_lockstep = false;   // canopen: time by SYNC count, long TPDO wait
   double tpdo_wait_ms = -1.0;  // canopen: TPDO wait budget (< 0: the backend's default)
   std::string can_mapping;     // canopen: mapping file (default: description's, else reference)
@@ -269,7 +269,8 @@ void runEngine(CliContext& ctx, const RunOptions& o) {
         {"protocol",
          {{"cycles", ps.cycles},
           {"cpu_us", {{"p50", ps.cpu_p50_us}, {"p99", ps.cpu_p99_us}, {"max", ps.cpu_max_us}}},
-          {"tpdo_wait_us", {{"p50", ps.wait_p50_us}, {"p99", ps.wait_p99_us}, {"max", ps.wait_max_us}}},
+          {"tpdo_wait_us",
+           {{"p50", ps.wait_p50_us}, {"p99", ps.wait_p99_us}, {"max", ps.wait_max_us}}},
           {"late_cycles", ps.late_cycles}}}};
     if (!can_mapping.empty()) doc["can"]["mapping"] = can_mapping;
     if (have && cs.fault) doc["can"]["fault"] = std::string(cs.fault_detail.data());

@@ -2,4 +2,6 @@
 
 #include "cli_app.hpp"
 
-int main(int argc, char** argv) { return hapticon::cli::runCli(argc, argv, std::cout, std::cerr); }
+int main(int argc, char** argv) {
+  return hapticon::cli::runCli(argc, argv, std::cout, std::cerr);
+}

@@ -10,11 +10,12 @@ namespace hapticon::test {
 
 // Element-wise comparison |a - b| <= atol + rtol |b|, with the worst entry in the message.
 template <typename A, typename B>
-::testing::AssertionResult matricesNear(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b,
-                                        double atol, double rtol = 0.0) {
+::testing::AssertionResult matricesNear(const Eigen::MatrixBase<A>& a,
+                                        const Eigen::MatrixBase<B>& b, double atol,
+                                        double rtol = 0.0) {
   if (a.rows() != b.rows() || a.cols() != b.cols()) {
-    return ::testing::AssertionFailure() << "shape " << a.rows() << "x" << a.cols() << " vs "
-                                         << b.rows() << "x" << b.cols();
+    return ::testing::AssertionFailure()
+           << "shape " << a.rows() << "x" << a.cols() << " vs " << b.rows() << "x" << b.cols();
   }
   double worst = 0.0;
   Eigen::Index wi = 0, wj = 0;
@@ -35,7 +36,9 @@ template <typename A, typename B>
   std::ostringstream os;
   os << "worst entry (" << wi << "," << wj << "): " << a(wi, wj) << " vs " << b(wi, wj)
      << " (|diff| " << worst << ", atol " << atol << ", rtol " << rtol << ")\n"
-     << "actual:\n" << a << "\nexpected:\n" << b;
+     << "actual:\n"
+     << a << "\nexpected:\n"
+     << b;
   return ::testing::AssertionFailure() << os.str();
 }
 

@@ -127,7 +127,8 @@ ParsedOptions parseConsoleOptions(const QStringList& arguments) {
   }
   o.scenario = parser.value(scenario_option);
   QStringList scenarios;
-  for (const std::string& n : core::scenarioNames()) scenarios << QString::fromStdString(n);
+  for (const std::string& n : core::scenarioNames())
+    scenarios << QString::fromStdString(n);
   if (!scenarios.contains(o.scenario)) {
     return fail(QStringLiteral("--scenario: unknown scenario '%1' (known: %2)")
                     .arg(o.scenario, scenarios.join(QStringLiteral(", "))));
@@ -244,8 +245,8 @@ int runConsole(QApplication& app, const QStringList& arguments) {
   ConsoleStats stats(window);
   if (o.stats_after_ms >= 0) {
     QTimer::singleShot(o.stats_after_ms, &window, [&] {
-      printLine(stdout, QString::fromUtf8(QJsonDocument(stats.report()).toJson(
-                            QJsonDocument::Compact)));
+      printLine(stdout,
+                QString::fromUtf8(QJsonDocument(stats.report()).toJson(QJsonDocument::Compact)));
       app.exit(status);
     });
   }

@@ -57,11 +57,11 @@ inline constexpr double kMinEngineRate = 100.0;   // [Hz]
 inline constexpr double kMaxEngineRate = 4000.0;  // [Hz]
 
 struct EngineOptions {
-  double rate_hz = 1000.0;       // [kMinEngineRate, kMaxEngineRate]; must equal the device's rate
-  bool free_run = false;         // no sleeping (simulated devices only)
-  bool try_realtime = true;      // request SCHED_FIFO at rt_priority for the worker
-  int rt_priority = 80;          // 1..99
-  bool lock_memory = true;       // mlockall(MCL_CURRENT | MCL_FUTURE)
+  double rate_hz = 1000.0;   // [kMinEngineRate, kMaxEngineRate]; must equal the device's rate
+  bool free_run = false;     // no sleeping (simulated devices only)
+  bool try_realtime = true;  // request SCHED_FIFO at rt_priority for the worker
+  int rt_priority = 80;      // 1..99
+  bool lock_memory = true;   // mlockall(MCL_CURRENT | MCL_FUTURE)
   // Real-time mode: sleep until this long before each deadline, then spin on the clock to the
   // deadline (trades CPU for wake-up precision where timer wake-ups are coarse) [s].
   // 0: sleep to the deadline. At most half a period.

@@ -39,9 +39,9 @@ struct EstimatorInput {
 
 // Estimates out, for all 7 joints (the gripper by a per-joint filter).
 struct EstimatorOutput {
-  Vec7 q = Vec7::Zero();    // [rad]
-  Vec7 qd = Vec7::Zero();   // [rad/s]
-  Vec7 qdd = Vec7::Zero();  // [rad/s²]
+  Vec7 q = Vec7::Zero();        // [rad]
+  Vec7 qd = Vec7::Zero();       // [rad/s]
+  Vec7 qdd = Vec7::Zero();      // [rad/s²]
   Vec6 tau_ext = Vec6::Zero();  // estimated external torque [N·m], where the estimator has one
   bool has_tau_ext = false;
   // Innovation y - Z x^- [rad] and its covariance S = Z P^- Z^T + V [rad²] (joints 1-6), where
