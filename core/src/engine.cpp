@@ -78,6 +78,14 @@ void copyText(std::array<char, 128>& dst, const char* src) {
   dst[n] = '\0';
 }
 
+std::vector<double> parameterValues(const Estimator& e) {
+  std::vector<double> v;
+  v.reserve(e.parameters().size());
+  for (const ParameterInfo& p : e.parameters())
+    v.push_back(e.parameter(p.key));
+  return v;
+}
+
 void fillEstimate(EstimateTelemetry& t, const EstimatorOutput& o, bool active) {
   t.active = active;
   t.valid = active && o.valid;
@@ -87,6 +95,15 @@ void fillEstimate(EstimateTelemetry& t, const EstimatorOutput& o, bool active) {
   t.has_tau_ext = o.has_tau_ext;
   t.tau_ext = o.tau_ext;
   t.nis = o.nis;
+  t.has_innovation = o.has_innovation;
+  if (o.has_innovation) {
+    for (int j = 0; j < 6; ++j) {
+      const double var = o.innovation_cov(j, j);
+      t.innovation_norm(j) = var > 0.0 ? o.innovation(j) / std::sqrt(var) : 0.0;
+    }
+  } else {
+    t.innovation_norm.setZero();
+  }
 }
 
 std::string errnoName(int e) {
@@ -150,6 +167,7 @@ Engine::Engine(const DeviceModel& model, std::unique_ptr<DeviceIo> device,
   }
   control_params_ = options_.control;
   shadow_[0] = primary_.get();
+  shadow_values_[0] = parameterValues(*primary_);
   EstimatorTable table;
   table.primary = std::string(primary_->name());
   tables_.push_back(table);
@@ -750,7 +768,13 @@ CommandTicket Engine::setEstimatorParameter(int slot, std::string_view key, doub
   c.value = value;
   if (key.size() + 1 > c.key.size()) return refused("parameter key too long");
   std::copy(key.begin(), key.end(), c.key.begin());
-  return post(c);
+  CommandTicket t = post(c);
+  if (t.posted()) {
+    auto& values = shadow_values_[static_cast<std::size_t>(slot + 1)];
+    const std::size_t i = static_cast<std::size_t>(info - e->parameters().data());
+    if (i < values.size()) values[i] = value;
+  }
+  return t;
 }
 
 CommandTicket Engine::setPrimaryEstimator(std::unique_ptr<Estimator> estimator) {
@@ -759,11 +783,13 @@ CommandTicket Engine::setPrimaryEstimator(std::unique_ptr<Estimator> estimator) 
   Command c;
   c.type = CommandType::SetPrimaryEstimator;
   c.estimator = estimator.get();
+  std::vector<double> values = parameterValues(*estimator);  // before the worker owns it
   CommandTicket t = post(c);
   if (!t.posted()) return t;
   EstimatorTable table = tables_.back();
   table.primary = std::string(estimator->name());
   table.epoch = t.seq;
+  shadow_values_[0] = std::move(values);
   shadow_[0] = estimator.release();
   if (tables_.size() == kTableLogSize) tables_.erase(tables_.begin());
   tables_.push_back(std::move(table));
@@ -780,12 +806,14 @@ CommandTicket Engine::setComparisonEstimator(int slot, std::unique_ptr<Estimator
   c.type = CommandType::SetComparisonEstimator;
   c.slot = slot;
   c.estimator = estimator.get();
+  std::vector<double> values = estimator ? parameterValues(*estimator) : std::vector<double>{};
   CommandTicket t = post(c);
   if (!t.posted()) return t;
   EstimatorTable table = tables_.back();
   table.comparison[static_cast<std::size_t>(slot)] =
       estimator ? std::string(estimator->name()) : std::string();
   table.epoch = t.seq;
+  shadow_values_[static_cast<std::size_t>(slot + 1)] = std::move(values);
   shadow_[static_cast<std::size_t>(slot + 1)] = estimator.release();
   if (tables_.size() == kTableLogSize) tables_.erase(tables_.begin());
   tables_.push_back(std::move(table));
@@ -872,6 +900,13 @@ std::vector<ParameterInfo> Engine::estimatorParameters(int slot) {
   if (slot < -1 || slot >= kMaxComparisonEstimators) return {};
   const Estimator* e = shadowLocked(slot);
   return e != nullptr ? e->parameters() : std::vector<ParameterInfo>{};
+}
+
+std::vector<double> Engine::estimatorParameterValues(int slot) {
+  std::lock_guard lock(control_mutex_);
+  if (slot < -1 || slot >= kMaxComparisonEstimators) return {};
+  if (shadowLocked(slot) == nullptr) return {};
+  return shadow_values_[static_cast<std::size_t>(slot + 1)];
 }
 
 }  // namespace hapticon::core

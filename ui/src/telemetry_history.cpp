@@ -9,7 +9,7 @@ namespace {
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 constexpr int kBaseCount = 7 * 5 + 3 + 6;  // MeasuredQ..TrueQdd, Torque, HandlePosition, TrueTauExt
-constexpr int kEstimatorCount = 7 * 3 + 6 + 1;  // EstimateQ..Qdd, EstimateTauExt, Nis
+constexpr int kEstimatorCount = 7 * 3 + 6 + 1 + 6;  // EstimateQ..Qdd, TauExt, Nis, Innovation
 
 // Offset of a base quantity's first component in base_, or -1 for a per-estimator one.
 int baseOffset(Quantity q) {
@@ -45,6 +45,8 @@ int estimatorOffset(Quantity q) {
       return 21;
     case Quantity::Nis:
       return 27;
+    case Quantity::Innovation:
+      return 28;
     default:
       return -1;
   }
@@ -65,7 +67,8 @@ void putEstimate(std::vector<std::vector<float>>& bufs, std::size_t k,
   put<7>(bufs, 7, k, e.qd, ok);
   put<7>(bufs, 14, k, e.qdd, ok);
   put<6>(bufs, 21, k, e.tau_ext, ok && e.has_tau_ext);
-  bufs[27][k] = ok ? static_cast<float>(e.nis) : kNaN;
+  bufs[27][k] = ok && e.has_innovation ? static_cast<float>(e.nis) : kNaN;
+  put<6>(bufs, 28, k, e.innovation_norm, ok && e.has_innovation);
 }
 
 }  // namespace
@@ -76,6 +79,7 @@ int componentCount(Quantity q) {
       return 3;
     case Quantity::TrueTauExt:
     case Quantity::EstimateTauExt:
+    case Quantity::Innovation:
       return 6;
     case Quantity::Nis:
       return 1;
@@ -107,6 +111,7 @@ const char* siUnit(Quantity q) {
     case Quantity::HandlePosition:
       return "m";
     case Quantity::Nis:
+    case Quantity::Innovation:
       return "";
   }
   return "";
@@ -140,6 +145,8 @@ std::string signalName(SignalId id) {
       return prefix + "text" + n;
     case Quantity::Nis:
       return prefix + "nis";
+    case Quantity::Innovation:
+      return prefix + "innov" + n;
   }
   return "?";
 }

@@ -196,6 +196,10 @@ class Engine {
   // Parameter schema and current values are read through the estimator objects by the control
   // side only for validation; this lists the schema of a slot (-1 primary). Empty if unused.
   std::vector<ParameterInfo> estimatorParameters(int slot);
+  // The current values of that schema, same order (empty if unused): the estimator's values
+  // when it was handed to the engine, then every setEstimatorParameter accepted since (a
+  // command is applied before the next cycle, so after one cycle these are the filter's).
+  std::vector<double> estimatorParameterValues(int slot);
 
   const DeviceModel& model() const { return model_; }
   const EngineOptions& options() const { return options_; }
@@ -295,7 +299,8 @@ class Engine {
   std::vector<CommandAck> ack_log_;  // last 256
   std::vector<FaultInfo> fault_log_;
   std::vector<EstimatorTable> tables_;  // recent tables by epoch (= seq of the change)
-  std::array<const Estimator*, kMaxComparisonEstimators + 1> shadow_{};  // [0] primary
+  std::array<const Estimator*, kMaxComparisonEstimators + 1> shadow_{};          // [0] primary
+  std::array<std::vector<double>, kMaxComparisonEstimators + 1> shadow_values_;  // by schema
 };
 
 }  // namespace hapticon::core

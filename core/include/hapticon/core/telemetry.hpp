@@ -36,6 +36,10 @@ struct EstimateTelemetry {
   bool has_tau_ext = false;
   Vec6 tau_ext = Vec6::Zero();  // [N·m]
   double nis = 0.0;             // normalised innovation squared, when the estimator has one
+  // Innovation of joints 1-6 normalised by its own standard deviation, nu_j / sqrt(S_jj)
+  // (dimensionless; white and of unit variance for a well-tuned filter), when it has one.
+  bool has_innovation = false;
+  Vec6 innovation_norm = Vec6::Zero();
 };
 
 struct TelemetrySample {

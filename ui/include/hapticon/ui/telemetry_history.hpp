@@ -39,12 +39,13 @@ enum class Quantity : std::uint8_t {
   HandlePosition,  // from the primary estimate, base frame [m], 3 (x, y, z)
   TrueTauExt,      // [N·m], 6
   EstimateTauExt,  // [N·m], 6 (per slot; NaN unless the estimator estimates it)
-  Nis,             // normalised innovation squared, 1 (per slot)
+  Nis,             // normalised innovation squared, 1 (per slot; NaN without innovation)
+  Innovation,      // innovation / its std, nu_j / sqrt(S_jj), 6 (per slot; NaN without one)
 };
 
 // Number of components of a quantity (7 joints, 3 coordinates, 6 joints or 1).
 int componentCount(Quantity q);
-// True for the per-estimator quantities (EstimateQ .. Nis).
+// True for the per-estimator quantities (EstimateQ .. Innovation, but not the base ones).
 bool perEstimator(Quantity q);
 // SI unit of a quantity ("rad", "rad/s", "rad/s²", "N·m", "m", "").
 const char* siUnit(Quantity q);
@@ -56,7 +57,7 @@ struct SignalId {
   bool operator==(const SignalId&) const = default;
 };
 // Column-style name: "qm3", "q3", "qd3", "qdd3", "est_q3" (primary) / "cmp2_q3" (slot 2),
-// "tau3", "handle_x", "text3", "est_text3", "est_nis".
+// "tau3", "handle_x", "text3", "est_text3", "est_nis", "est_innov3".
 std::string signalName(SignalId id);
 
 class TelemetryHistory {
