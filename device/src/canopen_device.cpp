@@ -1048,6 +1048,7 @@ void registerCanopenBackend() {
     CanopenOptions o;
     o.rate_hz = config.rate_hz;
     std::string mapping_file;
+    std::string mapping_json;
     for (const auto& [key, value] : config.options) {
       if (key == "can") {
         std::size_t start = 0;
@@ -1059,6 +1060,8 @@ void registerCanopenBackend() {
         }
       } else if (key == "mapping") {
         mapping_file = value;
+      } else if (key == "mapping_json") {
+        mapping_json = value;
       } else if (key == "lockstep") {
         if (value != "0" && value != "1") {
           throw std::invalid_argument("canopen: option lockstep='" + value + "' (expected 0 or 1)");
@@ -1081,13 +1084,20 @@ void registerCanopenBackend() {
         }
       } else {
         throw std::invalid_argument("canopen: unknown option '" + key +
-                                    "' (known: can, mapping, lockstep, tpdo_wait_ms, "
-                                    "load_limit_percent)");
+                                    "' (known: can, mapping, mapping_json, lockstep, "
+                                    "tpdo_wait_ms, load_limit_percent)");
       }
+    }
+    if (!mapping_file.empty() && !mapping_json.empty()) {
+      throw std::invalid_argument("canopen: give either option mapping or mapping_json, not both");
     }
     CanopenMapping mapping;
     try {
-      mapping = mapping_file.empty() ? canMappingOf(model) : loadCanMappingFile(mapping_file);
+      if (!mapping_json.empty()) {
+        mapping = parseCanMapping(mapping_json, "option mapping_json");
+      } else {
+        mapping = mapping_file.empty() ? canMappingOf(model) : loadCanMappingFile(mapping_file);
+      }
     } catch (const core::DeviceModelError& e) {
       throw std::invalid_argument(std::string("canopen: ") + e.what());
     }

@@ -11,6 +11,7 @@
 #include "hapticon/core/device_model.hpp"
 #include "hapticon/core/plant_simulator.hpp"
 #include "hapticon/ui/accuracy_panel.hpp"
+#include "hapticon/ui/can_monitor_panel.hpp"
 #include "hapticon/ui/device_console.hpp"
 #include "hapticon/ui/device_session.hpp"
 #include "hapticon/ui/main_window.hpp"
@@ -56,8 +57,17 @@ ParsedOptions parseConsoleOptions(const QStringList& arguments) {
       QStringLiteral("Milliseconds of running event loop before the screenshot (default 300)."),
       QStringLiteral("N"), QStringLiteral("300"));
   const QCommandLineOption connect_option(
-      QStringLiteral("connect"), QStringLiteral("Connect to a device backend at start (sim)."),
+      QStringLiteral("connect"),
+      QStringLiteral("Connect to a device backend at start (sim or canopen)."),
       QStringLiteral("BACKEND"));
+  const QCommandLineOption can_option(
+      QStringLiteral("can"),
+      QStringLiteral("Endpoints of --connect canopen, one per bus of the description's CAN "
+                     "mapping: SocketCAN interfaces or unix:PATH (hapticon-devsim --listen)."),
+      QStringLiteral("E0,E1"));
+  const QCommandLineOption can_lockstep_option(
+      QStringLiteral("can-lockstep"),
+      QStringLiteral("--connect canopen in lock-step with hapticon-devsim --lockstep."));
   const QCommandLineOption size_option(QStringLiteral("size"),
                                        QStringLiteral("Window size in pixels (default 1600x1000)."),
                                        QStringLiteral("WxH"), QStringLiteral("1600x1000"));
@@ -76,7 +86,7 @@ ParsedOptions parseConsoleOptions(const QStringList& arguments) {
       QStringLiteral("N"));
   parser.addOptions({help_option, version_option, device_option, shot_option, tab_option,
                      after_option, connect_option, size_option, rate_option, scenario_option,
-                     stats_option});
+                     stats_option, can_option, can_lockstep_option});
 
   auto fail = [&](const QString& message) {
     parsed.action = ParsedOptions::Action::Error;
@@ -117,8 +127,18 @@ ParsedOptions parseConsoleOptions(const QStringList& arguments) {
                     .arg(after));
   }
   o.connect = parser.value(connect_option);
-  if (parser.isSet(connect_option) && o.connect != QStringLiteral("sim")) {
-    return fail(QStringLiteral("--connect: unknown backend '%1' (known: sim)").arg(o.connect));
+  if (parser.isSet(connect_option) && o.connect != QStringLiteral("sim") &&
+      o.connect != QStringLiteral("canopen")) {
+    return fail(
+        QStringLiteral("--connect: unknown backend '%1' (known: sim, canopen)").arg(o.connect));
+  }
+  if (parser.isSet(can_option)) {
+    o.can = parser.value(can_option).split(QLatin1Char(','), Qt::SkipEmptyParts);
+    if (o.can.isEmpty()) return fail(QStringLiteral("--can: expected E0[,E1...], got nothing"));
+  }
+  o.can_lockstep = parser.isSet(can_lockstep_option);
+  if ((parser.isSet(can_option) || o.can_lockstep) && o.connect != QStringLiteral("canopen")) {
+    return fail(QStringLiteral("--can and --can-lockstep need --connect canopen"));
   }
   const QString rate = parser.value(rate_option);
   o.rate_hz = rate.toDouble(&ok);
@@ -168,7 +188,8 @@ void addStandardPanels(MainWindow& window, DeviceSession& session) {
                   new AccuracyPanel(session));
   window.addPanel(QString::fromLatin1(SpringsPanel::kId), QStringLiteral("Springs"),
                   new SpringsPanel(session));
-  addDeviceConsole(window, session);
+  EngineController& controller = addDeviceConsole(window, session);
+  addCanMonitor(window, controller);
 }
 
 int runConsole(QApplication& app, const QStringList& arguments) {
@@ -205,7 +226,10 @@ int runConsole(QApplication& app, const QStringList& arguments) {
     return 2;
   }
   if (!o.connect.isEmpty()) {
-    const QString error = connectFromCommandLine(window, o.connect, o.rate_hz, o.scenario);
+    const QString error =
+        o.connect == QStringLiteral("canopen")
+            ? connectCanopenFromCommandLine(window, o.can, o.rate_hz, o.can_lockstep)
+            : connectFromCommandLine(window, o.connect, o.rate_hz, o.scenario);
     if (!error.isEmpty()) {
       printLine(stderr, QStringLiteral("hapticon: --connect %1: ").arg(o.connect) + error);
       return 2;

@@ -12,6 +12,7 @@
 #include <QPushButton>
 #include <QSpinBox>
 #include <QStackedWidget>
+#include <QTableView>
 #include <QTableWidget>
 #include <QVBoxLayout>
 #include <algorithm>
@@ -21,6 +22,9 @@
 #include <utility>
 
 #include "hapticon/core/plant_simulator.hpp"
+#include "hapticon/ui/can_drive_table.hpp"
+#include "hapticon/ui/can_link.hpp"
+#include "hapticon/ui/can_settings_form.hpp"
 #include "hapticon/ui/device_session.hpp"
 
 namespace hapticon::ui {
@@ -241,8 +245,31 @@ DevicePanel::DevicePanel(EngineController& controller, QWidget* parent)
   timing_label_->setTextFormat(Qt::RichText);
   tl->addWidget(timing_label_);
 
+  // CANopen drives.
+  drives_box_ = new QGroupBox(QStringLiteral("CANopen drives"));
+  drives_box_->setObjectName(QStringLiteral("canDrivesBox"));
+  auto* dl = new QVBoxLayout(drives_box_);
+  drive_model_ = new CanDriveTableModel(this);
+  drives_view_ = new QTableView;
+  drives_view_->setObjectName(QStringLiteral("canDrives"));
+  drives_view_->setModel(drive_model_);
+  drives_view_->verticalHeader()->hide();
+  drives_view_->setSelectionMode(QAbstractItemView::NoSelection);
+  drives_view_->setFocusPolicy(Qt::NoFocus);
+  drives_view_->horizontalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
+  drives_view_->horizontalHeader()->setSectionResizeMode(CanDriveTableModel::ColEmcy,
+                                                         QHeaderView::Stretch);
+  drives_view_->verticalHeader()->setSectionResizeMode(QHeaderView::Stretch);
+  drives_summary_ = new QLabel;
+  drives_summary_->setObjectName(QStringLiteral("canDrivesSummary"));
+  drives_summary_->setTextFormat(Qt::RichText);
+  drives_summary_->setWordWrap(true);
+  dl->addWidget(drives_view_, 1);
+  dl->addWidget(drives_summary_);
+
   auto* right = new QVBoxLayout;
   right->addWidget(joint_box, 3);
+  right->addWidget(drives_box_, 3);
   right->addWidget(timing_box, 1);
 
   auto* layout = new QHBoxLayout(this);
@@ -251,6 +278,14 @@ DevicePanel::DevicePanel(EngineController& controller, QWidget* parent)
 
   sim_form_ = new SimSettingsForm;
   addBackendForm(sim_form_);
+  can_form_ = new CanopenSettingsForm(controller_.session().model());
+  addBackendForm(can_form_);
+  link_ = &canopenLink(controller_);
+  connect(&controller_.session(), &DeviceSession::modelChanged, this,
+          [this] { can_form_->setModel(controller_.session().model()); });
+  connect(link_, &CanopenLink::statusUpdated, this, &DevicePanel::refreshDrives);
+  connect(link_, &CanopenLink::activeChanged, this, &DevicePanel::refreshDrives);
+  connect(backend_box_, &QComboBox::currentIndexChanged, this, &DevicePanel::refreshDrives);
 
   connect(backend_box_, &QComboBox::currentIndexChanged, form_stack_,
           &QStackedWidget::setCurrentIndex);
@@ -269,6 +304,59 @@ DevicePanel::DevicePanel(EngineController& controller, QWidget* parent)
             showMessage(type + QStringLiteral(": ") + text, !ok);
           });
   refreshStatus();
+  refreshDrives();
+}
+
+bool DevicePanel::selectBackend(const QString& name) {
+  const int i = backend_box_->findData(name);
+  if (i < 0) return false;
+  backend_box_->setCurrentIndex(i);
+  return true;
+}
+
+void DevicePanel::refreshDrives() {
+  const bool active = link_->active();
+  drives_box_->setVisible(active || currentForm() == can_form_);
+  if (!link_->hasStatus()) {
+    drive_model_->clear();
+    drives_summary_->setText(
+        QStringLiteral("Not connected: the table fills once the CANopen "
+                       "master runs."));
+    return;
+  }
+  const device::CanopenStatus& s = link_->status();
+  drive_model_->setStatus(s, link_->busNames(), active);
+  QStringList buses;
+  for (int b = 0; b < s.bus_count; ++b) {
+    const device::BusStatusView& v = s.buses[std::size_t(b)];
+    const QString name = b < int(link_->busNames().size())
+                             ? QString::fromStdString(link_->busNames()[std::size_t(b)])
+                             : QStringLiteral("bus %1").arg(b);
+    const QString state = !active || !v.connected
+                              ? QStringLiteral("<span style='color:#c0171d'>not connected</span>")
+                          : v.bus_off ? QStringLiteral("<span style='color:#c0171d'>bus-off</span>")
+                                      : QStringLiteral("ok");
+    buses << QStringLiteral(
+                 "<b>%1</b> (%2): %3, load %4 % (worst %5 %), tx %6 / rx %7, "
+                 "errors %8, tx dropped %9")
+                 .arg(name.toHtmlEscaped(),
+                      QString::fromLatin1(v.interface_name.data()).toHtmlEscaped(), state)
+                 .arg(100.0 * v.load_unstuffed, 0, 'f', 1)
+                 .arg(100.0 * v.load_worst, 0, 'f', 1)
+                 .arg(v.counters.tx_frames)
+                 .arg(v.counters.rx_frames)
+                 .arg(v.counters.rx_errors + v.counters.io_errors + v.counters.malformed)
+                 .arg(v.counters.tx_dropped);
+  }
+  QString head;
+  if (s.fault) {
+    head = QStringLiteral("<span style='color:#c0171d'><b>Master fault: %1</b> %2</span><br>")
+               .arg(QString::fromUtf8(s.fault_reason).toHtmlEscaped(),
+                    QString::fromUtf8(s.fault_detail.data()).toHtmlEscaped());
+  } else if (s.enabling) {
+    head = QStringLiteral("<b>Enabling the drives…</b><br>");
+  }
+  drives_summary_->setText(head + buses.join(QStringLiteral("<br>")));
 }
 
 void DevicePanel::addBackendForm(BackendSettingsForm* form) {

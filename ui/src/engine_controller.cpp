@@ -94,8 +94,10 @@ QString EngineController::connectDevice(const ConnectionSettings& settings) {
   const core::DeviceModel& model = session_.model();
   std::unique_ptr<core::DeviceIo> device;
   std::unique_ptr<core::Engine> engine;
+  core::DeviceIo* backend = nullptr;
   try {
     device = core::makeDeviceBackend(settings.backend, model, settings.config);
+    backend = device.get();
     const std::string est =
         settings.estimator.empty() ? core::estimatorNames().front() : settings.estimator;
     auto primary = core::makeEstimator(est, model, settings.config.rate_hz);
@@ -124,11 +126,13 @@ QString EngineController::connectDevice(const ConnectionSettings& settings) {
   status_.backend = settings.backend;
   subscription_ = std::move(subscription);
   engine_ = std::move(engine);
+  backend_ = backend;
   if (settings.mode != EngineMode::Stepped) {
     try {
       engine_->start();
     } catch (const std::exception& e) {
       subscription_.reset();
+      backend_ = nullptr;
       engine_.reset();
       return fail(QStringLiteral("start: ") + QString::fromUtf8(e.what()));
     }
@@ -151,6 +155,7 @@ void EngineController::disconnectDevice() {
   timer_.stop();
   pending_.clear();
   subscription_.reset();
+  backend_ = nullptr;
   engine_.reset();
   const QString error = status_.last_error;
   status_ = ControllerStatus{};

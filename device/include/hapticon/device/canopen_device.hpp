@@ -252,7 +252,8 @@ class CanopenDevice final : public core::DeviceIo {
 //   "can": comma-separated endpoints, one per bus of the mapping (e.g.
 //   "unix:/tmp/hc0,unix:/tmp/hc1"); "mapping": a file holding a description with a "can" section,
 //   or the "can" object itself
-//              (default: the description's own section);
+//              (default: the description's own section); "mapping_json": the "can" object's
+//   JSON text itself (the console's form; not together with "mapping");
 //   "lockstep": 0/1; "tpdo_wait_ms": the TPDO wait budget; "load_limit_percent".
 // The creator throws std::invalid_argument with the figure when a bus is over the load limit.
 void registerCanopenBackend();

@@ -17,12 +17,14 @@ class DeviceSession;
 class MainWindow;
 
 struct ConsoleOptions {
-  QString device;           // --device FILE; empty = the reference device
-  QString screenshot;       // --screenshot FILE.png; empty = run interactively
-  QString tab;              // --tab ID; empty = the first panel
-  int after_ms = 300;       // --after-ms N: event-loop time before the screenshot [ms]
-  QString connect;          // --connect BACKEND (only "sim" is known)
-  double rate_hz = 1000.0;  // --rate HZ: control rate of --connect (1000, 2000 or 4000)
+  QString device;             // --device FILE; empty = the reference device
+  QString screenshot;         // --screenshot FILE.png; empty = run interactively
+  QString tab;                // --tab ID; empty = the first panel
+  int after_ms = 300;         // --after-ms N: event-loop time before the screenshot [ms]
+  QString connect;            // --connect BACKEND ("sim" or "canopen")
+  QStringList can;            // --can E0,E1,...: endpoints of --connect canopen, one per bus
+  bool can_lockstep = false;  // --can-lockstep: the emulator runs with --lockstep
+  double rate_hz = 1000.0;    // --rate HZ: control rate of --connect (1000, 2000 or 4000)
   QString scenario = QStringLiteral("operator");  // --scenario NAME of --connect sim
   int stats_after_ms = -1;  // --stats-after-ms N: print the run's counters as JSON, then exit
   QSize size{1600, 1000};   // --size WxH [px]

@@ -5,9 +5,11 @@
 // loop timing. All of it reads EngineController's status and newest telemetry; the panel
 // holds no physics.
 //
-// Backends appear in the panel through BackendSettingsForm objects (the simulator's form is
-// built in; CAN and replay forms are added by their issues with addBackendForm()). A form
-// turns its widgets into ConnectionSettings (backend name + key/value options).
+// Backends appear in the panel through BackendSettingsForm objects (the simulator's and the
+// CANopen form, can_settings_form.hpp, are built in; others are added with addBackendForm()). A
+// form turns its widgets into ConnectionSettings (backend name + key/value options). With the
+// CANopen backend the panel also shows the drive table (CanDriveTableModel, fed at 5 Hz by the
+// controller's CanopenLink from the master's lock-free status snapshots) and the bus counters.
 //
 // Threads: GUI thread only.
 
@@ -26,7 +28,9 @@ class QLabel;
 class QProgressBar;
 class QPushButton;
 class QSpinBox;
+class QGroupBox;
 class QStackedWidget;
+class QTableView;
 class QTableWidget;
 
 namespace hapticon::ui {
@@ -77,6 +81,10 @@ class SimSettingsForm : public BackendSettingsForm {
   QCheckBox* controller_ = nullptr;
 };
 
+class CanDriveTableModel;
+class CanopenLink;
+class CanopenSettingsForm;
+
 class DevicePanel : public QWidget {
   Q_OBJECT
 
@@ -89,6 +97,10 @@ class DevicePanel : public QWidget {
   void addBackendForm(BackendSettingsForm* form);
   BackendSettingsForm* currentForm() const;
   SimSettingsForm* simForm() const { return sim_form_; }
+  CanopenSettingsForm* canopenForm() const { return can_form_; }
+  // Chooses a backend by registry name ("sim", "canopen"); false if there is no such form.
+  bool selectBackend(const QString& name);
+  CanDriveTableModel& driveTable() const { return *drive_model_; }
 
   // The buttons' actions; each returns an empty string or the reason it failed (also shown).
   QString connectSelected();
@@ -103,6 +115,7 @@ class DevicePanel : public QWidget {
  private:
   void refreshStatus();
   void refreshReadouts();
+  void refreshDrives();
   void showMessage(const QString& text, bool error);
 
   EngineController& controller_;
@@ -122,6 +135,12 @@ class DevicePanel : public QWidget {
   QTableWidget* joints_ = nullptr;
   std::array<QProgressBar*, core::kAllJoints> bars_{};
   QLabel* timing_label_ = nullptr;
+  CanopenSettingsForm* can_form_ = nullptr;
+  CanopenLink* link_ = nullptr;
+  QGroupBox* drives_box_ = nullptr;
+  QTableView* drives_view_ = nullptr;
+  CanDriveTableModel* drive_model_ = nullptr;
+  QLabel* drives_summary_ = nullptr;
 };
 
 }  // namespace hapticon::ui

@@ -127,6 +127,9 @@ class EngineController : public QObject {
   double updateRate() const { return update_hz_; }
 
   core::Engine* engine() const { return engine_.get(); }
+  // The device backend the engine runs (owned by the engine; nullptr when not connected). Panels
+  // use it only for the backend's own thread-safe view API (e.g. CanopenDevice::pollStatus).
+  core::DeviceIo* backend() const { return backend_; }
   const ConnectionSettings& settings() const { return settings_; }
   const TelemetryHistory& history() const { return history_; }
   // The newest sample drained (valid when hasLatest()).
@@ -158,6 +161,7 @@ class EngineController : public QObject {
   DeviceSession& session_;
   ConnectionSettings settings_;
   std::unique_ptr<core::Engine> engine_;
+  core::DeviceIo* backend_ = nullptr;  // owned by engine_
   std::unique_ptr<core::TelemetrySubscription> subscription_;
   std::unique_ptr<core::Recorder> recorder_;
   TelemetryHistory history_;
