@@ -1,13 +1,16 @@
-// hapticon-cli estimate | benchmark | autotune: the estimators of hapticon::core offline.
+// hapticon-cli estimate | benchmark | autotune | truth-tune: the estimators of hapticon::core
+// offline.
 //   estimate   runs one estimator over a recording (the `simulate` CSV format) and scores it;
 //   benchmark  simulates a scenario once and runs every estimator on the same samples;
-//   autotune   chooses an estimator's noise parameters from measurements alone.
+//   autotune   chooses an estimator's parameters from measurements alone;
+//   truth-tune finds the best parameters with ground truth (the reference autotune is judged by).
 // Each prints one JSON document on stdout (SI units); bad input is a CliError (exit 2).
 
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <iomanip>
+#include <map>
 #include <memory>
 #include <sstream>
 #include <string>
@@ -431,23 +434,88 @@ void registerBenchmark(CLI::App& app, CliContext& ctx) {
 // ---------------------------------------------------------------- autotune
 
 struct AutotuneArgs {
-  std::string input, estimator = "nmkf", preset;
+  std::string input, estimator = "nmkf", preset, criterion = "prediction", horizons, keys;
+  std::vector<std::string> sets;
   double seconds = 10.0;
+  bool no_rescale = false;
 };
+
+// Start values: the preset's entry for `estimator`, then the --set assignments (checked on a
+// scratch estimator so that a bad key or value names --set).
+std::map<std::string, double> startValues(const core::DeviceModel& m, double rate,
+                                          const std::string& estimator, const std::string& preset,
+                                          const std::vector<std::string>& sets) {
+  std::map<std::string, double> start;
+  auto e = makeEstimatorOrFail(estimator, m, rate);
+  if (!preset.empty()) {
+    const core::EstimatorPreset p = presetOrFail(preset, m, rate);
+    const auto it = p.values.find(estimator);
+    if (it != p.values.end()) {
+      applyPresetOrFail(*e, p);
+      start = it->second;
+    }
+  }
+  for (const std::string& t : sets) {
+    const Assignment as = parseAssignment(t, false);
+    applyOrFail(*e, as.key, as.value);
+    start[as.key] = as.value;
+  }
+  return start;
+}
+
+std::vector<std::string> keysOrFail(const std::string& text, const core::Estimator& e,
+                                    const char* option) {
+  std::vector<std::string> keys = splitNames(text);
+  for (const std::string& k : keys) {
+    bool known = false;
+    std::string list;
+    for (const core::ParameterInfo& p : e.parameters()) {
+      known = known || p.key == k;
+      list += (list.empty() ? "" : ", ") + p.key;
+    }
+    if (!known) {
+      throw CliError(std::string(option) + ": '" + k + "' is not a parameter of " +
+                     std::string(e.name()) + " (known: " + list + ")");
+    }
+  }
+  return keys;
+}
+
+// Scores of `e` with `values` applied over the whole recording (needs truth).
+nlohmann::json scoresWith(const core::DeviceModel& m, const Samples& s, const std::string& name,
+                          const std::map<std::string, double>& values) {
+  auto e = makeEstimatorOrFail(name, m, s.rate_hz);
+  for (const auto& [k, v] : values)
+    e->setParameter(k, v);
+  const core::EvaluationReport r = core::evaluateEstimator(*e, s.in, &s.truth, s.rate_hz, kWarmupS);
+  return reportJson(r);
+}
 
 void registerAutotune(CLI::App& app, CliContext& ctx) {
   auto a = std::make_shared<AutotuneArgs>();
   CLI::App* sub = app.add_subcommand(
       "autotune",
-      "Chooses an estimator's noise parameters from the last --seconds of a recording's "
-      "measurements (t, qm*, tau*; no ground truth used) by innovation maximum likelihood: a "
-      "log grid, then Nelder-Mead. Prints {\"estimator\", \"parameters\" (chosen), \"initial\", "
-      "\"log_likelihood\", \"initial_log_likelihood\", \"evaluations\", \"samples\", "
-      "\"seconds\"}.");
+      "Chooses an estimator's parameters from the last --seconds of a recording's measurements "
+      "(t, qm*, tau*; no ground truth used). Criterion `prediction` (default): the multi-step "
+      "prediction error of the measurements (horizons --horizons), then, for the Kalman "
+      "filters, the noise intensities rescaled together to a consistent NIS; `likelihood`: the "
+      "one-step innovation likelihood. A log grid, then Nelder-Mead. Prints {\"estimator\", "
+      "\"criterion\", \"parameters\" (chosen), \"initial\", \"cost\", \"initial_cost\", "
+      "\"log_likelihood\", \"initial_log_likelihood\", \"scale\", \"nis_mean\", "
+      "\"prediction_rms\", \"evaluations\", \"samples\", \"seconds\"} and, when the recording "
+      "has ground truth, \"scores\" of the chosen and the initial values over the whole "
+      "recording (truth used for the report only).");
   sub->add_option("--input", a->input, "Recording CSV (simulate format)")->required();
   sub->add_option("--seconds", a->seconds, "Use the last N seconds of the recording [s]");
-  sub->add_option("--estimator", a->estimator, "nmkf, ti-kf or kf-pll");
+  sub->add_option("--estimator", a->estimator, "Estimator: " + knownEstimators());
   sub->add_option("--preset", a->preset, "Start from a built-in preset or preset file");
+  sub->add_option("--set", a->sets, "Start value KEY=VALUE (repeatable; after --preset)");
+  sub->add_option("--criterion", a->criterion, "prediction (default) or likelihood");
+  sub->add_option("--horizons", a->horizons,
+                  "Prediction horizons [s], comma-separated (default 0.002,0.005)");
+  sub->add_option("--keys", a->keys, "Parameters to tune, comma-separated (default per estimator)");
+  sub->add_flag("--no-rescale", a->no_rescale,
+                "prediction: keep the noise scale (no NIS rescale of the Kalman filters)");
   sub->callback([&ctx, a] {
     ctx.action = [&ctx, a] {
       if (!(a->seconds > 0.0)) throw CliError("--seconds: expected a positive number of seconds");
@@ -456,11 +524,17 @@ void registerAutotune(CLI::App& app, CliContext& ctx) {
       auto e = makeEstimatorOrFail(a->estimator, m, s.rate_hz);
       core::AutotuneOptions opt;
       opt.estimator = a->estimator;
-      if (!a->preset.empty()) {
-        const core::EstimatorPreset p = presetOrFail(a->preset, m, s.rate_hz);
-        const auto it = p.values.find(a->estimator);
-        if (it != p.values.end()) opt.start = it->second;
+      try {
+        opt.criterion = core::autotuneCriterionFromString(a->criterion);
+      } catch (const std::invalid_argument& ex) {
+        throw CliError(std::string("--criterion: ") + ex.what());
       }
+      opt.start = startValues(m, s.rate_hz, a->estimator, a->preset, a->sets);
+      if (!a->horizons.empty()) {
+        opt.horizons_s = parseNumberList(a->horizons, 1, 16, "--horizons");
+      }
+      if (!a->keys.empty()) opt.keys = keysOrFail(a->keys, *e, "--keys");
+      opt.rescale = !a->no_rescale;
       const std::size_t want = std::size_t(std::lround(a->seconds * s.rate_hz));
       const std::size_t take = std::min(want, s.in.size());
       const std::span<const core::EstimatorInput> tail(s.in.data() + (s.in.size() - take), take);
@@ -472,14 +546,121 @@ void registerAutotune(CLI::App& app, CliContext& ctx) {
       }
       nlohmann::json doc;
       doc["estimator"] = r.estimator;
+      doc["criterion"] = core::toString(r.criterion);
       doc["parameters"] = r.parameters;
       doc["initial"] = r.initial;
+      doc["cost"] = r.cost;
+      doc["initial_cost"] = r.initial_cost;
       doc["log_likelihood"] = r.log_likelihood;
       doc["initial_log_likelihood"] = r.initial_log_likelihood;
+      doc["scale"] = r.scale;
+      doc["nis_mean"] = r.nis_mean;
+      doc["prediction_rms"] = r.prediction_rms;
+      if (r.criterion == core::AutotuneCriterion::PredictionError) {
+        doc["horizons_s"] = opt.horizons_s;
+      }
       doc["evaluations"] = r.evaluations;
       doc["samples"] = r.samples;
       doc["seconds"] = double(take) / s.rate_hz;
       doc["rate_hz"] = s.rate_hz;
+      if (s.has_truth) {
+        std::map<std::string, double> chosen = opt.start, initial = opt.start;
+        for (const auto& [k, v] : r.parameters)
+          chosen[k] = v;
+        doc["scores"] = scoresWith(m, s, a->estimator, chosen);
+        doc["initial_scores"] = scoresWith(m, s, a->estimator, initial);
+      }
+      ctx.print(doc);
+    };
+  });
+}
+
+// ---------------------------------------------------------------- truth-tune
+
+struct TruthTuneArgs {
+  std::string input, estimator = "nmkf", preset, signal = "qdd", keys;
+  std::vector<std::string> sets;
+  int grid_points = 9, refine = 40;
+  double decades = 2.0;
+  bool trace = false;
+};
+
+nlohmann::json pointJson(const core::TruthTunePoint& p) {
+  return {{"parameters", p.parameters},
+          {"rmse", {{"q", p.rmse_q}, {"qd", p.rmse_qd}, {"qdd", p.rmse_qdd}}}};
+}
+
+void registerTruthTune(CLI::App& app, CliContext& ctx) {
+  auto a = std::make_shared<TruthTuneArgs>();
+  CLI::App* sub = app.add_subcommand(
+      "truth-tune",
+      "The reference for autotune: searches an estimator's parameters for the lowest RMSE "
+      "against the recording's ground truth (columns q*, qd*, qdd* required), over the whole "
+      "recording after the 1 s warm-up: a log grid (--grid-points per parameter over +-"
+      "--decades around the start), then Nelder-Mead (--refine runs). Prints {\"estimator\", "
+      "\"signal\", \"best\": {\"parameters\", \"rmse\": {\"q\", \"qd\", \"qdd\"}}, \"start\", "
+      "\"scores\" (full scores at the best), \"evaluations\"} and with --trace every point.");
+  sub->add_option("--input", a->input, "Recording CSV with ground truth")->required();
+  sub->add_option("--estimator", a->estimator, "Estimator: " + knownEstimators());
+  sub->add_option("--signal", a->signal, "RMSE to minimise: q, qd or qdd (default qdd)");
+  sub->add_option("--keys", a->keys, "Parameters to search, comma-separated (default as autotune)");
+  sub->add_option("--preset", a->preset, "Start from a built-in preset or preset file");
+  sub->add_option("--set", a->sets, "Start value KEY=VALUE (repeatable; after --preset)");
+  sub->add_option("--grid-points", a->grid_points, "Grid points per parameter (default 9)");
+  sub->add_option("--decades", a->decades, "Grid half-span in decades (default 2)");
+  sub->add_option("--refine", a->refine, "Nelder-Mead runs after the grid (default 40)");
+  sub->add_flag("--trace", a->trace, "Also print every evaluated point");
+  sub->callback([&ctx, a] {
+    ctx.action = [&ctx, a] {
+      const Samples s = loadSamples(a->input);
+      if (!s.has_truth) {
+        throw CliError("--input: " + a->input +
+                       " has no ground-truth columns q1..q7, qd1..qd7, qdd1..qdd7 (expected a "
+                       "`simulate` recording)");
+      }
+      if (a->grid_points < 1 || a->grid_points > 50) {
+        throw CliError("--grid-points: " + std::to_string(a->grid_points) + " (expected 1 to 50)");
+      }
+      if (!(a->decades >= 0.0) || a->refine < 0) {
+        throw CliError("--decades/--refine: expected non-negative values");
+      }
+      const core::DeviceModel& m = ctx.model();
+      auto e = makeEstimatorOrFail(a->estimator, m, s.rate_hz);
+      core::TruthTuneOptions opt;
+      opt.estimator = a->estimator;
+      opt.signal = a->signal;
+      opt.start = startValues(m, s.rate_hz, a->estimator, a->preset, a->sets);
+      if (!a->keys.empty()) opt.keys = keysOrFail(a->keys, *e, "--keys");
+      opt.grid_points = a->grid_points;
+      opt.grid_decades = a->decades;
+      opt.max_refine_evaluations = a->refine;
+      opt.warmup_s = kWarmupS;
+      core::TruthTuneResult r;
+      try {
+        r = core::truthTune(m, s.rate_hz, s.in, s.truth, opt);
+      } catch (const std::invalid_argument& ex) {
+        throw CliError(std::string(ex.what()).find("signal") != std::string::npos
+                           ? std::string("--signal: ") + ex.what()
+                           : std::string(ex.what()));
+      }
+      nlohmann::json doc;
+      doc["estimator"] = r.estimator;
+      doc["signal"] = r.signal;
+      doc["best"] = pointJson(r.best);
+      doc["start"] = pointJson(r.start);
+      std::map<std::string, double> chosen = opt.start;
+      for (const auto& [k, v] : r.best.parameters)
+        chosen[k] = v;
+      doc["scores"] = scoresWith(m, s, a->estimator, chosen);
+      doc["evaluations"] = r.evaluations;
+      doc["rate_hz"] = s.rate_hz;
+      doc["warmup_s"] = kWarmupS;
+      if (a->trace) {
+        nlohmann::json t = nlohmann::json::array();
+        for (const core::TruthTunePoint& p : r.trace)
+          t.push_back(pointJson(p));
+        doc["trace"] = t;
+      }
       ctx.print(doc);
     };
   });
@@ -491,6 +672,7 @@ void registerEstimateCommands(CLI::App& app, CliContext& ctx) {
   registerEstimate(app, ctx);
   registerBenchmark(app, ctx);
   registerAutotune(app, ctx);
+  registerTruthTune(app, ctx);
 }
 
 }  // namespace hapticon::cli

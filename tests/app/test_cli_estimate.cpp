@@ -1,6 +1,6 @@
-// hapticon-cli estimate / benchmark / autotune, in-process through runCli(). Recordings are
-// written here from an analytic trajectory (closed-form derivatives as the truth), so the scores
-// printed can be checked against numbers computed in the test.
+// hapticon-cli estimate / benchmark / autotune / truth-tune, in-process through runCli().
+// Recordings are written here from an analytic trajectory (closed-form derivatives as the truth),
+// so the scores printed can be checked against numbers computed in the test.
 
 #include <gtest/gtest.h>
 
@@ -140,7 +140,17 @@ TEST(CliEstimate, BadInputIsExitTwoWithOneLine) {
               "device-default");
   expectError(run({"benchmark", "--scenario", "nowhere", "--duration", "2"}), "nowhere");
   expectError(run({"benchmark", "--duration", "0.5"}), "--duration");
-  expectError(run({"autotune", "--input", in, "--estimator", "window"}), "window");
+  expectError(
+      run({"autotune", "--input", in, "--estimator", "window", "--criterion", "likelihood"}),
+      "window");
+  expectError(run({"autotune", "--input", in, "--criterion", "ml"}), "--criterion");
+  expectError(run({"autotune", "--input", in, "--horizons", "0.0001"}), "horizon");
+  expectError(run({"autotune", "--input", in, "--keys", "bogus"}), "--keys");
+  expectError(run({"autotune", "--input", in, "--set", "bogus=1"}), "bogus");
+  expectError(run({"truth-tune", "--input", in}), "ground-truth");
+  const std::string with_truth = writeRecording("tt_err.csv", true);
+  expectError(run({"truth-tune", "--input", with_truth, "--signal", "jerk"}), "--signal");
+  expectError(run({"truth-tune", "--input", with_truth, "--grid-points", "0"}), "--grid-points");
 }
 
 TEST(CliBenchmark, RunsEveryEstimatorOnOneSimulation) {
@@ -180,10 +190,58 @@ TEST(CliAutotune, PrintsChosenParameters) {
   ASSERT_EQ(r.code, 0) << r.err;
   const json doc = json::parse(r.out);
   EXPECT_EQ(doc["estimator"], "ti-kf");
+  EXPECT_EQ(doc["criterion"], "prediction");
   EXPECT_TRUE(doc["parameters"]["sigma_q"].is_number());
   EXPECT_TRUE(doc["parameters"]["jerk_noise"].is_number());
   EXPECT_NEAR(doc["seconds"].get<double>(), 2.0, 1e-9);
-  EXPECT_GE(doc["log_likelihood"].get<double>(), doc["initial_log_likelihood"].get<double>());
+  EXPECT_LE(doc["cost"].get<double>(), doc["initial_cost"].get<double>());
+  // Rescaled to the maximum-likelihood scale: mean NIS = its dof.
+  EXPECT_NEAR(doc["nis_mean"].get<double>(), 6.0, 0.1);
+  EXPECT_EQ(doc["prediction_rms"].size(), 2u);
+  EXPECT_FALSE(doc.contains("scores"));  // no truth in this recording
+
+  const Result ml = run({"autotune", "--input", in, "--seconds", "2", "--estimator", "ti-kf",
+                         "--criterion", "likelihood"});
+  ASSERT_EQ(ml.code, 0) << ml.err;
+  const json mdoc = json::parse(ml.out);
+  EXPECT_GE(mdoc["log_likelihood"].get<double>(), mdoc["initial_log_likelihood"].get<double>());
+}
+
+TEST(CliAutotune, ScoresTheChoiceWhenTheRecordingHasTruth) {
+  const std::string in = writeRecording("tune_truth.csv", true, 2e-4);
+  const Result r = run({"autotune", "--input", in, "--seconds", "2", "--estimator", "ti-kf",
+                        "--horizons", "0.003", "--no-rescale"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json doc = json::parse(r.out);
+  EXPECT_DOUBLE_EQ(doc["scale"].get<double>(), 1.0);
+  EXPECT_EQ(doc["prediction_rms"].size(), 1u);
+  ASSERT_TRUE(doc["scores"]["qdd"]["rmse"].is_number());
+  // The reported score is that of `estimate` with the chosen values.
+  const Result e =
+      run({"estimate", "--input", in, "--estimator", "ti-kf", "--set",
+           "jerk_noise=" + std::to_string(doc["parameters"]["jerk_noise"].get<double>()), "--out",
+           tempPath("tune_truth_out.csv")});
+  ASSERT_EQ(e.code, 0) << e.err;
+  EXPECT_NEAR(json::parse(e.out)["scores"]["qdd"]["rmse"].get<double>(),
+              doc["scores"]["qdd"]["rmse"].get<double>(),
+              1e-4 * doc["scores"]["qdd"]["rmse"].get<double>());
+}
+
+TEST(CliTruthTune, FindsTheLowestRmseOfItsTrace) {
+  const std::string in = writeRecording("truth_tune.csv", true, 2e-4);
+  const Result r = run({"truth-tune", "--input", in, "--estimator", "ti-kf", "--grid-points", "5",
+                        "--refine", "10", "--trace"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json doc = json::parse(r.out);
+  const double best = doc["best"]["rmse"]["qdd"].get<double>();
+  double lowest = 1e300;
+  for (const json& p : doc["trace"])
+    lowest = std::min(lowest, p["rmse"]["qdd"].get<double>());
+  EXPECT_DOUBLE_EQ(best, lowest);
+  EXPECT_LE(best, doc["start"]["rmse"]["qdd"].get<double>());
+  EXPECT_EQ(doc["trace"].size(), doc["evaluations"].get<std::size_t>());
+  // The full evaluation of the best point (evaluateEstimator) agrees with the search's RMSE.
+  EXPECT_NEAR(doc["scores"]["qdd"]["rmse"].get<double>(), best, 1e-9 * best);
 }
 
 }  // namespace

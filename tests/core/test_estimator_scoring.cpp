@@ -1,16 +1,20 @@
 // Scoring functions against hand-computed cases and tables; auto-tune on synthetic data with a
-// known measurement noise.
+// known measurement noise and on the operator scenario, against the truth-based optimum.
 
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <cmath>
+#include <map>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "estimator_test_signals.hpp"
 #include "hapticon/core/autotune.hpp"
+#include "hapticon/core/estimator_evaluation.hpp"
 #include "hapticon/core/estimator_scoring.hpp"
+#include "hapticon/core/simulation.hpp"
 
 namespace hc = hapticon::core;
 
@@ -123,10 +127,13 @@ std::vector<hc::EstimatorInput> plantInputs(double sigma, unsigned seed) {
   return in;
 }
 
-TEST(Autotune, RecoversTheMeasurementNoise) {
+// Plant with a known white Gaussian encoder noise and an unknown external torque: the innovation
+// likelihood is the right criterion here and recovers sigma.
+TEST(Autotune, LikelihoodRecoversTheMeasurementNoise) {
   const double sigma = 2e-4;
   const auto in = plantInputs(sigma, 21);
   hc::AutotuneOptions opt;
+  opt.criterion = hc::AutotuneCriterion::InnovationLikelihood;
   opt.grid_points = 5;
   opt.max_refine_evaluations = 30;
   std::vector<double> progress;
@@ -135,11 +142,158 @@ TEST(Autotune, RecoversTheMeasurementNoise) {
   EXPECT_FALSE(r.cancelled);
   EXPECT_NEAR(r.parameters.at("sigma_q"), sigma, 0.1 * sigma);
   EXPECT_GE(r.log_likelihood, r.initial_log_likelihood);
+  EXPECT_DOUBLE_EQ(r.cost, -r.log_likelihood);
   EXPECT_GT(r.evaluations, 25);
   ASSERT_FALSE(progress.empty());
   EXPECT_DOUBLE_EQ(progress.back(), 1.0);
   for (std::size_t i = 1; i < progress.size(); ++i)
     EXPECT_GE(progress[i], progress[i - 1]);
+}
+
+// The default criterion on the same kind of data: the prediction error picks the noise ratios,
+// the NIS rescale the scale, which is then the known sigma; and the acceleration RMSE is within
+// 20 % of the best found with the truth (truthTune, same search on the RMSE).
+TEST(Autotune, PredictionErrorRecoversNoiseAndNearlyTheTruthOptimum) {
+  const double sigma = 2e-4;
+  const auto data = hapticon::test::simulatePlant(
+      hc::referenceDevice(), 3.0, 1000.0, sigma, 23,
+      [](double t) {
+        hc::Vec6 v;
+        for (int j = 0; j < 6; ++j)
+          v(j) = (j < 3 ? 0.05 : 0.005) * std::sin(2 * hc::kPi * 1.1 * t + j);
+        return v;
+      },
+      (hc::Vec6() << 0.3, 0.2, 0.25, 0.1, -0.2, 0.15).finished());
+  std::vector<hc::EstimatorInput> in;
+  hc::EvaluationTruth truth;
+  for (const auto& s : data) {
+    in.push_back(s.in);
+    truth.q.push_back(s.q);
+    truth.qd.push_back(s.qd);
+    truth.qdd.push_back(s.qdd);
+  }
+  const hc::DeviceModel m = hc::referenceDevice();
+  hc::AutotuneOptions opt;
+  opt.grid_points = 5;
+  opt.grid_decades = 3.0;
+  opt.max_refine_evaluations = 30;
+  const hc::AutotuneResult r = hc::autotune(m, 1000.0, in, opt);
+  ASSERT_FALSE(r.cancelled);
+  EXPECT_EQ(r.criterion, hc::AutotuneCriterion::PredictionError);
+  EXPECT_LT(r.cost, r.initial_cost);
+  ASSERT_EQ(r.prediction_rms.size(), 2u);
+  // A prediction cannot beat the independent noise on the predicted measurement.
+  EXPECT_GT(r.prediction_rms[0], 0.9 * sigma);
+  EXPECT_NEAR(r.parameters.at("sigma_q"), sigma, 0.15 * sigma);
+  EXPECT_NEAR(r.nis_mean, 6.0, 0.2);
+  EXPECT_NE(r.scale, 1.0);
+
+  hc::TruthTuneOptions topt;
+  topt.grid_points = 5;
+  topt.grid_decades = 3.0;
+  topt.max_refine_evaluations = 30;
+  topt.warmup_s = 0.5;
+  // The truth search at the auto-tune's sigma (the RMSE depends only on the noise ratios).
+  topt.start["sigma_q"] = r.parameters.at("sigma_q");
+  const hc::TruthTuneResult t = hc::truthTune(m, 1000.0, in, truth, topt);
+  ASSERT_FALSE(t.cancelled);
+  auto e = hc::makeEstimator("nmkf", m, 1000.0);
+  for (const auto& [k, v] : r.parameters)
+    e->setParameter(k, v);
+  const hc::EvaluationReport rep = hc::evaluateEstimator(*e, in, &truth, 1000.0, 0.5);
+  EXPECT_LE(t.best.rmse_qdd, t.start.rmse_qdd);
+  EXPECT_LE(t.best.rmse_qdd, rep.qdd.rmse * (1 + 1e-9));
+  EXPECT_LT(rep.qdd.rmse, 1.2 * t.best.rmse_qdd)
+      << "auto-tune " << rep.qdd.rmse << " vs truth optimum " << t.best.rmse_qdd;
+  EXPECT_LT(rep.qd.rmse, 1.2 * t.best.rmse_qd);
+}
+
+// The operator scenario's encoder (19-bit quantisation, smooth accuracy error, no white noise):
+// the case where the one-step likelihood lands far from the best tuning and the prediction
+// error must not.
+TEST(Autotune, OperatorScenarioLandsNearTheTruthOptimum) {
+  const hc::DeviceModel m = hc::referenceDevice();
+  hc::SimulationSettings s;
+  s.scenario = "operator";
+  s.duration_s = 3.0;
+  s.seed = 5;
+  std::vector<hc::EstimatorInput> in;
+  hc::EvaluationTruth truth;
+  hc::runSimulation(m, s, [&](const hc::SimulationRow& row) {
+    hc::EstimatorInput e;
+    e.t = row.t;
+    e.q_meas = row.qm;
+    e.tau_m = row.tau;
+    in.push_back(e);
+    truth.q.push_back(row.q);
+    truth.qd.push_back(row.qd);
+    truth.qdd.push_back(row.qdd);
+  });
+  auto qddRmse = [&](const std::map<std::string, double>& values) {
+    auto e = hc::makeEstimator("nmkf", m, 1000.0);
+    for (const auto& [k, v] : values)
+      e->setParameter(k, v);
+    return hc::evaluateEstimator(*e, in, &truth, 1000.0, 1.0).qdd.rmse;
+  };
+  hc::AutotuneOptions opt;
+  opt.grid_points = 4;
+  opt.max_refine_evaluations = 16;
+  const hc::AutotuneResult r = hc::autotune(m, 1000.0, in, opt);
+  hc::TruthTuneOptions topt;
+  topt.grid_points = 4;
+  topt.max_refine_evaluations = 16;
+  const hc::TruthTuneResult t = hc::truthTune(m, 1000.0, in, truth, topt);
+  const double autotuned = qddRmse(r.parameters);
+  EXPECT_LT(autotuned, 1.2 * t.best.rmse_qdd)
+      << "auto-tune " << autotuned << " vs truth optimum " << t.best.rmse_qdd;
+  // The scale the NIS gives is the quantisation's: LSB / sqrt(12) = 3.46e-6 rad, within 50 %.
+  const double lsb = 2 * hc::kPi / std::ldexp(1.0, m.encoders.bits_per_turn);
+  EXPECT_NEAR(r.parameters.at("sigma_q"), lsb / std::sqrt(12.0), 0.5 * lsb / std::sqrt(12.0));
+  // This recording does discriminate: the one-step likelihood lands much further away.
+  hc::AutotuneOptions ml = opt;
+  ml.criterion = hc::AutotuneCriterion::InnovationLikelihood;
+  const hc::AutotuneResult rl = hc::autotune(m, 1000.0, in, ml);
+  EXPECT_GT(qddRmse(rl.parameters), 1.5 * t.best.rmse_qdd);
+}
+
+// Multiplying every noise intensity of a Kalman filter by one factor leaves its gains, hence its
+// estimates, unchanged: what makes the NIS rescale free.
+TEST(Autotune, RescaleLeavesTheEstimatesUnchanged) {
+  const auto in = plantInputs(1e-4, 24);
+  const hc::DeviceModel m = hc::referenceDevice();
+  for (const char* name : {"nmkf", "ti-kf", "kf-pll"}) {
+    auto a = hc::makeEstimator(name, m, 1000.0);
+    auto b = hc::makeEstimator(name, m, 1000.0);
+    for (const std::string& k : hc::autotuneScaleKeys(name)) {
+      if (b->parameter(k) > 0) b->setParameter(k, 0.01 * b->parameter(k));
+    }
+    a->reset(in.front().q_meas);
+    b->reset(in.front().q_meas);
+    hc::EstimatorOutput oa, ob;
+    double worst = 0.0;
+    for (std::size_t k = 0; k < in.size(); ++k) {
+      a->step(in[k], oa);
+      b->step(in[k], ob);
+      if (k < 500) continue;  // the initial covariances are not scaled
+      worst = std::max(worst, (oa.qdd - ob.qdd).head<6>().cwiseAbs().maxCoeff() /
+                                  (1e-9 + oa.qdd.head<6>().cwiseAbs().maxCoeff()));
+    }
+    EXPECT_LT(worst, 1e-3) << name;
+  }
+}
+
+TEST(Autotune, TunesEstimatorsWithoutInnovationByPredictionError) {
+  const auto in = plantInputs(1e-4, 25);
+  hc::AutotuneOptions opt;
+  opt.estimator = "fd-lpf";
+  opt.grid_points = 4;
+  opt.max_refine_evaluations = 10;
+  const hc::AutotuneResult r = hc::autotune(hc::referenceDevice(), 1000.0, in, opt);
+  EXPECT_LE(r.cost, r.initial_cost);
+  EXPECT_TRUE(r.parameters.count("cutoff_hz"));
+  EXPECT_TRUE(r.parameters.count("cutoff_acc_hz"));
+  EXPECT_DOUBLE_EQ(r.scale, 1.0);
+  EXPECT_EQ(r.nis_mean, 0.0);
 }
 
 TEST(Autotune, CancelStopsEarlyAndValidatesInput) {
@@ -154,18 +308,28 @@ TEST(Autotune, CancelStopsEarlyAndValidatesInput) {
   const hc::AutotuneResult r = hc::autotune(hc::referenceDevice(), 1000.0, in, opt);
   EXPECT_TRUE(r.cancelled);
   EXPECT_LE(r.evaluations, 4);
-  EXPECT_TRUE(r.parameters.count("sigma_q"));
+  EXPECT_TRUE(r.parameters.count("tau_ext_rw"));
 
   hc::AutotuneOptions bad;
   bad.estimator = "window";
+  bad.criterion = hc::AutotuneCriterion::InnovationLikelihood;
   EXPECT_THROW(hc::autotune(hc::referenceDevice(), 1000.0, in, bad), std::invalid_argument);
   bad.estimator = "nmkf";
+  bad.criterion = hc::AutotuneCriterion::PredictionError;
+  bad.horizons_s = {1e-4};  // below one sample
+  EXPECT_THROW(hc::autotune(hc::referenceDevice(), 1000.0, in, bad), std::invalid_argument);
+  bad.horizons_s = {0.002};
   bad.keys = {"nope"};
   EXPECT_THROW(hc::autotune(hc::referenceDevice(), 1000.0, in, bad), std::invalid_argument);
   EXPECT_THROW(
       hc::autotune(hc::referenceDevice(), 1000.0,
                    std::span<const hc::EstimatorInput>(in.data(), 100), hc::AutotuneOptions{}),
       std::invalid_argument);
+  EXPECT_THROW(hc::autotuneCriterionFromString("ml"), std::invalid_argument);
+  hc::TruthTuneOptions tb;
+  tb.signal = "jerk";
+  EXPECT_THROW(hc::truthTune(hc::referenceDevice(), 1000.0, in, hc::EvaluationTruth{}, tb),
+               std::invalid_argument);
 }
 
 }  // namespace
