@@ -19,6 +19,7 @@
 #include "hapticon/ui/panel_busy.hpp"
 #include "hapticon/ui/springs_panel.hpp"
 #include "hapticon/ui/style.hpp"
+#include "hapticon/ui/tuning_panel.hpp"
 #include "hapticon/ui/workspace_panel.hpp"
 
 namespace hapticon::ui {
@@ -190,6 +191,7 @@ void addStandardPanels(MainWindow& window, DeviceSession& session) {
                   new SpringsPanel(session));
   EngineController& controller = addDeviceConsole(window, session);
   addCanMonitor(window, controller);
+  addTuningPanel(window, controller);
 }
 
 int runConsole(QApplication& app, const QStringList& arguments) {
