@@ -165,6 +165,8 @@ void runWorkspaceCommand(CliContext& ctx, WorkspaceOptions o) {
       {"seconds", r.seconds},
       {"loop_seconds", r.loop_seconds},
       {"throughput_per_s", throughput(r.samples, r.loop_seconds)},
+      {"loop_cpu_seconds", r.loop_cpu_seconds},
+      {"throughput_per_cpu_s", throughput(r.samples, r.loop_cpu_seconds)},
       {"kept", r.kept.size()},
   };
   if (o.detail) {
@@ -317,6 +319,8 @@ void runAccuracyCommand(CliContext& ctx, AccuracyOptions o) {
       {"seconds", r.seconds},
       {"loop_seconds", r.loop_seconds},
       {"throughput_per_s", throughput(r.samples, r.loop_seconds)},
+      {"loop_cpu_seconds", r.loop_cpu_seconds},
+      {"throughput_per_cpu_s", throughput(r.samples, r.loop_cpu_seconds)},
       {"kept", r.kept.size()},
   };
   if (o.detail) {

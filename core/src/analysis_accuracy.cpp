@@ -41,7 +41,9 @@ struct Quantities {
   }
 };
 
-struct BlockStats {
+// One block's moments. Cache-line aligned: consecutive blocks usually run on different workers
+// at the same time, and each writes its block's moments per sample.
+struct alignas(64) BlockStats {
   detail::Moments m[kQuantities];
 };
 
@@ -116,7 +118,7 @@ struct MapAccumulator {
   }
 };
 
-struct WorkerState {
+struct alignas(64) WorkerState {  // aligned against false sharing between workers
   MapAccumulator pmap[3], hmap[3];
   Histogram hist[kQuantities];
   std::uint64_t valid = 0, rejected = 0, failed = 0;
@@ -297,7 +299,8 @@ AccuracyResult runAccuracy(const DeviceModel& m, const AccuracySettings& setting
   };
 
   const auto t_loop = std::chrono::steady_clock::now();
-  res.samples = detail::runBlocks(total, s.threads, control, 0, total, block);
+  res.samples =
+      detail::runBlocks(total, s.threads, control, 0, total, block, &res.loop_cpu_seconds);
   res.loop_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t_loop).count();
   res.cancelled = detail::cancelled(control) && res.samples < total;

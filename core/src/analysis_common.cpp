@@ -62,35 +62,11 @@ VoxelSet::VoxelSet(const Box3& bounds, double voxel) {
   bits_.assign(std::size_t((nx_ * ny_ * nz_ + 63) / 64), 0);
 }
 
-std::int64_t VoxelSet::index(const Vec3& p) const {
-  const double fx = (p.x() - origin_.x()) * inv_voxel_;
-  const double fy = (p.y() - origin_.y()) * inv_voxel_;
-  const double fz = (p.z() - origin_.z()) * inv_voxel_;
-  if (!(fx >= 0.0 && fy >= 0.0 && fz >= 0.0)) return -1;
-  const auto ix = std::int64_t(fx), iy = std::int64_t(fy), iz = std::int64_t(fz);
-  if (ix >= nx_ || iy >= ny_ || iz >= nz_) return -1;
-  return (iz * ny_ + iy) * nx_ + ix;
-}
-
 Vec3 VoxelSet::centre(std::int64_t idx) const {
   const std::int64_t ix = idx % nx_;
   const std::int64_t iy = (idx / nx_) % ny_;
   const std::int64_t iz = idx / (nx_ * ny_);
   return origin_ + voxel_ * Vec3(double(ix) + 0.5, double(iy) + 0.5, double(iz) + 0.5);
-}
-
-void VoxelSet::insert(const Vec3& p) {
-  const std::int64_t i = index(p);
-  if (i < 0) {
-    ++outside_;
-    return;
-  }
-  bits_[std::size_t(i) >> 6] |= std::uint64_t(1) << (i & 63);
-}
-
-bool VoxelSet::contains(const Vec3& p) const {
-  const std::int64_t i = index(p);
-  return i >= 0 && test(i);
 }
 
 void VoxelSet::merge(const VoxelSet& o) {
@@ -286,19 +262,24 @@ KinStatus FastKinematics::delta(const Vec3& theta, Vec3& p, double& cond) const 
   const Vec3 base = c[0] + x * ex + y * ey;
   p = base + (ez.z() >= 0.0 ? z : -z) * ez;
   // J_x rows s_i = C_i - E_i = p - c_i; J_theta,i = l s_i . d_i'; J_d = J_x^-1 diag(J_theta).
-  Mat3 jx;
+  // cond(J_d) = cond(J_d^-1) = cond(M), M = diag(1/J_theta) J_x, so no inverse is needed: the
+  // eigenvalues of M M^T (entries s_a . s_b / (J_theta,a J_theta,b)) give it.
+  Vec3 s[3];
   Vec3 jt;
   for (int k = 0; k < 3; ++k) {
-    const Vec3 s = p - c[k];
-    jx.row(k) = s.transpose();
-    jt[k] = l * s.dot(dd[k]);
+    s[k] = p - c[k];
+    jt[k] = l * s[k].dot(dd[k]);
   }
   if (!(jt.cwiseAbs().minCoeff() > 1e-9 * l * L)) return KinStatus::Singular;
-  const double det = jx.determinant();
+  const double det = s[0].dot(s[1].cross(s[2]));  // det J_x
   if (!(std::abs(det) > 1e-12 * L * L * L)) return KinStatus::Singular;
-  const Mat3 jd = jx.inverse() * jt.asDiagonal();
+  Mat3 mmt;
+  for (int a = 0; a < 3; ++a) {
+    for (int b = a; b < 3; ++b)
+      mmt(a, b) = mmt(b, a) = s[a].dot(s[b]) / (jt[a] * jt[b]);
+  }
   Eigen::SelfAdjointEigenSolver<Mat3> eig;
-  eig.computeDirect(jd.transpose() * jd, Eigen::EigenvaluesOnly);
+  eig.computeDirect(mmt, Eigen::EigenvaluesOnly);
   const Vec3 ev = eig.eigenvalues();  // ascending
   cond = ev[0] > 0.0 ? std::sqrt(ev[2] / ev[0]) : std::numeric_limits<double>::infinity();
   return KinStatus::Ok;

@@ -2,6 +2,8 @@
 // Internals shared by analysis_*.cpp: the seeded per-block random numbers, the block scheduler
 // and order-independent statistics. Not public API.
 
+#include <time.h>
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -31,6 +33,13 @@ class BlockRandom {
   std::mt19937_64 engine_;
 };
 
+// CPU time consumed by the calling thread [s].
+inline double threadCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
+
 inline unsigned resolveThreads(unsigned requested, std::uint64_t blocks) {
   unsigned t = requested != 0 ? requested : std::max(1U, std::thread::hardware_concurrency());
   if (blocks < t) t = unsigned(std::max<std::uint64_t>(1, blocks));
@@ -44,9 +53,12 @@ inline std::uint64_t blockCount(std::uint64_t samples) {
 // Runs fn(worker, block, begin, end) for every block of `samples`, on `threads` workers that take
 // blocks in turn from a shared counter. Stops taking blocks once control->cancel is set. Returns
 // the number of samples evaluated. The first exception thrown by fn is rethrown after the join.
+// With cpu_seconds, adds the CPU time the workers' threads spent in the loop (each thread's own
+// clock, so it does not count the time a busy machine gave to other processes).
 template <typename Fn>
 std::uint64_t runBlocks(std::uint64_t samples, unsigned threads, AnalysisControl* control,
-                        std::uint64_t progress_offset, std::uint64_t progress_total, Fn&& fn) {
+                        std::uint64_t progress_offset, std::uint64_t progress_total, Fn&& fn,
+                        double* cpu_seconds = nullptr) {
   const std::uint64_t blocks = blockCount(samples);
   std::atomic<std::uint64_t> next{0};
   std::atomic<std::uint64_t> done{0};
@@ -54,7 +66,8 @@ std::uint64_t runBlocks(std::uint64_t samples, unsigned threads, AnalysisControl
   std::exception_ptr error;
   std::mutex error_mutex;
   std::atomic<bool> failed{false};
-  auto work = [&](unsigned worker) {
+  std::mutex cpu_mutex;
+  auto loop = [&](unsigned worker) {
     try {
       for (;;) {
         if (failed.load(std::memory_order_relaxed)) return;
@@ -78,6 +91,15 @@ std::uint64_t runBlocks(std::uint64_t samples, unsigned threads, AnalysisControl
       std::lock_guard lock(error_mutex);
       if (!error) error = std::current_exception();
       failed = true;
+    }
+  };
+  auto work = [&](unsigned worker) {
+    const double cpu0 = threadCpuSeconds();
+    loop(worker);
+    if (cpu_seconds) {
+      const double used = threadCpuSeconds() - cpu0;
+      std::lock_guard lock(cpu_mutex);
+      *cpu_seconds += used;
     }
   };
   std::vector<std::thread> pool;

@@ -100,6 +100,9 @@ TEST(CliWorkspace, JsonShapeEchoAndCsvAgreeWithForwardKinematics) {
   EXPECT_EQ(j["coverage"]["region"]["radius_mm"], 280.0);
   EXPECT_EQ(j["coverage"]["region"]["height_mm"], 130.0);
   EXPECT_GT(j["throughput_per_s"].get<double>(), 0.0);
+  EXPECT_GT(j["loop_cpu_seconds"].get<double>(), 0.0);
+  EXPECT_NEAR(j["throughput_per_cpu_s"].get<double>(),
+              j["samples"].get<double>() / j["loop_cpu_seconds"].get<double>(), 1e-6);
 
   std::string header;
   const auto rows = readCsv(csv, header);

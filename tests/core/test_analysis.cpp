@@ -3,6 +3,7 @@
 // kinematics and dynamics, the Jacobian linearisation).
 
 #include <gtest/gtest.h>
+#include <time.h>
 
 #include <atomic>
 #include <cmath>
@@ -201,6 +202,28 @@ TEST(AnalysisWorkspace, DeterministicForASeedWhateverTheThreadCount) {
   s.seed = 8;
   const WorkspaceResult other = runWorkspace(m, s);
   EXPECT_NE(other.kept.front().q, a.kept.front().q);
+}
+
+// loop_cpu_seconds sums the worker threads' own CPU clocks: it cannot exceed the CPU time of the
+// whole process over the call, nor the loop's wall time times the thread count.
+TEST(AnalysisWorkspace, LoopCpuTimeIsBoundedByProcessCpuAndWallTime) {
+  const DeviceModel m;
+  WorkspaceSettings s = smallWorkspace();
+  s.threads = 2;
+  timespec t0{}, t1{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t0);
+  const WorkspaceResult r = runWorkspace(m, s);
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t1);
+  const double process_cpu = double(t1.tv_sec - t0.tv_sec) + 1e-9 * double(t1.tv_nsec - t0.tv_nsec);
+  EXPECT_GT(r.loop_cpu_seconds, 0.0);
+  EXPECT_LE(r.loop_cpu_seconds, process_cpu + 1e-6);
+  EXPECT_LE(r.loop_cpu_seconds, 2.0 * r.loop_seconds + 1e-3);
+  AccuracySettings a;
+  a.samples = 20'000;
+  a.threads = 2;
+  const AccuracyResult ar = runAccuracy(m, a);
+  EXPECT_GT(ar.loop_cpu_seconds, 0.0);
+  EXPECT_LE(ar.loop_cpu_seconds, 2.0 * ar.loop_seconds + 1e-3);
 }
 
 TEST(AnalysisWorkspace, ValidSamplesCloseRespectLimitsAndStayAwayFromSingularities) {

@@ -83,6 +83,7 @@ class VoxelSet {
   VoxelSet(const Box3& bounds, double voxel);
   static constexpr std::uint64_t kMaxCells = std::uint64_t(1) << 33;
 
+  // insert, contains and index run per sample: defined inline below.
   void insert(const Vec3& p);
   bool contains(const Vec3& p) const;
   void merge(const VoxelSet& other);  // same bounds and voxel
@@ -117,6 +118,30 @@ class VoxelSet {
   std::vector<std::uint64_t> bits_;
   std::uint64_t outside_ = 0;
 };
+
+inline std::int64_t VoxelSet::index(const Vec3& p) const {
+  const double fx = (p.x() - origin_.x()) * inv_voxel_;
+  const double fy = (p.y() - origin_.y()) * inv_voxel_;
+  const double fz = (p.z() - origin_.z()) * inv_voxel_;
+  if (!(fx >= 0.0 && fy >= 0.0 && fz >= 0.0)) return -1;
+  const auto ix = std::int64_t(fx), iy = std::int64_t(fy), iz = std::int64_t(fz);
+  if (ix >= nx_ || iy >= ny_ || iz >= nz_) return -1;
+  return (iz * ny_ + iy) * nx_ + ix;
+}
+
+inline void VoxelSet::insert(const Vec3& p) {
+  const std::int64_t i = index(p);
+  if (i < 0) {
+    ++outside_;
+    return;
+  }
+  bits_[std::size_t(i) >> 6] |= std::uint64_t(1) << (i & 63);
+}
+
+inline bool VoxelSet::contains(const Vec3& p) const {
+  const std::int64_t i = index(p);
+  return i >= 0 && test(i);
+}
 
 // A priori bounds [m] of every platform position the delta can close (intersection of the three
 // balls |p - (R - r) u_i| <= l + L), and of every handle position (plus |t5| + |t6| + |t_h|).
@@ -212,6 +237,9 @@ struct WorkspaceResult {
   bool cancelled = false;
   double seconds = 0.0;       // whole run [s]
   double loop_seconds = 0.0;  // the Monte Carlo loop alone (throughput = samples / loop_seconds)
+  // CPU time the worker threads spent in that loop, summed [s]; samples / loop_cpu_seconds is
+  // the rate per core actually obtained, whatever else the machine runs.
+  double loop_cpu_seconds = 0.0;
   CloudStats platform;
   CloudStats handle;
   std::vector<OrientationCell> orientation;  // handle-position cells, z-major order
@@ -289,7 +317,8 @@ struct AccuracyResult {
   std::uint64_t failed_perturbations = 0;  // perturbed readings whose FK fails (skipped)
   bool cancelled = false;
   double seconds = 0.0;
-  double loop_seconds = 0.0;
+  double loop_seconds = 0.0;      // the Monte Carlo loop alone [s]
+  double loop_cpu_seconds = 0.0;  // CPU time of the worker threads in that loop, summed [s]
   ErrorStats platform;
   ErrorStats handle;
   ScalarStats orientation;                     // [rad]
