@@ -24,6 +24,7 @@ bool cancelled(const std::atomic<bool>* cancel) {
 struct LogSpace {
   std::vector<std::string> keys;
   std::vector<double> lo, hi, x0;
+  std::vector<double> vmin, vmax;  // the range itself (10^hi may round above it)
 };
 
 LogSpace logSpace(const Estimator& est, const std::vector<std::string>& keys, const char* who) {
@@ -44,6 +45,8 @@ LogSpace logSpace(const Estimator& est, const std::vector<std::string>& keys, co
                                   "' must be positive to be tuned on a log scale (is " +
                                   std::to_string(v) + ")");
     }
+    s.vmin.push_back(info->min_value);
+    s.vmax.push_back(info->max_value);
     s.lo.push_back(std::log10(info->min_value));
     s.hi.push_back(std::log10(info->max_value));
     s.x0.push_back(std::log10(v));
@@ -53,7 +56,8 @@ LogSpace logSpace(const Estimator& est, const std::vector<std::string>& keys, co
 
 void applyLog(Estimator& est, const LogSpace& s, const std::vector<double>& x) {
   for (std::size_t i = 0; i < s.keys.size(); ++i) {
-    est.setParameter(s.keys[i], std::pow(10.0, std::clamp(x[i], s.lo[i], s.hi[i])));
+    est.setParameter(s.keys[i], std::clamp(std::pow(10.0, std::clamp(x[i], s.lo[i], s.hi[i])),
+                                           s.vmin[i], s.vmax[i]));
   }
 }
 
@@ -419,7 +423,9 @@ AutotuneResult autotune(const DeviceModel& model, double rate_hz,
   // The chosen point, rescaled if asked, then its statistics.
   applyLog(*est, space, best);
   std::vector<std::string> out_keys = keys;
-  PredictionErrorStats st = pem ? predictionErrors(*est, samples, warmup, horizons) : run();
+  // Statistics at the chosen point (the likelihood criterion gets its NIS from a 1-sample run).
+  const std::vector<std::size_t> stat_horizons = pem ? horizons : std::vector<std::size_t>{1};
+  PredictionErrorStats st = predictionErrors(*est, samples, warmup, stat_horizons);
   if (!stop) report();
   const std::vector<std::string> scale_keys = autotuneScaleKeys(options.estimator);
   if (pem && options.rescale && !stop && st.has_innovation && st.nis_mean > 0.0 &&
@@ -455,7 +461,7 @@ AutotuneResult autotune(const DeviceModel& model, double rate_hz,
   result.cancelled = stop;
   result.parameters = valuesOf(*est, out_keys);
   result.cost = pem ? st.cost : f_best;
-  result.prediction_rms = st.rms;
+  if (pem) result.prediction_rms = st.rms;
   result.log_likelihood = pem ? (st.has_innovation ? st.log_likelihood : 0.0) : -f_best;
   result.nis_mean = st.has_innovation ? st.nis_mean : 0.0;
   if (options.progress) options.progress(1.0);

@@ -7,6 +7,10 @@
       [--joint J] [--t0 S] [--t1 S]
       plots q, qd, qdd of joint J (default 1) from `hapticon-cli estimate` outputs against the
       recording's ground truth (needs python3-matplotlib).
+  estimation_figures.py autotune LABEL:AUTOTUNE.json:TRUTHTUNE.json [...]
+      prints auto-tune against the truth-based optimum (`hapticon-cli autotune` and
+      `hapticon-cli truth-tune` outputs on the same recording) as a Markdown table: the RMSE of
+      q, qd, qdd of each and their ratios.
 """
 import csv
 import json
@@ -26,6 +30,21 @@ def table(path):
         print(f"| {name} | {e['q']['rmse']:.3g} | {e['qd']['rmse']:.3g} | {e['qdd']['rmse']:.3g} "
               f"| {e['qdd']['max']:.3g} | {e['qd']['lag_ms']:.2f} | {e['qdd']['lag_ms']:.2f} "
               f"| {nis_s} | {e['step_ns']:.0f} |")
+
+
+def autotune(specs):
+    print("| recording | auto-tune q̈ / q̇ / q RMSE | truth optimum (q̈) q̈ / q̇ / q RMSE "
+          "| ratio q̈ | ratio q̇ | ratio q | auto-tune q̈ lag [ms] |")
+    print("|---|---|---|---|---|---|---|")
+    for spec in specs:
+        label, at_path, tt_path = spec.split(":")
+        at, tt = json.load(open(at_path)), json.load(open(tt_path))
+        a = {g: at["scores"][g]["rmse"] for g in ("q", "qd", "qdd")}
+        b = tt["best"]["rmse"]
+        print(f"| {label} | {a['qdd']:.4g} / {a['qd']:.4g} / {a['q']:.4g} "
+              f"| {b['qdd']:.4g} / {b['qd']:.4g} / {b['q']:.4g} "
+              f"| {a['qdd'] / b['qdd']:.3f} | {a['qd'] / b['qd']:.3f} | {a['q'] / b['q']:.3f} "
+              f"| {at['scores']['qdd']['lag_ms']:.2f} |")
 
 
 def read(path):
@@ -74,6 +93,8 @@ def plot(args):
 if __name__ == "__main__":
     if len(sys.argv) >= 3 and sys.argv[1] == "table":
         table(sys.argv[2])
+    elif len(sys.argv) >= 3 and sys.argv[1] == "autotune":
+        autotune(sys.argv[2:])
     elif len(sys.argv) >= 5 and sys.argv[1] == "plot":
         plot(sys.argv[2:])
     else:

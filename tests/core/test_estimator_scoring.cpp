@@ -294,6 +294,16 @@ TEST(Autotune, TunesEstimatorsWithoutInnovationByPredictionError) {
   EXPECT_TRUE(r.parameters.count("cutoff_acc_hz"));
   EXPECT_DOUBLE_EQ(r.scale, 1.0);
   EXPECT_EQ(r.nis_mean, 0.0);
+  // A grid reaching the top of a range (window_s <= 0.2 s: 10^log10(0.2) rounds above it).
+  hc::AutotuneOptions w;
+  w.estimator = "window";
+  w.start["window_s"] = 0.02;
+  w.grid_points = 3;
+  w.grid_decades = 1.0;
+  w.max_refine_evaluations = 4;
+  const hc::AutotuneResult rw = hc::autotune(hc::referenceDevice(), 1000.0, in, w);
+  EXPECT_LE(rw.parameters.at("window_s"), 0.2);
+  EXPECT_LE(rw.cost, rw.initial_cost);
 }
 
 TEST(Autotune, CancelStopsEarlyAndValidatesInput) {
