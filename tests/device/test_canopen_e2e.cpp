@@ -2,6 +2,7 @@
 // in-process AF_UNIX SOCK_SEQPACKET socket pairs, in lock-step mode (deterministic).
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <memory>
 
@@ -258,6 +259,10 @@ TEST_P(CanopenFault, TripsWithZeroTorqueAndRecoversByReset) {
   }
   ASSERT_NE(trip_cycle, 0u) << "no trip";
   EXPECT_LE(trip_cycle - injected_after, static_cast<std::uint64_t>(fc.max_detect_cycles));
+  // The figure docs/canopen-results.md quotes (lock-step: the same on every run).
+  RecordProperty("cycles_to_zero_torque", static_cast<int>(trip_cycle - injected_after));
+  std::printf("[ figure   ] %s: zero torque written %d cycle(s) after the injection\n", fc.name,
+              static_cast<int>(trip_cycle - injected_after));
   const auto faults = engine->faults();
   ASSERT_FALSE(faults.empty());
   EXPECT_EQ(faults.back().code, core::FaultCode::DeviceError);

@@ -78,8 +78,9 @@ TEST_F(CanDevicePanel, FormLoadMatchesTheClosedFormTable) {
   const double six_worst = (bitsWorst(0) + 6 * bitsWorst(6) + 6 * bitsWorst(4)) * 1000.0 / 1e6;
   EXPECT_NEAR(loads[0].load_unstuffed, six_unstuffed, 1e-9);
   EXPECT_NEAR(loads[0].load_worst, six_worst, 1e-9);
-  EXPECT_NEAR(six_unstuffed, 1.09, 0.005);  // canopen.md: 109 %
-  EXPECT_NEAR(six_worst, 1.32, 0.005);      // 132 %
+  EXPECT_NEAR(six_unstuffed, 1.09,
+              0.0051);                   // canopen.md: 109 % (the table rounds to whole percent)
+  EXPECT_NEAR(six_worst, 1.32, 0.0051);  // 132 %
   EXPECT_EQ(loads[0].frames_per_cycle, 13);
   EXPECT_TRUE(loads[0].over_limit);
   // The same as the device layer computes for the form's mapping.
@@ -105,8 +106,8 @@ TEST_F(CanDevicePanel, FormLoadMatchesTheClosedFormTable) {
   const double three_unstuffed =
       (bitsUnstuffed(0) + 3 * bitsUnstuffed(6) + 3 * bitsUnstuffed(4)) * 1000.0 / 1e6;
   const double three_worst = (bitsWorst(0) + 3 * bitsWorst(6) + 3 * bitsWorst(4)) * 1000.0 / 1e6;
-  EXPECT_NEAR(three_unstuffed, 0.57, 0.005);  // 57 %
-  EXPECT_NEAR(three_worst, 0.69, 0.005);      // 69 %
+  EXPECT_NEAR(three_unstuffed, 0.57, 0.0051);  // 57 %
+  EXPECT_NEAR(three_worst, 0.69, 0.0051);      // 69 %
   for (int b = 0; b < 2; ++b) {
     EXPECT_NEAR(loads[std::size_t(b)].load_unstuffed, three_unstuffed, 1e-9);
     EXPECT_NEAR(loads[std::size_t(b)].load_worst, three_worst, 1e-9);
@@ -138,8 +139,8 @@ TEST_F(CanDevicePanel, FormLoadMatchesTheClosedFormTable) {
   const double min_unstuffed =
       (bitsUnstuffed(0) + 6 * bitsUnstuffed(4) + 6 * bitsUnstuffed(2)) * 1000.0 / 1e6;
   const double min_worst = (bitsWorst(0) + 6 * bitsWorst(4) + 6 * bitsWorst(2)) * 1000.0 / 1e6;
-  EXPECT_NEAR(min_unstuffed, 0.90, 0.005);  // 90 %
-  EXPECT_NEAR(min_worst, 1.08, 0.005);      // 108 %
+  EXPECT_NEAR(min_unstuffed, 0.90, 0.0051);  // 90 %
+  EXPECT_NEAR(min_worst, 1.08, 0.0051);      // 108 %
   EXPECT_NEAR(loads[0].load_unstuffed, min_unstuffed, 1e-9);
   EXPECT_NEAR(loads[0].load_worst, min_worst, 1e-9);
   // At 500 Hz the same bus fits (worst case 53.8 % < 80 %).

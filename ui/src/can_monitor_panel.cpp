@@ -11,6 +11,7 @@
 #include <QLabel>
 #include <QMessageBox>
 #include <QPushButton>
+#include <QSizePolicy>
 #include <QSplitter>
 #include <QTableView>
 #include <QTableWidget>
@@ -113,9 +114,10 @@ CanMonitorPanel::CanMonitorPanel(CanopenLink& link, std::size_t capacity, QWidge
                    fm.horizontalAdvance(QStringLiteral("ERR 00000000")) + 12);
   h->resizeSection(CanMonitorModel::ColService,
                    fm.horizontalAdvance(QStringLiteral("heartbeat")) + 16);
-  h->resizeSection(CanMonitorModel::ColMeaning,
-                   fm.horizontalAdvance(QString(62, QLatin1Char('x'))));
-  h->setStretchLastSection(true);
+  h->resizeSection(CanMonitorModel::ColData,
+                   fm.horizontalAdvance(QStringLiteral("[FD] 00 00 00 00 00 00 00 00")) + 16);
+  h->setSectionResizeMode(CanMonitorModel::ColMeaning, QHeaderView::Stretch);
+  h->setStretchLastSection(false);
 
   // Rates and counters.
   rates_ = new QTableWidget(kCanServiceGroups + 1, 1);
@@ -130,6 +132,9 @@ CanMonitorPanel::CanMonitorPanel(CanopenLink& link, std::size_t capacity, QWidge
   rates_->setVerticalHeaderLabels(rows);
   rates_->horizontalHeader()->setSectionResizeMode(QHeaderView::Stretch);
   rates_->verticalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
+  rates_->setVerticalScrollBarPolicy(Qt::ScrollBarAlwaysOff);
+  rates_->setSizeAdjustPolicy(QAbstractScrollArea::AdjustToContents);
+  rates_->setSizePolicy(QSizePolicy::Preferred, QSizePolicy::Fixed);
   counters_ = new QLabel;
   counters_->setObjectName(QStringLiteral("canCounters"));
   counters_->setTextFormat(Qt::RichText);
@@ -144,15 +149,16 @@ CanMonitorPanel::CanMonitorPanel(CanopenLink& link, std::size_t capacity, QWidge
   auto* side = new QWidget;
   auto* sl = new QVBoxLayout(side);
   sl->setContentsMargins(0, 0, 0, 0);
-  sl->addWidget(rate_box, 3);
-  sl->addWidget(counter_box, 2);
+  sl->addWidget(rate_box);
+  sl->addWidget(counter_box);
+  sl->addStretch(1);
 
   auto* split = new QSplitter(Qt::Horizontal);
   split->addWidget(view_);
   split->addWidget(side);
   split->setStretchFactor(0, 4);
   split->setStretchFactor(1, 1);
-  split->setSizes({1200, 340});
+  split->setSizes({1150, 420});
 
   status_ = new QLabel;
   status_->setObjectName(QStringLiteral("canStatus"));
@@ -426,9 +432,9 @@ void CanMonitorPanel::refreshRates() {
   if (!offline_ && link_.hasStatus() && link_.status().bus_count > 0) {
     const device::CanopenStatus& s = link_.status();
     QString html = QStringLiteral(
-        "<table cellspacing='3'><tr><th align='left'>bus</th><th>tx</th>"
-        "<th>rx</th><th>errors</th><th>tx dropped</th><th>malformed"
-        "</th><th>state</th></tr>");
+        "<table cellspacing='4'><tr><th align='left'>bus</th><th>tx</th>"
+        "<th>rx</th><th>errors</th><th>dropped</th><th>malformed"
+        "</th><th align='left'>state</th></tr>");
     for (int b = 0; b < s.bus_count; ++b) {
       const device::BusStatusView& v = s.buses[std::size_t(b)];
       const QString name = b < int(names.size()) ? QString::fromStdString(names[std::size_t(b)])
@@ -440,7 +446,7 @@ void CanMonitorPanel::refreshRates() {
       html += QStringLiteral(
                   "<tr><td>%1</td><td align='right'>%2</td><td align='right'>%3</td>"
                   "<td align='right'>%4</td><td align='right'>%5</td>"
-                  "<td align='right'>%6</td><td>%7</td></tr>")
+                  "<td align='right'>%6</td><td>&nbsp;%7</td></tr>")
                   .arg(name.toHtmlEscaped())
                   .arg(v.counters.tx_frames)
                   .arg(v.counters.rx_frames)
