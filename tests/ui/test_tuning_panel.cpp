@@ -302,7 +302,9 @@ TEST_F(TuningPanelTest, RendersOffscreenWithComparisonsAndScores) {
   EXPECT_NE(panel->scoreTable()->item(0, 1)->text(), QStringLiteral("\u2014"));  // truth known
   EXPECT_EQ(panel->scoreTable()->item(2, 6)->text(), QStringLiteral("n/a"));     // fd-lpf: none
   EXPECT_GT(panel->feed().pointCount(0), 0u);
-  EXPECT_EQ(panel->feed().series(0).size(), 4u);  // three estimators and the truth
+  ASSERT_EQ(panel->feed().series(0).size(), 4u);  // the truth and three estimators
+  EXPECT_TRUE(panel->feed().series(0)[0].truth);
+  EXPECT_EQ(panel->feed().series(0)[1].signal, (SignalId{Quantity::EstimateQ, 0, -1}));
   const QImage image = window.grab().toImage();
   EXPECT_FALSE(image.isNull());
   // The Edit menu carries the panel's undo / redo with the standard shortcuts.

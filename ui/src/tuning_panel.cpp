@@ -99,14 +99,21 @@ TuningPanel::TuningPanel(EngineController& controller, QWidget* parent)
   scroll->setWidget(left);
   scroll->setWidgetResizable(true);
   scroll->setFrameShape(QFrame::NoFrame);
-  scroll->setHorizontalScrollBarPolicy(Qt::ScrollBarAlwaysOff);
-  scroll->setMinimumWidth(680);
-  scroll->setMaximumWidth(720);
+  scroll->setMinimumWidth(360);
 
+  // The controls left, the plots and scores right, with a divider the operator can move; the
+  // controls start at the width of their rows and the plots take what the window adds.
+  auto* split = new QSplitter(Qt::Horizontal);
+  split->setObjectName(QStringLiteral("tuningSplitter"));
+  split->addWidget(scroll);
+  split->addWidget(buildPlots());
+  split->setStretchFactor(0, 0);
+  split->setStretchFactor(1, 1);
+  split->setChildrenCollapsible(false);
+  split->setSizes({690, 910});
   auto* layout = new QHBoxLayout(this);
   layout->setContentsMargins(6, 6, 6, 6);
-  layout->addWidget(scroll);
-  layout->addWidget(buildPlots(), 1);
+  layout->addWidget(split);
 
   connect(&session_, &TuningSession::slotsChanged, this, &TuningPanel::rebuildEstimatorChoice);
   connect(&session_, &TuningSession::valuesChanged, this, [this](int slot) {
@@ -392,7 +399,7 @@ QWidget* TuningPanel::buildPlots() {
       {QStringLiteral("estimator"), QStringLiteral("RMSE pos. [\u00b0]"),
        QStringLiteral("RMSE vel. [\u00b0/s]"), QStringLiteral("RMSE acc. [\u00b0/s\u00b2]"),
        QStringLiteral("lag vel. [ms]"), QStringLiteral("lag acc. [ms]"),
-       QStringLiteral("NIS mean [95 % bounds]"), QStringLiteral("innovation whiteness")});
+       QStringLiteral("NIS mean [95 % bounds]"), QStringLiteral("whiteness")});
   score_table_->horizontalHeaderItem(6)->setToolTip(QStringLiteral(
       "Mean normalised innovation squared over the window and its chi-square 95 % bounds "
       "(dof 6 per sample); red when outside: the noise parameters do not match the data"));
@@ -921,7 +928,15 @@ void TuningPanel::rebuildPlotSeries() {
                                       QStringLiteral("Velocity estimates, %1").arg(joint),
                                       QStringLiteral("Acceleration estimates, %1").arg(joint)};
   for (int p = 0; p < kPlotCount; ++p) {
+    // The truth first, so the estimates are drawn over it.
     std::vector<PlotSeries> list;
+    PlotSeries truth;
+    truth.label = "truth (simulation)";
+    truth.signal = {kTrueQuantity[std::size_t(p)], joint_, -1};
+    truth.scale = kRadToDeg;
+    truth.joint = joint_;
+    truth.truth = true;
+    list.push_back(std::move(truth));
     for (int s : active) {
       PlotSeries ps;
       ps.label = slotLabel(s, session_.slot(s)->estimator).toStdString();
@@ -931,13 +946,6 @@ void TuningPanel::rebuildPlotSeries() {
       ps.tag = s;
       list.push_back(std::move(ps));
     }
-    PlotSeries truth;
-    truth.label = "truth (simulation)";
-    truth.signal = {kTrueQuantity[std::size_t(p)], joint_, -1};
-    truth.scale = kRadToDeg;
-    truth.joint = joint_;
-    truth.truth = true;
-    list.push_back(std::move(truth));
     feed_.setSeries(p, std::move(list));
 
     QChart* chart = charts_[std::size_t(p)];
@@ -952,8 +960,8 @@ void TuningPanel::rebuildPlotSeries() {
       auto* line = new QLineSeries;
       line->setName(QString::fromStdString(ps.label));
       line->setUseOpenGL(false);
-      QPen pen(ps.truth ? QColor(0x20, 0x20, 0x20) : kSlotColours[std::size_t(ps.tag + 1)]);
-      pen.setWidthF(ps.truth ? 1.3 : 1.5);
+      QPen pen(ps.truth ? QColor(0x50, 0x50, 0x50) : kSlotColours[std::size_t(ps.tag + 1)]);
+      pen.setWidthF(ps.truth ? 2.0 : 1.3);
       if (ps.truth) pen.setStyle(Qt::DashLine);
       line->setPen(pen);
       chart->addSeries(line);
