@@ -437,7 +437,7 @@ struct AutotuneArgs {
   std::string input, estimator = "nmkf", preset, criterion = "prediction", horizons, keys;
   std::vector<std::string> sets;
   double seconds = 10.0;
-  bool no_rescale = false;
+  bool no_rescale = false, no_per_joint = false;
 };
 
 // Start values: the preset's entry for `estimator`, then the --set assignments (checked on a
@@ -516,6 +516,8 @@ void registerAutotune(CLI::App& app, CliContext& ctx) {
   sub->add_option("--keys", a->keys, "Parameters to tune, comma-separated (default per estimator)");
   sub->add_flag("--no-rescale", a->no_rescale,
                 "prediction: keep the noise scale (no NIS rescale of the Kalman filters)");
+  sub->add_flag("--no-per-joint", a->no_per_joint,
+                "prediction, nmkf: keep one tau_ext_rw for all joints (no tau_ext_rw_j1..6)");
   sub->callback([&ctx, a] {
     ctx.action = [&ctx, a] {
       if (!(a->seconds > 0.0)) throw CliError("--seconds: expected a positive number of seconds");
@@ -535,6 +537,7 @@ void registerAutotune(CLI::App& app, CliContext& ctx) {
       }
       if (!a->keys.empty()) opt.keys = keysOrFail(a->keys, *e, "--keys");
       opt.rescale = !a->no_rescale;
+      opt.per_joint = !a->no_per_joint;
       const std::size_t want = std::size_t(std::lround(a->seconds * s.rate_hz));
       const std::size_t take = std::min(want, s.in.size());
       const std::span<const core::EstimatorInput> tail(s.in.data() + (s.in.size() - take), take);

@@ -270,6 +270,7 @@ PredictionErrorStats predictionErrors(Estimator& estimator, std::span<const Esti
   std::vector<Vec6> rq(ring), rqd(ring), rqdd(ring);
   std::vector<char> rok(ring, 0);
   std::vector<double> sum(nh, 0.0);
+  std::vector<Vec6> joint_sum(nh, Vec6::Zero());
   std::vector<std::size_t> count(nh, 0);
   const double dt = samples.size() > 1
                         ? (samples.back().t - samples.front().t) / double(samples.size() - 1)
@@ -305,6 +306,7 @@ PredictionErrorStats predictionErrors(Estimator& estimator, std::span<const Esti
         const double th = double(h) * dt;
         const Vec6 e = y - (rq[from] + th * rqd[from] + 0.5 * th * th * rqdd[from]);
         sum[i] += e.squaredNorm();
+        joint_sum[i] += e.cwiseAbs2();
         count[i] += 6;
       }
     }
@@ -333,6 +335,10 @@ PredictionErrorStats predictionErrors(Estimator& estimator, std::span<const Esti
     if (count[i] == 0) return st;
     st.rms[i] = std::sqrt(sum[i] / double(count[i]));
     cost += std::log(std::max(sum[i] / double(count[i]), 1e-300)) / double(nh);
+    for (int j = 0; j < kModelJoints; ++j) {
+      const double mse_j = joint_sum[i](j) / (double(count[i]) / kModelJoints);
+      st.joint_cost[std::size_t(j)] += std::log(std::max(mse_j, 1e-300)) / double(nh);
+    }
   }
   st.cost = std::isfinite(cost) ? cost : kInf;
   return st;
@@ -382,7 +388,8 @@ AutotuneResult autotune(const DeviceModel& model, double rate_hz,
   long grid_total = 1;
   for (std::size_t i = 0; i < d; ++i)
     grid_total *= grid;
-  const double total = double(grid_total + std::max(0, options.max_refine_evaluations) + 3);
+  const double total =
+      double(grid_total + std::max(0, options.max_refine_evaluations) + 3 + (pem ? 10 : 0));
   bool stop = false;
   auto report = [&] {
     ++result.evaluations;
@@ -423,6 +430,73 @@ AutotuneResult autotune(const DeviceModel& model, double rate_hz,
   // The chosen point, rescaled if asked, then its statistics.
   applyLog(*est, space, best);
   std::vector<std::string> out_keys = keys;
+
+  // Per-joint multipliers of tau_ext_rw (nmkf): every grid run scores all joints at once.
+  constexpr int kJointGrid = 9;
+  if (pem && options.per_joint && !stop && options.estimator == "nmkf") {
+    std::array<std::string, kModelJoints> jkeys;
+    std::array<double, kModelJoints> base{};
+    for (int j = 0; j < kModelJoints; ++j) {
+      jkeys[std::size_t(j)] = "tau_ext_rw_j" + std::to_string(j + 1);
+      base[std::size_t(j)] = est->parameter(jkeys[std::size_t(j)]);
+    }
+    auto setFactors = [&](const std::array<double, kModelJoints>& f) {
+      for (std::size_t j = 0; j < jkeys.size(); ++j) {
+        double lo_v = 0, hi_v = 0;
+        for (const ParameterInfo& p : est->parameters()) {
+          if (p.key == jkeys[j]) {
+            lo_v = p.min_value;
+            hi_v = p.max_value;
+          }
+        }
+        est->setParameter(jkeys[j], std::clamp(base[j] * f[j], lo_v, hi_v));
+      }
+    };
+    std::array<std::array<double, kJointGrid>, kModelJoints> jc{};
+    std::array<double, kJointGrid> lf{};
+    for (int g = 0; g < kJointGrid && !stop; ++g) {
+      lf[std::size_t(g)] = -1.0 + 2.0 * g / (kJointGrid - 1);
+      std::array<double, kModelJoints> f;
+      f.fill(std::pow(10.0, lf[std::size_t(g)]));
+      setFactors(f);
+      const PredictionErrorStats sg =
+          predictionErrors(*est, samples, warmup, horizons, options.cancel);
+      report();
+      for (std::size_t j = 0; j < f.size(); ++j)
+        jc[j][std::size_t(g)] = std::isfinite(sg.cost) ? sg.joint_cost[j] : kInf;
+    }
+    if (!stop) {
+      std::array<double, kModelJoints> f;
+      for (std::size_t j = 0; j < f.size(); ++j) {
+        std::size_t m = 0;
+        for (std::size_t g = 1; g < kJointGrid; ++g) {
+          if (jc[j][g] < jc[j][m]) m = g;
+        }
+        double x = lf[m];
+        if (m > 0 && m + 1 < kJointGrid) {  // parabola through the three points around m
+          const double a = jc[j][m - 1], b = jc[j][m], c = jc[j][m + 1];
+          const double den = a - 2 * b + c;
+          const double step = lf[1] - lf[0];
+          if (den > 0) x += std::clamp(0.5 * (a - c) / den, -0.5, 0.5) * step;
+        }
+        f[j] = std::pow(10.0, x);
+      }
+      setFactors(f);
+      const double c_joint = predictionErrors(*est, samples, warmup, horizons, options.cancel).cost;
+      report();
+      if (c_joint < f_best && !stop) {
+        f_best = c_joint;
+        for (std::size_t j = 0; j < jkeys.size(); ++j) {
+          out_keys.push_back(jkeys[j]);
+          result.initial[jkeys[j]] = base[j];
+        }
+      } else {
+        setFactors({1, 1, 1, 1, 1, 1});  // back to the common intensity
+      }
+    } else {
+      setFactors({1, 1, 1, 1, 1, 1});
+    }
+  }
   // Statistics at the chosen point (the likelihood criterion gets its NIS from a 1-sample run).
   const std::vector<std::size_t> stat_horizons = pem ? horizons : std::vector<std::size_t>{1};
   PredictionErrorStats st = predictionErrors(*est, samples, warmup, stat_horizons);

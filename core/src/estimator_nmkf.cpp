@@ -3,6 +3,7 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 #include "estimator_detail.hpp"
 #include "hapticon/core/dynamics.hpp"
@@ -93,10 +94,11 @@ enum NmkfParam : std::size_t {
   kCoriolis,
   kTauExtP0,
   kGripperJerk,
+  kTauExtRwJ1,  // .. kTauExtRwJ1 + 5: per-joint multipliers of tau_ext_rw
 };
 
 std::vector<ParameterInfo> nmkfSchema(const DeviceNoise& n) {
-  return {
+  std::vector<ParameterInfo> s{
       {"sigma_q", "rad", "measurement noise std of the joint encoders (V = sigma_q² I)", n.sigma_q,
        1e-8, 1.0, true, false},
       {"tau_ext_rw", "N·m/s^0.5",
@@ -117,6 +119,13 @@ std::vector<ParameterInfo> nmkfSchema(const DeviceNoise& n) {
        true},
       gripperJerkParameter(n),
   };
+  for (int j = 1; j <= kModelJoints; ++j) {
+    s.push_back({"tau_ext_rw_j" + std::to_string(j), "1",
+                 "multiplier of tau_ext_rw on joint " + std::to_string(j) +
+                     " (the joints see very different external torques; auto-tune sets it)",
+                 1.0, 1e-3, 1e3, true, false});
+  }
+  return s;
 }
 
 class Nmkf final : public EstimatorBase {
@@ -128,7 +137,10 @@ class Nmkf final : public EstimatorBase {
   void applyParameters() override {
     r_ = value(kSigmaQ) * value(kSigmaQ);
     const double rw = value(kTauExtRw), wn = value(kTorqueNoise);
-    tau_psd_.setConstant(rw * rw);
+    for (int j = 0; j < kModelJoints; ++j) {
+      const double rw_j = rw * value(kTauExtRwJ1 + std::size_t(j));
+      tau_psd_(j) = rw_j * rw_j;
+    }
     w_psd_.setConstant(wn * wn);
     filtered_ = value(kFilteredPositions) > 0.5;
     coriolis_ = value(kCoriolis) > 0.5;

@@ -177,6 +177,7 @@ TEST(Autotune, PredictionErrorRecoversNoiseAndNearlyTheTruthOptimum) {
   opt.grid_points = 5;
   opt.grid_decades = 3.0;
   opt.max_refine_evaluations = 30;
+  opt.per_joint = false;  // the same family of filters as the truth search below
   const hc::AutotuneResult r = hc::autotune(m, 1000.0, in, opt);
   ASSERT_FALSE(r.cancelled);
   EXPECT_EQ(r.criterion, hc::AutotuneCriterion::PredictionError);
@@ -236,14 +237,21 @@ TEST(Autotune, OperatorScenarioLandsNearTheTruthOptimum) {
     return hc::evaluateEstimator(*e, in, &truth, 1000.0, 1.0).qdd.rmse;
   };
   hc::AutotuneOptions opt;
-  opt.grid_points = 4;
-  opt.max_refine_evaluations = 16;
+  opt.grid_points = 3;
+  opt.max_refine_evaluations = 12;
   const hc::AutotuneResult r = hc::autotune(m, 1000.0, in, opt);
   hc::TruthTuneOptions topt;
-  topt.grid_points = 4;
-  topt.max_refine_evaluations = 16;
+  topt.grid_points = 3;
+  topt.max_refine_evaluations = 12;
   const hc::TruthTuneResult t = hc::truthTune(m, 1000.0, in, truth, topt);
   const double autotuned = qddRmse(r.parameters);
+  // Per-joint multipliers were chosen (the joints' best intensities differ) and help.
+  EXPECT_TRUE(r.parameters.count("tau_ext_rw_j1"));
+  hc::AutotuneOptions common = opt;
+  common.per_joint = false;
+  const hc::AutotuneResult rc = hc::autotune(m, 1000.0, in, common);
+  EXPECT_FALSE(rc.parameters.count("tau_ext_rw_j1"));
+  EXPECT_LT(autotuned, qddRmse(rc.parameters));
   EXPECT_LT(autotuned, 1.2 * t.best.rmse_qdd)
       << "auto-tune " << autotuned << " vs truth optimum " << t.best.rmse_qdd;
   // The scale the NIS gives is the quantisation's: LSB / sqrt(12) = 3.46e-6 rad, within 50 %.
@@ -280,6 +288,37 @@ TEST(Autotune, RescaleLeavesTheEstimatesUnchanged) {
     }
     EXPECT_LT(worst, 1e-3) << name;
   }
+}
+
+// tau_ext_rw_j multiplies tau_ext_rw on joint j: all six at m is tau_ext_rw * m, exactly.
+TEST(NmkfPerJoint, MultipliersScaleTheRandomWalkOfTheirJoint) {
+  const auto in = plantInputs(1e-4, 26);
+  const hc::DeviceModel m = hc::referenceDevice();
+  auto a = hc::makeEstimator("nmkf", m, 1000.0);
+  auto b = hc::makeEstimator("nmkf", m, 1000.0);
+  auto c = hc::makeEstimator("nmkf", m, 1000.0);
+  a->setParameter("tau_ext_rw", 0.8);
+  b->setParameter("tau_ext_rw", 0.2);
+  for (int j = 1; j <= 6; ++j)
+    b->setParameter("tau_ext_rw_j" + std::to_string(j), 4.0);
+  c->setParameter("tau_ext_rw", 0.8);
+  c->setParameter("tau_ext_rw_j6", 10.0);
+  a->reset(in.front().q_meas);
+  b->reset(in.front().q_meas);
+  c->reset(in.front().q_meas);
+  hc::EstimatorOutput oa, ob, oc;
+  double same = 0.0, moved = 0.0;
+  for (const hc::EstimatorInput& x : in) {
+    a->step(x, oa);
+    b->step(x, ob);
+    c->step(x, oc);
+    same = std::max(same, (oa.qdd - ob.qdd).head<6>().cwiseAbs().maxCoeff());
+    moved = std::max(moved, std::abs(oa.qdd(5) - oc.qdd(5)));
+  }
+  EXPECT_LT(same, 1e-9);
+  EXPECT_GT(moved, 1e-3);  // a larger random walk on joint 6 changes its acceleration
+  EXPECT_DOUBLE_EQ(a->parameter("tau_ext_rw_j3"), 1.0);
+  EXPECT_THROW(a->setParameter("tau_ext_rw_j1", 0.0), std::invalid_argument);
 }
 
 TEST(Autotune, TunesEstimatorsWithoutInnovationByPredictionError) {

@@ -30,6 +30,7 @@
 // worker); they call `progress` on that thread and poll `cancel` (may be set from any thread)
 // between filter runs and every 1000 samples.
 
+#include <array>
 #include <atomic>
 #include <functional>
 #include <map>
@@ -73,6 +74,10 @@ struct AutotuneOptions {
   // PredictionError, estimators with an innovation: after the search, multiply the noise
   // intensities (autotuneScaleKeys) by the maximum-likelihood scale (mean NIS / 6 -> 1).
   bool rescale = true;
+  // PredictionError, nmkf: after the search, one multiplier of tau_ext_rw per joint
+  // (tau_ext_rw_j1..6), each chosen by its own joint's prediction error over a 9-point log grid
+  // of +-1 decade (one filter run per point, all joints at once), kept if the total cost drops.
+  bool per_joint = true;
 };
 
 struct AutotuneResult {
@@ -117,6 +122,8 @@ struct PredictionErrorStats {
   double cost = 0.0;        // mean over horizons of log(rms²); +inf if the estimator failed
   std::size_t invalid = 0;  // estimates with valid == false after the warm-up
   // Where the estimator has an innovation (else has_innovation false):
+  // Per joint 1-6: mean over horizons of log(mean square prediction error of that joint).
+  std::array<double, 6> joint_cost{};
   bool has_innovation = false;
   double log_likelihood = 0.0;  // as innovationLogLikelihood
   double nis_mean = 0.0;
