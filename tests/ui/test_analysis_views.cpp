@@ -7,15 +7,18 @@
 #include <QComboBox>
 #include <QDoubleSpinBox>
 #include <QFile>
+#include <QFontMetrics>
 #include <QImage>
 #include <QLabel>
 #include <QPushButton>
+#include <QSet>
 #include <QSignalSpy>
 #include <QSpinBox>
 #include <QTableWidget>
 #include <QTemporaryDir>
 #include <QTest>
 #include <QTextStream>
+#include <cmath>
 
 #include "hapticon/core/analysis.hpp"
 #include "hapticon/core/device_model.hpp"
@@ -167,6 +170,67 @@ TEST(WorkspaceViewModel, CsvExportWritesTheHeaderAndOneRowPerKeptSample) {
   EXPECT_FALSE(vm.exportCsv(dir.filePath(QStringLiteral("no/such/dir/w.csv"))).isEmpty());
 }
 
+// The 3D cloud's colour classes against the kept samples directly: every strided point is in
+// exactly one class, the class of its value by the stated edges; the orientation value is found
+// by a linear search for the cell whose cube holds the handle point.
+TEST(WorkspaceViewModel, CloudClassesSplitThePointsByTheirValue) {
+  test::qtApp();
+  WorkspaceViewModel vm;
+  EXPECT_EQ(vm.cloudClasses(CloudPoint::Platform, ColourQuantity::Condition, 100, 8).total(), 0U);
+  vm.settings() = smallWorkspace();
+  QSignalSpy finished(&vm.runner(), &AnalysisRunner::finished);
+  ASSERT_TRUE(vm.run(model()));
+  waitFinished(vm.runner(), finished);
+  const core::WorkspaceResult& r = *vm.result();
+  const std::size_t max_points = 1'000, stride = (r.kept.size() + max_points - 1) / max_points;
+  const int bins = 8;
+
+  auto check = [&](ColourQuantity q, CloudPoint point, auto value) {
+    const WorkspaceViewModel::CloudClasses c = vm.cloudClasses(point, q, max_points, bins);
+    ASSERT_EQ(c.points.size(), std::size_t(bins));
+    std::vector<std::pair<core::Vec3, double>> expected;
+    double lo = 1e300, hi = -1e300;
+    for (std::size_t i = 0; i < r.kept.size(); i += stride) {
+      const double v = value(r.kept[i]);
+      if (!std::isfinite(v)) continue;
+      const bool handle = q == ColourQuantity::Orientation || point == CloudPoint::Handle;
+      expected.push_back({(handle ? r.kept[i].handle : r.kept[i].platform) * 1000.0, v});
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+    }
+    ASSERT_GT(expected.size(), 500U);
+    EXPECT_EQ(c.total(), expected.size());
+    EXPECT_DOUBLE_EQ(c.lo, lo);
+    EXPECT_DOUBLE_EQ(c.hi, hi);
+    std::vector<std::size_t> next(bins, 0);
+    for (const auto& [p, v] : expected) {
+      int k = 0;
+      while (k < bins - 1 && v >= lo + (hi - lo) * double(k + 1) / bins)
+        ++k;
+      ASSERT_LT(next[std::size_t(k)], c.points[std::size_t(k)].size());
+      const auto& got = c.points[std::size_t(k)][next[std::size_t(k)]++];
+      EXPECT_NEAR(got[0], p.x(), 1e-3);
+      EXPECT_NEAR(got[1], p.y(), 1e-3);
+      EXPECT_NEAR(got[2], p.z(), 1e-3);
+    }
+    EXPECT_GT(c.points.front().size(), 0U);
+    EXPECT_GT(c.points.back().size(), 0U);
+  };
+  check(ColourQuantity::Condition, CloudPoint::Platform,
+        [](const core::WorkspaceSample& s) { return s.cond; });
+  const double half = 0.5 * r.settings.orientation_cell;
+  check(ColourQuantity::Orientation, CloudPoint::Platform, [&](const core::WorkspaceSample& s) {
+    for (const core::OrientationCell& cell : r.orientation) {
+      if (((s.handle - cell.centre).cwiseAbs().array() <= half).all()) {
+        return cell.minRange() * 180.0 / 3.14159265358979323846;
+      }
+    }
+    return std::nan("");
+  });
+  EXPECT_EQ(vm.cloudClasses(CloudPoint::Handle, ColourQuantity::Orientation, 10, 8).value_title,
+            QStringLiteral("wrist range [\u00b0]"));
+}
+
 TEST(WorkspaceViewModel, BadSettingsFailWithTheCoreMessage) {
   test::qtApp();
   WorkspaceViewModel vm;
@@ -225,6 +289,22 @@ TEST(WorkspacePanel3d, ThreeDViewWhereOpenGlWorksElseTheNoticeAndNoCrash) {
   QImage image;
   ASSERT_TRUE(image.load(png, "PNG"));
   EXPECT_GT(image.width(), 400);
+  if (panel.has3d()) {
+    // The 3D slot of the export holds the graph's rendering, not the blank a grab of an OpenGL
+    // window gives: many distinct colours (points in eight classes, axes, labels, shading).
+    const qreal dpr = image.devicePixelRatio();
+    const QRect slot(panel.view3d()->mapTo(panel.viewsArea(), QPoint(0, 0)) * dpr,
+                     panel.view3d()->size() * dpr);
+    ASSERT_TRUE(image.rect().contains(slot));
+    QSet<QRgb> colours;
+    for (int y = slot.top(); y <= slot.bottom(); y += 2) {
+      for (int x = slot.left(); x <= slot.right(); x += 2)
+        colours.insert(image.pixel(x, y));
+    }
+    EXPECT_GT(colours.size(), 50) << "the 3D slot of the PNG looks blank";
+    ASSERT_NE(panel.legend3d(), nullptr);
+    EXPECT_TRUE(panel.legend3d()->text().contains(QStringLiteral("wrist range")));
+  }
 }
 
 core::AccuracySettings smallAccuracy() {
@@ -343,6 +423,34 @@ TEST(AccuracyPanel, TableShowsPaperAndOurs) {
   EXPECT_EQ(t->columnSpan(3, 1), 3);
   EXPECT_EQ(t->item(0, 4)->text(),
             QString::number(panel.viewModel().result()->platform.max_abs.x() * 1000.0, 'f', 3));
+}
+
+// The summary under the settings wraps over several lines and is shown whole (it was clipped to
+// its first line): its height fits its text at its width, inside the settings column.
+TEST(AccuracyPanel, SummaryIsShownWhole) {
+  test::qtApp();
+  DeviceSession session(model());
+  AccuracyPanel panel(session);
+  panel.viewModel().settings() = smallAccuracy();
+  panel.resize(1400, 800);
+  QSignalSpy finished(&panel.viewModel().runner(), &AnalysisRunner::finished);
+  ASSERT_TRUE(panel.startRun());
+  waitFinished(panel.viewModel().runner(), finished);
+  panel.show();
+  QCoreApplication::processEvents();
+  const QList<QLabel*> labels = panel.findChildren<QLabel*>();
+  const QString text = panel.viewModel().summaryText();
+  QLabel* summary = nullptr;
+  for (QLabel* l : labels) {
+    if (l->text() == text) summary = l;
+  }
+  ASSERT_NE(summary, nullptr);
+  const QFontMetrics fm(summary->font());
+  const int lines_needed =
+      fm.boundingRect(QRect(0, 0, summary->width(), 100000), Qt::TextWordWrap, text).height() /
+      fm.lineSpacing();
+  EXPECT_GE(lines_needed, 3);
+  EXPECT_GE(summary->height(), lines_needed * fm.lineSpacing());
 }
 
 core::SpringSettings smallSprings() {

@@ -2,22 +2,17 @@
 
 #include <QComboBox>
 #include <QDoubleSpinBox>
-#include <QFileDialog>
 #include <QFormLayout>
-#include <QGridLayout>
 #include <QGroupBox>
 #include <QHBoxLayout>
 #include <QHeaderView>
 #include <QLabel>
-#include <QMessageBox>
-#include <QPixmap>
-#include <QPushButton>
-#include <QScrollArea>
 #include <QSpinBox>
 #include <QTableWidget>
 #include <QVBoxLayout>
 #include <limits>
 
+#include "hapticon/ui/analysis_panel_frame.hpp"
 #include "hapticon/ui/analysis_plots.hpp"
 #include "hapticon/ui/analysis_run_bar.hpp"
 #include "hapticon/ui/device_session.hpp"
@@ -27,8 +22,6 @@
 namespace hapticon::ui {
 
 namespace {
-constexpr int kLeftWidth = 330;
-
 QTableWidgetItem* cell(const QString& text, bool paper = false) {
   auto* item = new QTableWidgetItem(text);
   item->setTextAlignment(Qt::AlignCenter);
@@ -41,20 +34,17 @@ QTableWidgetItem* cell(const QString& text, bool paper = false) {
 AccuracyPanel::AccuracyPanel(DeviceSession& session, QWidget* parent)
     : QWidget(parent), session_(session) {
   auto* layout = new QHBoxLayout(this);
-  auto* scroll = new QScrollArea(this);
-  scroll->setWidget(buildSettings());
-  scroll->setWidgetResizable(true);
-  scroll->setFixedWidth(kLeftWidth + 20);
-  scroll->setHorizontalScrollBarPolicy(Qt::ScrollBarAlwaysOff);
-  layout->addWidget(scroll);
+  frame_ = new AnalysisPanelFrame(vm_.runner(), this);
+  layout->addWidget(frame_);
+  buildSettings();
 
-  views_area_ = new QWidget(this);
-  auto* right = new QVBoxLayout(views_area_);
+  QWidget* views_area = frame_->viewsArea();
+  auto* right = new QVBoxLayout(views_area);
   right->setContentsMargins(0, 0, 0, 0);
   auto* maps = new QHBoxLayout;
   static const char* const kPlanes[3] = {"x\u2013y", "x\u2013z", "y\u2013z"};
   for (std::size_t k = 0; k < 3; ++k) {
-    maps_[k] = new GridMapView(views_area_);
+    maps_[k] = new GridMapView(views_area);
     maps_[k]->setTitle(QStringLiteral("Platform error map, %1 plane (mean |e| per cell)")
                            .arg(QString::fromUtf8(kPlanes[k])));
     maps_[k]->setEmptyText(QStringLiteral("No result yet: press Run."));
@@ -63,16 +53,16 @@ AccuracyPanel::AccuracyPanel(DeviceSession& session, QWidget* parent)
   right->addLayout(maps, 5);
   auto* bottom = new QHBoxLayout;
   auto* hists = new QVBoxLayout;
-  histogram_ = new HistogramView(views_area_);
+  histogram_ = new HistogramView(views_area);
   histogram_->setEmptyText(QStringLiteral("No result yet."));
-  orientation_ = new HistogramView(views_area_);
+  orientation_ = new HistogramView(views_area);
   orientation_->setEmptyText(QStringLiteral("No result yet."));
   hists->addWidget(histogram_, 3);
   hists->addWidget(orientation_, 2);
   bottom->addLayout(hists, 1);
 
   auto* table_box =
-      new QGroupBox(QStringLiteral("Table 1: measurement error statistics"), views_area_);
+      new QGroupBox(QStringLiteral("Table 1: measurement error statistics"), views_area);
   auto* tv = new QVBoxLayout(table_box);
   table_ = new QTableWidget(7, 7, table_box);
   table_->setHorizontalHeaderLabels({QStringLiteral("Quantity"), QStringLiteral("Paper X"),
@@ -92,26 +82,26 @@ AccuracyPanel::AccuracyPanel(DeviceSession& session, QWidget* parent)
   tv->addWidget(note);
   bottom->addWidget(table_box, 1);
   right->addLayout(bottom, 4);
-  layout->addWidget(views_area_, 1);
 
   connect(&vm_, &AccuracyViewModel::resultChanged, this, &AccuracyPanel::refresh);
   connect(&vm_.runner(), &AnalysisRunner::busyChanged, this,
           [this](bool busy) { setPanelBusy(this, busy); });
-  connect(run_bar_, &AnalysisRunBar::runRequested, this, [this] { startRun(); });
+  connect(frame_->runBar(), &AnalysisRunBar::runRequested, this, [this] { startRun(); });
   connect(&session_, &DeviceSession::modelChanged, this, [this] {
     if (!vm_.result()) return;
-    run_bar_->setStatus(
+    frame_->runBar()->setStatus(
         QStringLiteral("The device description changed: the views show the "
                        "previous device; press Run to update."));
   });
   refresh();
 }
 
-QWidget* AccuracyPanel::buildSettings() {
-  auto* box = new QWidget;
-  box->setMaximumWidth(kLeftWidth);
-  auto* v = new QVBoxLayout(box);
-  auto* settings = new QGroupBox(QStringLiteral("Monte Carlo (encoder errors)"), box);
+AnalysisRunBar* AccuracyPanel::runBar() const {
+  return frame_->runBar();
+}
+
+void AccuracyPanel::buildSettings() {
+  auto* settings = new QGroupBox(QStringLiteral("Monte Carlo (encoder errors)"));
   auto* form = new QFormLayout(settings);
   const core::AccuracySettings& s = vm_.settings();
   samples_ = new QSpinBox(settings);
@@ -143,45 +133,18 @@ QWidget* AccuracyPanel::buildSettings() {
   form->addRow(QStringLiteral("Max cond(J_d)"), cond_);
   form->addRow(QStringLiteral("Encoder error \u00b1"), arcsec_);
   form->addRow(QStringLiteral("Error model"), mode_);
-  v->addWidget(settings);
-  run_bar_ = new AnalysisRunBar(vm_.runner(), box);
-  v->addWidget(run_bar_);
+  frame_->addSettings(settings);
 
-  auto* exports = new QGroupBox(QStringLiteral("Export"), box);
-  auto* eg = new QGridLayout(exports);
-  auto* csv = new QPushButton(QStringLiteral("Samples CSV\u2026"), exports);
-  auto* maps = new QPushButton(QStringLiteral("Maps CSV\u2026"), exports);
-  auto* png = new QPushButton(QStringLiteral("Views PNG\u2026"), exports);
-  eg->addWidget(csv, 0, 0);
-  eg->addWidget(maps, 0, 1);
-  eg->addWidget(png, 1, 0);
-  v->addWidget(exports);
-  auto save = [this](const QString& title, const QString& name, const QString& filter,
-                     auto writer) {
-    const QString path = QFileDialog::getSaveFileName(this, title, name, filter);
-    if (path.isEmpty()) return;
-    const QString error = writer(path);
-    if (!error.isEmpty()) QMessageBox::warning(this, QStringLiteral("Export failed"), error);
-  };
-  connect(csv, &QPushButton::clicked, this, [this, save] {
-    save(QStringLiteral("Export samples"), QStringLiteral("accuracy.csv"),
-         QStringLiteral("CSV (*.csv)"),
-         [this](const QString& p) { return vm_.exportSamplesCsv(p); });
-  });
-  connect(maps, &QPushButton::clicked, this, [this, save] {
-    save(QStringLiteral("Export maps"), QStringLiteral("accuracy-maps.csv"),
-         QStringLiteral("CSV (*.csv)"), [this](const QString& p) { return vm_.exportMapsCsv(p); });
-  });
-  connect(png, &QPushButton::clicked, this, [this, save] {
-    save(QStringLiteral("Export views"), QStringLiteral("accuracy.png"),
-         QStringLiteral("PNG (*.png)"), [this](const QString& p) { return exportPng(p); });
-  });
-  summary_ = new QLabel(box);
-  summary_->setWordWrap(true);
-  summary_->setTextInteractionFlags(Qt::TextSelectableByMouse);
-  v->addWidget(summary_);
-  v->addStretch(1);
-  return box;
+  frame_->addExport(QStringLiteral("Samples CSV\u2026"), QStringLiteral("Export samples"),
+                    QStringLiteral("accuracy.csv"), QStringLiteral("CSV (*.csv)"),
+                    [this](const QString& p) { return vm_.exportSamplesCsv(p); });
+  frame_->addExport(QStringLiteral("Maps CSV\u2026"), QStringLiteral("Export maps"),
+                    QStringLiteral("accuracy-maps.csv"), QStringLiteral("CSV (*.csv)"),
+                    [this](const QString& p) { return vm_.exportMapsCsv(p); });
+  frame_->addExport(QStringLiteral("Views PNG\u2026"), QStringLiteral("Export views"),
+                    QStringLiteral("accuracy.png"), QStringLiteral("PNG (*.png)"),
+                    [this](const QString& p) { return exportPng(p); });
+  summary_ = frame_->addSummary();
 }
 
 bool AccuracyPanel::startRun() {
@@ -233,10 +196,7 @@ void AccuracyPanel::refresh() {
 }
 
 QString AccuracyPanel::exportPng(const QString& path) {
-  const QPixmap pixmap = views_area_->grab();
-  if (pixmap.isNull()) return QStringLiteral("could not render the views");
-  if (!pixmap.save(path, "PNG")) return QStringLiteral("cannot write '%1'").arg(path);
-  return {};
+  return frame_->saveViewsPng(path);
 }
 
 }  // namespace hapticon::ui

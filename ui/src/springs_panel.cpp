@@ -5,20 +5,18 @@
 #include <QFileDialog>
 #include <QFileInfo>
 #include <QFormLayout>
-#include <QGridLayout>
 #include <QGroupBox>
 #include <QHBoxLayout>
 #include <QHeaderView>
 #include <QLabel>
 #include <QMessageBox>
-#include <QPixmap>
 #include <QPushButton>
-#include <QScrollArea>
 #include <QSpinBox>
 #include <QTableWidget>
 #include <QVBoxLayout>
 #include <limits>
 
+#include "hapticon/ui/analysis_panel_frame.hpp"
 #include "hapticon/ui/analysis_plots.hpp"
 #include "hapticon/ui/analysis_run_bar.hpp"
 #include "hapticon/ui/device_session.hpp"
@@ -27,8 +25,6 @@
 namespace hapticon::ui {
 
 namespace {
-constexpr int kLeftWidth = 330;
-
 QTableWidgetItem* cell(const QString& text) {
   auto* item = new QTableWidgetItem(text);
   item->setTextAlignment(Qt::AlignCenter);
@@ -40,19 +36,16 @@ QTableWidgetItem* cell(const QString& text) {
 SpringsPanel::SpringsPanel(DeviceSession& session, QWidget* parent)
     : QWidget(parent), session_(session) {
   auto* layout = new QHBoxLayout(this);
-  auto* scroll = new QScrollArea(this);
-  scroll->setWidget(buildSettings());
-  scroll->setWidgetResizable(true);
-  scroll->setFixedWidth(kLeftWidth + 20);
-  scroll->setHorizontalScrollBarPolicy(Qt::ScrollBarAlwaysOff);
-  layout->addWidget(scroll);
+  frame_ = new AnalysisPanelFrame(vm_.runner(), this);
+  layout->addWidget(frame_);
+  buildSettings();
 
-  views_area_ = new QWidget(this);
-  auto* right = new QVBoxLayout(views_area_);
+  QWidget* views_area = frame_->viewsArea();
+  auto* right = new QVBoxLayout(views_area);
   right->setContentsMargins(0, 0, 0, 0);
   auto* table_box = new QGroupBox(
       QStringLiteral("Fitted springs and the gravity torque the motors carry (joints 1\u20133)"),
-      views_area_);
+      views_area);
   auto* tv = new QVBoxLayout(table_box);
   table_ = new QTableWidget(3, 9, table_box);
   table_->setHorizontalHeaderLabels(
@@ -74,27 +67,27 @@ SpringsPanel::SpringsPanel(DeviceSession& session, QWidget* parent)
   right->addWidget(table_box);
   auto* hist_row = new QHBoxLayout;
   for (std::size_t j = 0; j < 3; ++j) {
-    hists_[j] = new HistogramView(views_area_);
+    hists_[j] = new HistogramView(views_area);
     hists_[j]->setEmptyText(QStringLiteral("No result yet: press Run."));
     hist_row->addWidget(hists_[j]);
   }
   right->addLayout(hist_row, 1);
-  layout->addWidget(views_area_, 1);
 
   connect(&vm_, &SpringsViewModel::resultChanged, this, &SpringsPanel::refresh);
   connect(&vm_.runner(), &AnalysisRunner::busyChanged, this, [this](bool busy) {
     setPanelBusy(this, busy);
     write_->setEnabled(!busy && vm_.result() && !vm_.result()->cancelled);
   });
-  connect(run_bar_, &AnalysisRunBar::runRequested, this, [this] { startRun(); });
+  connect(frame_->runBar(), &AnalysisRunBar::runRequested, this, [this] { startRun(); });
   refresh();
 }
 
-QWidget* SpringsPanel::buildSettings() {
-  auto* box = new QWidget;
-  box->setMaximumWidth(kLeftWidth);
-  auto* v = new QVBoxLayout(box);
-  auto* settings = new QGroupBox(QStringLiteral("Spring fit"), box);
+AnalysisRunBar* SpringsPanel::runBar() const {
+  return frame_->runBar();
+}
+
+void SpringsPanel::buildSettings() {
+  auto* settings = new QGroupBox(QStringLiteral("Spring fit"));
   auto* form = new QFormLayout(settings);
   for (std::size_t j = 0; j < 3; ++j) {
     set_[j] = new QDoubleSpinBox(settings);
@@ -120,43 +113,22 @@ QWidget* SpringsPanel::buildSettings() {
   form->addRow(QStringLiteral("Samples"), samples_);
   form->addRow(QStringLiteral("Seed"), seed_);
   form->addRow(QStringLiteral("Threads"), threads_);
-  v->addWidget(settings);
-  run_bar_ = new AnalysisRunBar(vm_.runner(), box);
-  v->addWidget(run_bar_);
+  frame_->addSettings(settings);
 
-  write_ = new QPushButton(QStringLiteral("Write springs into device description\u2026"), box);
+  write_ = new QPushButton(QStringLiteral("Write springs into device description\u2026"));
   write_->setEnabled(false);
   connect(write_, &QPushButton::clicked, this, &SpringsPanel::chooseAndWrite);
-  v->addWidget(write_);
-  written_ = new QLabel(box);
+  frame_->addControl(write_);
+  written_ = new QLabel;
   written_->setWordWrap(true);
-  v->addWidget(written_);
+  frame_->addControl(written_);
 
-  auto* exports = new QGroupBox(QStringLiteral("Export"), box);
-  auto* eh = new QHBoxLayout(exports);
-  auto* csv = new QPushButton(QStringLiteral("Samples CSV\u2026"), exports);
-  auto* png = new QPushButton(QStringLiteral("Views PNG\u2026"), exports);
-  eh->addWidget(csv);
-  eh->addWidget(png);
-  v->addWidget(exports);
-  connect(csv, &QPushButton::clicked, this, [this] {
-    const QString path =
-        QFileDialog::getSaveFileName(this, QStringLiteral("Export samples"),
-                                     QStringLiteral("springs.csv"), QStringLiteral("CSV (*.csv)"));
-    if (path.isEmpty()) return;
-    const QString error = vm_.exportCsv(path);
-    if (!error.isEmpty()) QMessageBox::warning(this, QStringLiteral("Export failed"), error);
-  });
-  connect(png, &QPushButton::clicked, this, [this] {
-    const QString path =
-        QFileDialog::getSaveFileName(this, QStringLiteral("Export views"),
-                                     QStringLiteral("springs.png"), QStringLiteral("PNG (*.png)"));
-    if (path.isEmpty()) return;
-    const QString error = exportPng(path);
-    if (!error.isEmpty()) QMessageBox::warning(this, QStringLiteral("Export failed"), error);
-  });
-  v->addStretch(1);
-  return box;
+  frame_->addExport(QStringLiteral("Samples CSV\u2026"), QStringLiteral("Export samples"),
+                    QStringLiteral("springs.csv"), QStringLiteral("CSV (*.csv)"),
+                    [this](const QString& path) { return vm_.exportCsv(path); });
+  frame_->addExport(QStringLiteral("Views PNG\u2026"), QStringLiteral("Export views"),
+                    QStringLiteral("springs.png"), QStringLiteral("PNG (*.png)"),
+                    [this](const QString& path) { return exportPng(path); });
 }
 
 bool SpringsPanel::startRun() {
@@ -239,10 +211,7 @@ void SpringsPanel::chooseAndWrite() {
 }
 
 QString SpringsPanel::exportPng(const QString& path) {
-  const QPixmap pixmap = views_area_->grab();
-  if (pixmap.isNull()) return QStringLiteral("could not render the views");
-  if (!pixmap.save(path, "PNG")) return QStringLiteral("cannot write '%1'").arg(path);
-  return {};
+  return frame_->saveViewsPng(path);
 }
 
 }  // namespace hapticon::ui

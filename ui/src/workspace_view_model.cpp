@@ -8,6 +8,7 @@
 #include <QTextStream>
 #include <algorithm>
 #include <cmath>
+#include <unordered_map>
 
 namespace hapticon::ui {
 
@@ -275,6 +276,61 @@ std::vector<std::array<float, 3>> WorkspaceViewModel::cloudPoints(CloudPoint poi
   for (std::size_t i = 0; i < kept.size(); i += stride) {
     const core::Vec3& p = point == CloudPoint::Handle ? kept[i].handle : kept[i].platform;
     out.push_back({float(p.x() * kMm), float(p.y() * kMm), float(p.z() * kMm)});
+  }
+  return out;
+}
+
+WorkspaceViewModel::CloudClasses WorkspaceViewModel::cloudClasses(CloudPoint point,
+                                                                  ColourQuantity quantity,
+                                                                  std::size_t max_points,
+                                                                  int bins) const {
+  CloudClasses out;
+  out.value_title = quantity == ColourQuantity::Orientation ? QStringLiteral("wrist range [\u00b0]")
+                                                            : QStringLiteral("cond(J_d)");
+  if (!result_ || max_points == 0 || bins <= 0) return out;
+  const bool orientation = quantity == ColourQuantity::Orientation;
+  const bool handle = orientation || point == CloudPoint::Handle;
+  // Orientation cells lie on a lattice of pitch `cell`: key a cell by its lattice coordinates
+  // relative to the first cell's centre; a point belongs to the cell whose centre is nearest.
+  const double cell = result_->settings.orientation_cell;
+  const auto& cells = result_->orientation;
+  std::unordered_map<std::uint64_t, double> range;
+  const core::Vec3 origin = cells.empty() ? core::Vec3::Zero() : cells.front().centre;
+  auto key = [&](const core::Vec3& x) {
+    const core::Vec3 k = ((x - origin) / cell).array().round();
+    auto part = [](double v) { return std::uint64_t(std::int64_t(v) + (1 << 20)) & 0x1fffff; };
+    return (part(k.x()) << 42) | (part(k.y()) << 21) | part(k.z());
+  };
+  if (orientation) {
+    range.reserve(cells.size());
+    for (const core::OrientationCell& c : cells)
+      range.emplace(key(c.centre), c.minRange() * kDeg);
+  }
+  const auto& kept = result_->kept;
+  const std::size_t stride = std::max<std::size_t>(1, (kept.size() + max_points - 1) / max_points);
+  std::vector<std::pair<std::array<float, 3>, double>> pts;
+  pts.reserve(kept.size() / stride + 1);
+  for (std::size_t i = 0; i < kept.size(); i += stride) {
+    const core::Vec3& p = handle ? kept[i].handle : kept[i].platform;
+    double v = kept[i].cond;
+    if (orientation) {
+      const auto it = range.find(key(p));
+      if (it == range.end()) continue;  // outside the orientation map's box
+      v = it->second;
+    }
+    pts.push_back({{float(p.x() * kMm), float(p.y() * kMm), float(p.z() * kMm)}, v});
+  }
+  if (pts.empty()) return out;
+  out.lo = out.hi = pts.front().second;
+  for (const auto& [p, v] : pts) {
+    out.lo = std::min(out.lo, v);
+    out.hi = std::max(out.hi, v);
+  }
+  out.points.assign(std::size_t(bins), {});
+  const double width = (out.hi - out.lo) / double(bins);
+  for (const auto& [p, v] : pts) {
+    const int k = width > 0.0 ? std::min(bins - 1, int((v - out.lo) / width)) : 0;
+    out.points[std::size_t(k)].push_back(p);
   }
   return out;
 }

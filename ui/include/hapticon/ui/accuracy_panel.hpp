@@ -3,7 +3,8 @@
 // progress, the platform's error maps in the three planes with a colour bar [mm] (figure 4), the
 // error histograms per axis and of the norm (figure 5), and the paper's Table 1 beside ours.
 // CSV (samples, maps) and PNG export. Runs the quick default analysis when first shown without a
-// result (busy for --screenshot meanwhile). Logic lives in AccuracyViewModel.
+// result (busy for --screenshot meanwhile). Logic lives in AccuracyViewModel;
+// scaffolding in AnalysisPanelFrame.
 //
 // Threads: GUI thread only.
 
@@ -20,6 +21,7 @@ class QTableWidget;
 
 namespace hapticon::ui {
 
+class AnalysisPanelFrame;
 class AnalysisRunBar;
 class DeviceSession;
 class GridMapView;
@@ -34,7 +36,7 @@ class AccuracyPanel : public QWidget {
 
   AccuracyViewModel& viewModel() { return vm_; }
   bool startRun();
-  AnalysisRunBar* runBar() const { return run_bar_; }
+  AnalysisRunBar* runBar() const;
   QTableWidget* table() const { return table_; }
   GridMapView* mapView(int k) const { return maps_[std::size_t(k)]; }
   HistogramView* histogramView() const { return histogram_; }
@@ -44,12 +46,12 @@ class AccuracyPanel : public QWidget {
   void showEvent(QShowEvent* event) override;
 
  private:
-  QWidget* buildSettings();
+  void buildSettings();
   void refresh();
 
   DeviceSession& session_;
   AccuracyViewModel vm_;
-  AnalysisRunBar* run_bar_ = nullptr;
+  AnalysisPanelFrame* frame_ = nullptr;
   QSpinBox* samples_ = nullptr;
   QSpinBox* seed_ = nullptr;
   QSpinBox* threads_ = nullptr;
@@ -57,7 +59,6 @@ class AccuracyPanel : public QWidget {
   QDoubleSpinBox* arcsec_ = nullptr;
   QComboBox* mode_ = nullptr;
   QLabel* summary_ = nullptr;
-  QWidget* views_area_ = nullptr;
   std::array<GridMapView*, 3> maps_{};
   HistogramView* histogram_ = nullptr;
   HistogramView* orientation_ = nullptr;

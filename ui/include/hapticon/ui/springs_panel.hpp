@@ -22,6 +22,7 @@ class QTableWidget;
 
 namespace hapticon::ui {
 
+class AnalysisPanelFrame;
 class AnalysisRunBar;
 class DeviceSession;
 class HistogramView;
@@ -35,7 +36,7 @@ class SpringsPanel : public QWidget {
 
   SpringsViewModel& viewModel() { return vm_; }
   bool startRun();
-  AnalysisRunBar* runBar() const { return run_bar_; }
+  AnalysisRunBar* runBar() const;
   QTableWidget* table() const { return table_; }
   QPushButton* writeButton() const { return write_; }
   HistogramView* histogramView(int joint) const { return hists_[std::size_t(joint)]; }
@@ -49,13 +50,13 @@ class SpringsPanel : public QWidget {
   void showEvent(QShowEvent* event) override;
 
  private:
-  QWidget* buildSettings();
+  void buildSettings();
   void refresh();
   void chooseAndWrite();
 
   DeviceSession& session_;
   SpringsViewModel vm_;
-  AnalysisRunBar* run_bar_ = nullptr;
+  AnalysisPanelFrame* frame_ = nullptr;
   std::array<QDoubleSpinBox*, 3> set_{};
   QSpinBox* samples_ = nullptr;
   QSpinBox* seed_ = nullptr;
@@ -63,7 +64,6 @@ class SpringsPanel : public QWidget {
   QPushButton* write_ = nullptr;
   QLabel* summary_ = nullptr;
   QLabel* written_ = nullptr;
-  QWidget* views_area_ = nullptr;
   QTableWidget* table_ = nullptr;
   std::array<HistogramView*, 3> hists_{};
   bool auto_started_ = false;

@@ -75,6 +75,25 @@ class WorkspaceViewModel : public QObject {
   // Points for the 3D view [mm]: at most `max_points`, evenly strided over the kept samples.
   std::vector<std::array<float, 3>> cloudPoints(CloudPoint point, std::size_t max_points) const;
 
+  // The same points split into `bins` equal-width classes of `quantity` over [lo, hi] (the
+  // smallest and largest value among them), for a 3D view with one colour per class: Condition
+  // takes each sample's cond(J_d); Orientation the wrist range [deg] of the orientation cell
+  // holding the sample's handle point (handle points only, as in the projections). Class k holds
+  // values in [lo + k w, lo + (k + 1) w), the last class includes hi.
+  struct CloudClasses {
+    QString value_title;  // e.g. "cond(J_d)"
+    double lo = 0.0, hi = 0.0;
+    std::vector<std::vector<std::array<float, 3>>> points;  // per class [mm]
+    std::size_t total() const {
+      std::size_t n = 0;
+      for (const auto& c : points)
+        n += c.size();
+      return n;
+    }
+  };
+  CloudClasses cloudClasses(CloudPoint point, ColourQuantity quantity, std::size_t max_points,
+                            int bins) const;
+
  signals:
   void resultChanged();
 
