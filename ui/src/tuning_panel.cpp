@@ -7,6 +7,7 @@
 #include <QComboBox>
 #include <QDir>
 #include <QDoubleSpinBox>
+#include <QElapsedTimer>
 #include <QFileDialog>
 #include <QFileInfo>
 #include <QGridLayout>
@@ -1048,6 +1049,8 @@ void TuningPanel::refresh(bool force) {
 
 void TuningPanel::refreshScores() {
   if (feed_.paused()) return;
+  QElapsedTimer cost;
+  cost.start();
   const std::vector<int> active = session_.activeSlots();
   score_table_->setRowCount(int(active.size()));
   const double rate = controller_.engine() != nullptr ? controller_.engine()->options().rate_hz
@@ -1122,6 +1125,9 @@ void TuningPanel::refreshScores() {
       set(r, 7, QStringLiteral("n/a"), QStringLiteral("this estimator has no innovation"));
     }
   }
+  // Scoring long windows of many estimators at 4 kHz costs tens of ms: keep it under about a
+  // tenth of the GUI thread by stretching the refresh period (250 ms at least, 2 s at most).
+  score_timer_->setInterval(std::clamp(int(10 * cost.elapsed()), 250, 2000));
 }
 
 void TuningPanel::showMessage(const QString& text, bool error) {

@@ -2,6 +2,7 @@
 
 #include <QUndoCommand>
 #include <cmath>
+#include <algorithm>
 #include <limits>
 
 #include "hapticon/core/engine.hpp"
@@ -315,6 +316,10 @@ QString TuningSession::resetFilter(int s) {
 void TuningSession::pollAcks() {
   core::Engine* e = controller_.engine();
   if (e == nullptr || pending_.empty()) return;
+  // The engine keeps the acks of its last 256 commands: older ones will never be answered.
+  constexpr std::size_t kAckLog = 256;
+  if (pending_.size() > kAckLog)
+    pending_.erase(pending_.begin(), pending_.end() - std::ptrdiff_t(kAckLog));
   for (auto it = pending_.begin(); it != pending_.end();) {
     const std::optional<core::CommandAck> ack = e->commandResult(it->seq);
     if (!ack) {

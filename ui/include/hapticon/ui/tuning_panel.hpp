@@ -12,7 +12,8 @@
 //     default folder is QStandardPaths::AppDataLocation/presets).
 //   - Plots of q̂, q̂̇, q̂̈ of one joint for every running estimator over the truth (dashed, in
 //     simulation), decimated to the pixel width by HistoryPlotFeed, over a rolling window.
-//   - Score table, refreshed 4 times a second over the plotted window: RMSE and lag against the
+//   - Score table, refreshed 4 times a second (less often when scoring gets slow) over the plotted
+//   window: RMSE and lag against the
 //     truth when known, mean NIS with its chi-square 95 % bounds (red outside) and innovation
 //     whiteness (share of autocorrelation lags 1..20 outside +-1.96/sqrt N; red above 20 %).
 //   - Auto-tune from the last N seconds of measured positions and torques (core::autotune on a
