@@ -10,7 +10,6 @@
 #include <QSpinBox>
 #include <QTableWidget>
 #include <QVBoxLayout>
-#include <limits>
 
 #include "hapticon/ui/analysis_panel_frame.hpp"
 #include "hapticon/ui/analysis_plots.hpp"
@@ -104,18 +103,11 @@ void AccuracyPanel::buildSettings() {
   auto* settings = new QGroupBox(QStringLiteral("Monte Carlo (encoder errors)"));
   auto* form = new QFormLayout(settings);
   const core::AccuracySettings& s = vm_.settings();
-  samples_ = new QSpinBox(settings);
-  samples_->setRange(100, std::numeric_limits<int>::max());
-  samples_->setSingleStep(10'000);
-  samples_->setGroupSeparatorShown(true);
-  samples_->setValue(int(s.samples));
-  seed_ = new QSpinBox(settings);
-  seed_->setRange(0, std::numeric_limits<int>::max());
-  seed_->setValue(int(s.seed));
-  threads_ = new QSpinBox(settings);
-  threads_->setRange(0, 256);
-  threads_->setSpecialValueText(QStringLiteral("all cores"));
-  threads_->setValue(int(s.threads));
+  const auto run = AnalysisPanelFrame::addRunFields(form, QStringLiteral("Poses"), 100, 10'000,
+                                                    s.samples, s.seed, s.threads);
+  samples_ = run.samples;
+  seed_ = run.seed;
+  threads_ = run.threads;
   cond_ = new QDoubleSpinBox(settings);
   cond_->setRange(1.01, 1e6);
   cond_->setValue(s.cond_max);
@@ -127,9 +119,6 @@ void AccuracyPanel::buildSettings() {
   mode_ = new QComboBox(settings);
   mode_->addItem(QStringLiteral("uniform in \u00b1e"));
   mode_->addItem(QStringLiteral("worst of 64 corners"));
-  form->addRow(QStringLiteral("Poses"), samples_);
-  form->addRow(QStringLiteral("Seed"), seed_);
-  form->addRow(QStringLiteral("Threads"), threads_);
   form->addRow(QStringLiteral("Max cond(J_d)"), cond_);
   form->addRow(QStringLiteral("Encoder error \u00b1"), arcsec_);
   form->addRow(QStringLiteral("Error model"), mode_);

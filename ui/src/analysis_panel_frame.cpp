@@ -1,6 +1,7 @@
 #include "hapticon/ui/analysis_panel_frame.hpp"
 
 #include <QFileDialog>
+#include <QFormLayout>
 #include <QGridLayout>
 #include <QGroupBox>
 #include <QHBoxLayout>
@@ -9,7 +10,9 @@
 #include <QPixmap>
 #include <QPushButton>
 #include <QScrollArea>
+#include <QSpinBox>
 #include <QVBoxLayout>
+#include <limits>
 
 #include "hapticon/ui/analysis_run_bar.hpp"
 
@@ -74,6 +77,29 @@ QLabel* AnalysisPanelFrame::addSummary() {
   summary_->setTextInteractionFlags(Qt::TextSelectableByMouse);
   column_layout_->insertWidget(column_layout_->indexOf(exports_) + 1, summary_);
   return summary_;
+}
+
+AnalysisPanelFrame::RunFields AnalysisPanelFrame::addRunFields(
+    QFormLayout* form, const QString& samples_label, int samples_min, int samples_step,
+    std::uint64_t samples, std::uint64_t seed, unsigned threads) {
+  QWidget* parent = form->parentWidget();
+  RunFields f;
+  f.samples = new QSpinBox(parent);
+  f.samples->setRange(samples_min, std::numeric_limits<int>::max());
+  f.samples->setSingleStep(samples_step);
+  f.samples->setGroupSeparatorShown(true);
+  f.samples->setValue(int(samples));
+  f.seed = new QSpinBox(parent);
+  f.seed->setRange(0, std::numeric_limits<int>::max());
+  f.seed->setValue(int(seed));
+  f.threads = new QSpinBox(parent);
+  f.threads->setRange(0, 256);
+  f.threads->setSpecialValueText(QStringLiteral("all cores"));
+  f.threads->setValue(int(threads));
+  form->addRow(samples_label, f.samples);
+  form->addRow(QStringLiteral("Seed"), f.seed);
+  form->addRow(QStringLiteral("Threads"), f.threads);
+  return f;
 }
 
 QString AnalysisPanelFrame::saveViewsPng(const QString& path,

@@ -14,7 +14,6 @@
 #include <QSpinBox>
 #include <QTableWidget>
 #include <QVBoxLayout>
-#include <limits>
 
 #include "hapticon/ui/analysis_panel_frame.hpp"
 #include "hapticon/ui/analysis_plots.hpp"
@@ -98,21 +97,11 @@ void SpringsPanel::buildSettings() {
     form->addRow(QStringLiteral("Set position q%1").arg(j + 1), set_[j]);
   }
   const core::SpringSettings& s = vm_.settings();
-  samples_ = new QSpinBox(settings);
-  samples_->setRange(100, std::numeric_limits<int>::max());
-  samples_->setSingleStep(10'000);
-  samples_->setGroupSeparatorShown(true);
-  samples_->setValue(int(s.samples));
-  seed_ = new QSpinBox(settings);
-  seed_->setRange(0, std::numeric_limits<int>::max());
-  seed_->setValue(int(s.seed));
-  threads_ = new QSpinBox(settings);
-  threads_->setRange(0, 256);
-  threads_->setSpecialValueText(QStringLiteral("all cores"));
-  threads_->setValue(int(s.threads));
-  form->addRow(QStringLiteral("Samples"), samples_);
-  form->addRow(QStringLiteral("Seed"), seed_);
-  form->addRow(QStringLiteral("Threads"), threads_);
+  const auto run = AnalysisPanelFrame::addRunFields(form, QStringLiteral("Samples"), 100, 10'000,
+                                                    s.samples, s.seed, s.threads);
+  samples_ = run.samples;
+  seed_ = run.seed;
+  threads_ = run.threads;
   frame_->addSettings(settings);
 
   write_ = new QPushButton(QStringLiteral("Write springs into device description\u2026"));

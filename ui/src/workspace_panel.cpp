@@ -14,7 +14,6 @@
 #include <QTimer>
 #include <QVBoxLayout>
 #include <functional>
-#include <limits>
 
 #ifdef HAPTICON_HAVE_DATAVIS
 #include <Q3DCamera>
@@ -202,18 +201,11 @@ void WorkspacePanel::buildSettings() {
   auto* settings = new QGroupBox(QStringLiteral("Monte Carlo (joint space, uniform)"));
   auto* form = new QFormLayout(settings);
   const core::WorkspaceSettings& s = vm_.settings();
-  samples_ = new QSpinBox(settings);
-  samples_->setRange(1000, std::numeric_limits<int>::max());
-  samples_->setSingleStep(100'000);
-  samples_->setGroupSeparatorShown(true);
-  samples_->setValue(int(s.samples));
-  seed_ = new QSpinBox(settings);
-  seed_->setRange(0, std::numeric_limits<int>::max());
-  seed_->setValue(int(s.seed));
-  threads_ = new QSpinBox(settings);
-  threads_->setRange(0, 256);
-  threads_->setSpecialValueText(QStringLiteral("all cores"));
-  threads_->setValue(int(s.threads));
+  const auto run = AnalysisPanelFrame::addRunFields(form, QStringLiteral("Samples"), 1000, 100'000,
+                                                    s.samples, s.seed, s.threads);
+  samples_ = run.samples;
+  seed_ = run.seed;
+  threads_ = run.threads;
   cond_ = new QDoubleSpinBox(settings);
   cond_->setRange(1.01, 1e6);
   cond_->setDecimals(2);
@@ -223,9 +215,6 @@ void WorkspacePanel::buildSettings() {
   voxel_->setDecimals(1);
   voxel_->setSuffix(QStringLiteral(" mm"));
   voxel_->setValue(s.voxel * 1000.0);
-  form->addRow(QStringLiteral("Samples"), samples_);
-  form->addRow(QStringLiteral("Seed"), seed_);
-  form->addRow(QStringLiteral("Threads"), threads_);
   form->addRow(QStringLiteral("Max cond(J_d)"), cond_);
   form->addRow(QStringLiteral("Voxel edge"), voxel_);
   frame_->addSettings(settings);

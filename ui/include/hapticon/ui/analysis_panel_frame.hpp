@@ -10,12 +10,15 @@
 
 #include <QString>
 #include <QWidget>
+#include <cstdint>
 #include <functional>
 
 class QGridLayout;
 class QGroupBox;
 class QLabel;
+class QFormLayout;
 class QPushButton;
+class QSpinBox;
 class QVBoxLayout;
 
 namespace hapticon::ui {
@@ -42,6 +45,17 @@ class AnalysisPanelFrame : public QWidget {
                          std::function<QString(const QString& path)> writer);
   // Creates (once) the selectable, word-wrapped summary label at the foot of the column.
   QLabel* addSummary();
+
+  // The rows every analysis has, appended to `form`: sample count (label `samples_label`, at
+  // least `samples_min`, step `samples_step`), seed, and threads (0 shown as "all cores").
+  struct RunFields {
+    QSpinBox* samples = nullptr;
+    QSpinBox* seed = nullptr;
+    QSpinBox* threads = nullptr;
+  };
+  static RunFields addRunFields(QFormLayout* form, const QString& samples_label, int samples_min,
+                                int samples_step, std::uint64_t samples, std::uint64_t seed,
+                                unsigned threads);
 
   AnalysisRunBar* runBar() const { return run_bar_; }
   QWidget* column() const { return column_; }
