@@ -94,7 +94,10 @@ TEST(CanopenE2E, BringUpReachesOperationEnabledInCst) {
   int cycles = 0;
   bool enabled = false;
   for (; cycles < 20 && !enabled; ++cycles) {
-    ASSERT_TRUE(dev.read(sample).ok());
+    {
+      const core::IoResult r = dev.read(sample);
+      ASSERT_TRUE(r.ok()) << r.reason << " | " << dev.lastErrorDetail();
+    }
     ASSERT_TRUE(dev.write(Vec7::Zero()).ok());
     enabled = true;
     for (const auto& s : rig.emulator->status())
@@ -105,7 +108,10 @@ TEST(CanopenE2E, BringUpReachesOperationEnabledInCst) {
   // effect at the SYNC of cycle 2.
   EXPECT_EQ(cycles, 2);
   for (int i = 0; i < 3; ++i) {
-    ASSERT_TRUE(dev.read(sample).ok());
+    {
+      const core::IoResult r = dev.read(sample);
+      ASSERT_TRUE(r.ok()) << r.reason << " | " << dev.lastErrorDetail();
+    }
     ASSERT_TRUE(dev.write(Vec7::Zero()).ok());
   }
   const CanopenStatus st = latestStatus(dev);
@@ -126,17 +132,26 @@ TEST(CanopenE2E, TorqueTakesEffectOneCycleLaterInPermilleOfRatedTorque) {
   ASSERT_TRUE(dev.activate().ok());
   DeviceSample sample;
   for (int i = 0; i < 5; ++i) {
-    ASSERT_TRUE(dev.read(sample).ok());
+    {
+      const core::IoResult r = dev.read(sample);
+      ASSERT_TRUE(r.ok()) << r.reason << " | " << dev.lastErrorDetail();
+    }
     ASSERT_TRUE(dev.write(Vec7::Zero()).ok());
   }
   Vec7 tau;
   tau << 0.5, -0.25, 0.1234, 0.05, -0.02, 0.01, 0.03;
-  ASSERT_TRUE(dev.read(sample).ok());
+  {
+    const core::IoResult r = dev.read(sample);
+    ASSERT_TRUE(r.ok()) << r.reason << " | " << dev.lastErrorDetail();
+  }
   ASSERT_TRUE(dev.write(tau).ok());
   // Not yet applied: the RPDO waits for the next SYNC.
   for (const auto& s : rig.emulator->status())
     EXPECT_EQ(s.applied_torque, 0.0);
-  ASSERT_TRUE(dev.read(sample).ok());  // SYNC: applied now
+  {
+    const core::IoResult r = dev.read(sample);  // SYNC: applied now
+    ASSERT_TRUE(r.ok()) << r.reason << " | " << dev.lastErrorDetail();
+  }
   for (const auto& s : rig.emulator->status()) {
     const double rated = rig.mapping.buses[s.joint < 3 ? 0 : 1]
                              .drives[static_cast<std::size_t>(s.joint < 3 ? s.joint : s.joint - 3)]

@@ -67,21 +67,22 @@ CanMonitorPanel::CanMonitorPanel(CanopenLink& link, std::size_t capacity, QWidge
   top->addSpacing(16);
   top->addWidget(new QLabel(QStringLiteral("Node:")));
   top->addWidget(node_);
-  top->addSpacing(16);
-  top->addWidget(new QLabel(QStringLiteral("Services:")));
+  top->addStretch(1);
+  top->addWidget(export_);
+  top->addWidget(import_);
+  top->addWidget(live_);
+  auto* services = new QHBoxLayout;
+  services->addWidget(new QLabel(QStringLiteral("Services:")));
   for (int g = 0; g < kCanServiceGroups; ++g) {
     auto* box = new QCheckBox(QString::fromLatin1(toString(CanServiceGroup(g))));
     box->setObjectName(
         QStringLiteral("canService_%1").arg(QString::fromLatin1(toString(CanServiceGroup(g)))));
     box->setChecked(true);
     groups_[std::size_t(g)] = box;
-    top->addWidget(box);
+    services->addWidget(box);
     connect(box, &QCheckBox::toggled, this, &CanMonitorPanel::applyFilter);
   }
-  top->addStretch(1);
-  top->addWidget(export_);
-  top->addWidget(import_);
-  top->addWidget(live_);
+  services->addStretch(1);
 
   source_ = new QLabel;
   source_->setObjectName(QStringLiteral("canSource"));
@@ -165,6 +166,7 @@ CanMonitorPanel::CanMonitorPanel(CanopenLink& link, std::size_t capacity, QWidge
 
   auto* layout = new QVBoxLayout(this);
   layout->addLayout(top);
+  layout->addLayout(services);
   layout->addWidget(source_);
   layout->addWidget(error_);
   layout->addWidget(split, 1);

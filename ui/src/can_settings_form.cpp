@@ -9,6 +9,7 @@
 #include <QLineEdit>
 #include <QPushButton>
 #include <QRegularExpression>
+#include <QScrollArea>
 #include <QSpinBox>
 #include <QTableWidget>
 #include <QVBoxLayout>
@@ -69,8 +70,19 @@ device::CanopenMapping defaultMapping() {
 
 CanopenSettingsForm::CanopenSettingsForm(const core::DeviceModel& model, QWidget* parent)
     : BackendSettingsForm(parent) {
-  auto* outer = new QVBoxLayout(this);
-  outer->setContentsMargins(0, 0, 0, 0);
+  // The settings scroll when the panel is short (the window's minimum height stays small).
+  auto* scroll = new QScrollArea;
+  scroll->setObjectName(QStringLiteral("canSettingsScroll"));
+  scroll->setWidgetResizable(true);
+  scroll->setFrameShape(QFrame::NoFrame);
+  scroll->setHorizontalScrollBarPolicy(Qt::ScrollBarAlwaysOff);
+  auto* inner = new QWidget;
+  scroll->setWidget(inner);
+  auto* top_layout = new QVBoxLayout(this);
+  top_layout->setContentsMargins(0, 0, 0, 0);
+  top_layout->addWidget(scroll);
+  auto* outer = new QVBoxLayout(inner);
+  outer->setContentsMargins(0, 0, 4, 0);
   source_ = new QLabel;
   source_->setObjectName(QStringLiteral("canMappingSource"));
   source_->setWordWrap(true);
