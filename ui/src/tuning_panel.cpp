@@ -16,7 +16,6 @@
 #include <QHeaderView>
 #include <QLabel>
 #include <QLegend>
-#include <QLegendMarker>
 #include <QLineEdit>
 #include <QLineSeries>
 #include <QMenu>
@@ -929,15 +928,17 @@ void TuningPanel::rebuildPlotSeries() {
                                       QStringLiteral("Velocity estimates, %1").arg(joint),
                                       QStringLiteral("Acceleration estimates, %1").arg(joint)};
   for (int p = 0; p < kPlotCount; ++p) {
-    // The truth first, so the estimates are drawn over it.
+    // The truth (simulated devices only) first, so the estimates are drawn over it.
     std::vector<PlotSeries> list;
-    PlotSeries truth;
-    truth.label = "truth (simulation)";
-    truth.signal = {kTrueQuantity[std::size_t(p)], joint_, -1};
-    truth.scale = kRadToDeg;
-    truth.joint = joint_;
-    truth.truth = true;
-    list.push_back(std::move(truth));
+    if (controller_.engine() != nullptr && controller_.engine()->simulatedDevice()) {
+      PlotSeries truth;
+      truth.label = "truth (simulation)";
+      truth.signal = {kTrueQuantity[std::size_t(p)], joint_, -1};
+      truth.scale = kRadToDeg;
+      truth.joint = joint_;
+      truth.truth = true;
+      list.push_back(std::move(truth));
+    }
     for (int s : active) {
       PlotSeries ps;
       ps.label = slotLabel(s, session_.slot(s)->estimator).toStdString();
@@ -1036,12 +1037,6 @@ void TuningPanel::refresh(bool force) {
       for (std::size_t k = 0; k < ms[i].points.size(); ++k)
         points[qsizetype(k)] = QPointF(ms[i].points[k].t, ms[i].points[k].v);
       qs[i]->replace(points);
-      // A truth series with no points (a real device) is left out of the legend.
-      if (ms[i].truth) {
-        for (QLegendMarker* m : charts_[std::size_t(p)]->legend()->markers(qs[i])) {
-          if (m->isVisible() == ms[i].points.empty()) m->setVisible(!ms[i].points.empty());
-        }
-      }
     }
     applyAxes(p);
   }
