@@ -205,14 +205,14 @@ AutotuneCriterion autotuneCriterionFromString(const std::string& text) {
 std::vector<std::string> defaultAutotuneKeys(const std::string& estimator,
                                              AutotuneCriterion criterion) {
   if (criterion == AutotuneCriterion::InnovationLikelihood) {
-    if (estimator == "nmkf") return {"sigma_q", "tau_ext_rw"};
+    if (estimator == "nmkf" || estimator == "ekf") return {"sigma_q", "tau_ext_rw"};
     if (estimator == "ti-kf") return {"sigma_q", "jerk_noise"};
     if (estimator == "kf-pll") return {"sigma_q", "accel_noise"};
     throw std::invalid_argument("autotune: estimator '" + estimator +
                                 "' has no innovation to tune on by likelihood (expected nmkf, "
                                 "ti-kf or kf-pll, or the prediction criterion)");
   }
-  if (estimator == "nmkf") return {"tau_ext_rw", "torque_noise"};
+  if (estimator == "nmkf" || estimator == "ekf") return {"tau_ext_rw", "torque_noise"};
   if (estimator == "ti-kf") return {"jerk_noise"};
   if (estimator == "kf-pll") return {"accel_noise", "omega_n"};
   if (estimator == "fd-lpf") return {"cutoff_hz", "cutoff_acc_hz"};
@@ -227,7 +227,9 @@ std::vector<std::string> defaultAutotuneKeys(const std::string& estimator,
 }
 
 std::vector<std::string> autotuneScaleKeys(const std::string& estimator) {
-  if (estimator == "nmkf") return {"sigma_q", "tau_ext_rw", "torque_noise", "gripper_jerk"};
+  if (estimator == "nmkf" || estimator == "ekf") {
+    return {"sigma_q", "tau_ext_rw", "torque_noise", "gripper_jerk"};
+  }
   if (estimator == "ti-kf") return {"sigma_q", "jerk_noise", "bias_rw"};
   if (estimator == "kf-pll") return {"sigma_q", "accel_noise"};
   return {};

@@ -209,7 +209,7 @@ double Butterworth2::step(double x) {
 }  // namespace detail
 
 std::vector<std::string> estimatorNames() {
-  return {"nmkf", "ti-kf", "kf-pll", "fd-lpf", "window", "levant", "levant-tanh"};
+  return {"nmkf", "ti-kf", "kf-pll", "fd-lpf", "window", "levant", "levant-tanh", "ekf"};
 }
 
 std::unique_ptr<Estimator> makeEstimator(std::string_view name, const DeviceModel& model,
@@ -228,6 +228,7 @@ std::unique_ptr<Estimator> makeEstimator(std::string_view name, const DeviceMode
   if (name == "window") e = detail::makeWindow(model, rate_hz);
   if (name == "levant") e = detail::makeLevant(model, rate_hz, false);
   if (name == "levant-tanh") e = detail::makeLevant(model, rate_hz, true);
+  if (name == "ekf") e = detail::makeEkf(model, rate_hz);
   if (!e) {
     std::string known;
     for (const std::string& n : estimatorNames())

@@ -143,6 +143,7 @@ class Butterworth2 {
 
 // Per-estimator factories (estimator_*.cpp).
 std::unique_ptr<EstimatorBase> makeNmkf(const DeviceModel& model, double rate_hz);
+std::unique_ptr<EstimatorBase> makeEkf(const DeviceModel& model, double rate_hz);
 std::unique_ptr<EstimatorBase> makeTiKf(const DeviceModel& model, double rate_hz);
 std::unique_ptr<EstimatorBase> makeKfPll(const DeviceModel& model, double rate_hz);
 std::unique_ptr<EstimatorBase> makeFdLpf(const DeviceModel& model, double rate_hz);

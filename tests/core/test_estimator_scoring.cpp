@@ -321,6 +321,47 @@ TEST(NmkfPerJoint, MultipliersScaleTheRandomWalkOfTheirJoint) {
   EXPECT_THROW(a->setParameter("tau_ext_rw_j1", 0.0), std::invalid_argument);
 }
 
+// The EKF on the nmkf's model (linearised at the estimate) against the nmkf on a plant with a
+// known white encoder noise and an external torque: on this light device the linearisation in
+// q and qd changes the estimate by less than 5 %.
+TEST(Ekf, TracksLikeTheModelBasedFilterOnThePlant) {
+  const hc::DeviceModel m = hc::referenceDevice();
+  const auto data = hapticon::test::simulatePlant(
+      m, 3.0, 1000.0, 2e-5, 27,
+      [](double t) {
+        hc::Vec6 v;
+        for (int j = 0; j < 6; ++j)
+          v(j) = (j < 3 ? 0.05 : 0.005) * std::sin(2 * hc::kPi * 1.3 * t + j);
+        return v;
+      },
+      (hc::Vec6() << 0.3, 0.2, 0.25, 0.1, -0.2, 0.15).finished());
+  std::vector<hc::EstimatorInput> in;
+  hc::EvaluationTruth truth;
+  double rms_qdd = 0.0;
+  for (std::size_t k = 0; k < data.size(); ++k) {
+    in.push_back(data[k].in);
+    truth.q.push_back(data[k].q);
+    truth.qd.push_back(data[k].qd);
+    truth.qdd.push_back(data[k].qdd);
+    if (k >= 1000) rms_qdd += data[k].qdd.head<6>().squaredNorm() / 6.0;
+  }
+  rms_qdd = std::sqrt(rms_qdd / double(data.size() - 1000));
+  auto ekf = hc::makeEstimator("ekf", m, 1000.0);
+  auto nmkf = hc::makeEstimator("nmkf", m, 1000.0);
+  for (auto* e : {ekf.get(), nmkf.get()}) {
+    e->setParameter("sigma_q", 2e-5);
+    e->setParameter("tau_ext_rw", 0.05);
+  }
+  const hc::EvaluationReport re = hc::evaluateEstimator(*ekf, in, &truth, 1000.0, 1.0);
+  const hc::EvaluationReport rn = hc::evaluateEstimator(*nmkf, in, &truth, 1000.0, 1.0);
+  EXPECT_EQ(re.invalid, 0u);
+  EXPECT_LT(re.qdd.rmse, 0.6 * rms_qdd);
+  EXPECT_LT(re.qdd.rmse, 1.05 * rn.qdd.rmse);
+  EXPECT_LT(rn.qdd.rmse, 1.05 * re.qdd.rmse);
+  EXPECT_LT(re.q.rmse, 2e-5);
+  EXPECT_TRUE(re.has_nis);
+}
+
 TEST(Autotune, TunesEstimatorsWithoutInnovationByPredictionError) {
   const auto in = plantInputs(1e-4, 25);
   hc::AutotuneOptions opt;
