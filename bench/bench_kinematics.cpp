@@ -128,6 +128,21 @@ void BM_KinHandleJacobian(benchmark::State& state) {
 }
 BENCHMARK(BM_KinHandleJacobian);
 
+// Pose, Jacobian and J_dot q_dot of the handle in one pass (the engine's per-cycle kinematics).
+void BM_KinHandleKinematics(benchmark::State& state) {
+  const DeviceModel& m = model();
+  std::size_t i = 0;
+  hapticon::core::HandlePose pose;
+  Mat6 J;
+  Vec6 jdot_qd;
+  for (auto _ : state) {
+    const Sample& x = next(i);
+    benchmark::DoNotOptimize(hapticon::core::handleKinematics(m, x.q, x.qd, pose, J, jdot_qd));
+    benchmark::DoNotOptimize(jdot_qd);
+  }
+}
+BENCHMARK(BM_KinHandleKinematics);
+
 void BM_DynInertia(benchmark::State& state) {
   const DeviceModel& m = model();
   std::size_t i = 0;
@@ -181,5 +196,23 @@ void BM_DynForward(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_DynForward);
+
+// Forward dynamics under a wrench at the handle: one RK4 stage of the plant simulator (the
+// wrench's J_h^T w joins the same solve, J_h from the same delta state).
+void BM_DynForwardWithWrench(benchmark::State& state) {
+  const DeviceModel& m = model();
+  std::size_t i = 0;
+  hapticon::core::DynamicsWorkspace ws;
+  const Vec6 tau = (Vec6() << 0.1, -0.2, 0.15, 0.01, -0.02, 0.03).finished();
+  const Vec6 w = (Vec6() << 3.0, -1.0, 4.0, 0.5, -0.2, 0.3).finished();
+  Vec6 qdd, tau_ext;
+  for (auto _ : state) {
+    const Sample& x = next(i);
+    benchmark::DoNotOptimize(
+        hapticon::core::forwardDynamics(m, x.q, x.qd, tau, w, ws, qdd, tau_ext));
+    benchmark::DoNotOptimize(qdd);
+  }
+}
+BENCHMARK(BM_DynForwardWithWrench);
 
 }  // namespace

@@ -1,66 +1,94 @@
 #include "hapticon/core/dynamics.hpp"
 
 #include <Eigen/Dense>
+#include <cmath>
+
+#include "kinematics_detail.hpp"
 
 namespace hapticon::core {
 
 namespace {
 
-struct WristFrames {
-  Mat3 R[3];      // link 4, 5, 6 rotations
-  Vec3 o[3];      // link origins
-  Vec3 axis[3];   // joint 4, 5, 6 axes (base frame)
-  Vec3 w[3];      // angular velocities
-  Vec3 alpha[3];  // angular bias accelerations
-  Vec3 ao[3];     // origin bias accelerations
-};
-
-void wristFrames(const DeviceModel& m, const Vec6& q, const Vec6& qd, const Vec3& p, const Vec3& ap,
-                 WristFrames& f) {
-  f.R[0] = rotZ(q[3]);
-  f.R[1] = f.R[0] * rotY(q[4]);
-  f.R[2] = f.R[1] * rotX(q[5]);
-  f.axis[0] = Vec3::UnitZ();
-  f.axis[1] = f.R[0].col(1);
-  f.axis[2] = f.R[1].col(0);
-  const Vec3 r45 = f.R[0] * m.wrist.t5;
-  const Vec3 r56 = f.R[1] * m.wrist.t6;
-  f.o[0] = p;
-  f.o[1] = p + r45;
-  f.o[2] = f.o[1] + r56;
-  f.w[0] = qd[3] * f.axis[0];
-  f.alpha[0].setZero();
-  f.w[1] = f.w[0] + qd[4] * f.axis[1];
-  f.alpha[1] = f.alpha[0] + f.w[0].cross(qd[4] * f.axis[1]);
-  f.w[2] = f.w[1] + qd[5] * f.axis[2];
-  f.alpha[2] = f.alpha[1] + f.w[1].cross(qd[5] * f.axis[2]);
-  f.ao[0] = ap;
-  f.ao[1] = f.ao[0] + f.alpha[0].cross(r45) + f.w[0].cross(f.w[0].cross(r45));
-  f.ao[2] = f.ao[1] + f.alpha[1].cross(r56) + f.w[1].cross(f.w[1].cross(r56));
+// The model's arm directions, recomputed only when its azimuths change.
+const Mat3& armDirections(const DeviceModel& m, DynamicsWorkspace& ws) {
+  const auto& az = m.delta.arm_azimuth;
+  if (!(az[0] == ws.arm_azimuth[0] && az[1] == ws.arm_azimuth[1] && az[2] == ws.arm_azimuth[2])) {
+    ws.arm_u = detail::armDirections(m);
+    for (std::size_t i = 0; i < 3; ++i)
+      ws.arm_azimuth[i] = az[i];
+  }
+  return ws.arm_u;
 }
 
-// Assembles B (when want_b), C q_dot and G.
+// Solves A x = b for a symmetric positive definite 6x6 A (lower triangle read) by a Cholesky
+// factorisation, fully unrolled (constant trip counts). False when a pivot is not positive (or
+// not finite).
+bool solveSpd6(const Mat6& A, const Vec6& b, Vec6& x) {
+  double L[6][6] = {};
+  double inv[6];
+#pragma GCC unroll 6
+  for (int j = 0; j < 6; ++j) {
+    double d = A(j, j);
+#pragma GCC unroll 6
+    for (int k = 0; k < 6; ++k)
+      if (k < j) d -= L[j][k] * L[j][k];
+    if (!(d > 0.0 && d < std::numeric_limits<double>::infinity())) return false;
+    inv[j] = 1.0 / std::sqrt(d);
+#pragma GCC unroll 6
+    for (int i = 0; i < 6; ++i) {
+      if (i <= j) continue;
+      double v = A(i, j);
+#pragma GCC unroll 6
+      for (int k = 0; k < 6; ++k)
+        if (k < j) v -= L[i][k] * L[j][k];
+      L[i][j] = v * inv[j];
+    }
+  }
+  double y[6];
+#pragma GCC unroll 6
+  for (int i = 0; i < 6; ++i) {
+    double v = b[i];
+#pragma GCC unroll 6
+    for (int k = 0; k < 6; ++k)
+      if (k < i) v -= L[i][k] * y[k];
+    y[i] = v * inv[i];
+  }
+#pragma GCC unroll 6
+  for (int i = 5; i >= 0; --i) {
+    double v = y[i];
+#pragma GCC unroll 6
+    for (int k = 0; k < 6; ++k)
+      if (k > i) v -= L[k][i] * x[k];
+    x[i] = v * inv[i];
+  }
+  return true;
+}
+
+// Assembles B (when want_b), C q_dot and G. Written out per column: the wrist body b moves with
+// joints 4..4+b only, B is built as its lower triangle and mirrored (exactly symmetric).
 KinStatus assemble(const DeviceModel& m, const Vec6& q, const Vec6& qd, bool want_b,
                    DynamicsWorkspace& ws) {
   if (!q.allFinite() || !qd.allFinite()) return KinStatus::NotFinite;
   DeltaState& s = ws.delta;
-  const KinStatus st = deltaState(m, q.head<3>(), s);
+  const KinStatus st =
+      detail::deltaStateFrom(m, armDirections(m, ws), q.head<3>(), s, /*want_cond=*/false);
   if (st != KinStatus::Ok) return st;
+  {
+    detail::WristRotations r;
+    detail::wristRotations(q, r);
+    ws.wrist_rotation = {r.R4, r.R5, r.R6};
+  }
   DynamicsTerms& t = ws.terms;
   const Vec3& g = m.gravity.g;
   const Inertia& in = m.inertia;
   const double l = m.delta.upper_arm;
 
-  if (want_b) {
-    t.B.setZero();
-    t.B.diagonal().setConstant(in.motor_inertia);
-  }
   t.Cqd.setZero();
   t.G.setZero();
 
   // Every translating point (platform, each forearm's lower end C_i, the wrist bodies) moves with
   // p_dot = Jd theta_dot on the delta joints, so their delta-delta blocks share Jd^T Jd and are
-  // summed by mass first; the structure of each Jacobian is used instead of 3x6 products.
+  // summed by mass first.
   const Mat3& Jd = s.Jd;
   const Vec3 ap = deltaBiasAccel(m, s, qd.head<3>());
   const double k = in.forearm_mass / 3.0;  // forearm: M = (m2/3)[[I, I/2], [I/2, I]]
@@ -68,63 +96,107 @@ KinStatus assemble(const DeviceModel& m, const Vec6& q, const Vec6& qd, bool wan
   double m_trans = in.platform_mass + in.forearm_mass;       // inertia: platform + 3k for the C_i
   double m_grav = in.platform_mass + 1.5 * in.forearm_mass;  // gravity: half of each forearm
   Vec3 f_delta = (in.platform_mass + 3.0 * k) * ap;          // sum of m a over translating points
-  Vec3 row_e;  // per arm: the E_i rows of the forearm terms
-  Mat3 X;      // row i: l d_i'^T
+  Vec3 Jdg;                                                  // Jd^T g
   for (int i = 0; i < 3; ++i) {
     const Vec3 d = s.arm_dir.col(i);
     const Vec3 dd = s.arm_ddir.col(i);
-    X.row(i) = l * dd.transpose();
     const Vec3 aE = -l * d * qd[i] * qd[i];
     // Forearm E_i rows: J_E^T M (aE + a_C / 2); C_i side: J_p^T (aE / 2 + a_C).
-    row_e[i] = k * l * dd.dot(aE + 0.5 * ap);
+    t.Cqd[i] = k * l * dd.dot(aE + 0.5 * ap);
     f_delta += 0.5 * k * aE;
     // Upper arm gravity at its midpoint (l/2 d_i); forearm gravity at (E + C)/2.
-    t.G[i] -= (0.5 * in.upper_arm_mass + 0.5 * in.forearm_mass) * l * g.dot(dd);
-  }
-  t.Cqd.head<3>() += row_e;
-  if (want_b) {
-    t.B.diagonal().head<3>().array() += (in.upper_arm_mass / 3.0 + k) * l * l;
-    const Mat3 cross = X * Jd;  // J_E^T J_p, delta block
-    t.B.topLeftCorner<3, 3>() += 0.5 * k * (cross + cross.transpose());
+    t.G[i] = -(0.5 * in.upper_arm_mass + 0.5 * in.forearm_mass) * l * g.dot(dd);
+    Jdg[i] = Jd.col(i).dot(g);
   }
 
-  // Wrist bodies: link 4, link 5, handle. Linear Jacobian [Jd | W], angular [0 | Jw].
-  WristFrames f;
-  wristFrames(m, q, qd, s.p, ap, f);
-  Mat3 Bdw = Mat3::Zero();  // sum m W (delta-wrist coupling, before Jd^T)
+  // Wrist frames: rotations, joint axes (base frame), origins, angular velocities, angular and
+  // origin bias accelerations (q_ddot = 0) of link 4, link 5 and the handle.
+  const std::array<Mat3, 3>& R = ws.wrist_rotation;
+  const Vec3 axis[3] = {Vec3::UnitZ(), R[0].col(1), R[1].col(0)};
+  const Vec3 r45 = R[0] * m.wrist.t5;
+  const Vec3 r56 = R[1] * m.wrist.t6;
+  const Vec3 o[3] = {s.p, s.p + r45, s.p + r45 + r56};
+  Vec3 w[3], alpha[3], ao[3];
+  w[0] = qd[3] * axis[0];
+  alpha[0].setZero();
+  w[1] = w[0] + qd[4] * axis[1];
+  alpha[1] = w[0].cross(qd[4] * axis[1]);
+  w[2] = w[1] + qd[5] * axis[2];
+  alpha[2] = alpha[1] + w[1].cross(qd[5] * axis[2]);
+  ao[0] = ap;
+  ao[1] = ao[0] + w[0].cross(w[0].cross(r45));
+  ao[2] = ao[1] + alpha[1].cross(r56) + w[1].cross(w[1].cross(r56));
+
+  // Wrist-wrist block (lower triangle) and sum of m W (delta-wrist coupling, before Jd^T).
+  double Bww[3][3] = {{0.0, 0.0, 0.0}, {0.0, 0.0, 0.0}, {0.0, 0.0, 0.0}};
+  Vec3 Bdw[3] = {Vec3::Zero(), Vec3::Zero(), Vec3::Zero()};
   for (int b = 0; b < 3; ++b) {
-    const WristBody& body = in.wrist[b];
-    const Vec3 r = f.R[b] * body.com;
-    const Vec3 c = f.o[b] + r;
-    Mat3 W = Mat3::Zero();
-    Mat3 Jw = Mat3::Zero();
-    for (int j = 0; j <= b; ++j) {
-      W.col(j) = f.axis[j].cross(c - f.o[j]);
-      Jw.col(j) = f.axis[j];
-    }
-    const Vec3 ac = f.ao[b] + f.alpha[b].cross(r) + f.w[b].cross(f.w[b].cross(r));
-    const Mat3 Iw = f.R[b] * body.inertia * f.R[b].transpose();
+    const WristBody& body = in.wrist[static_cast<std::size_t>(b)];
+    const Mat3& Rb = R[static_cast<std::size_t>(b)];
+    const Vec3 r = Rb * body.com;
+    const Vec3 c = o[b] + r;
+    const Vec3 ac = ao[b] + alpha[b].cross(r) + w[b].cross(w[b].cross(r));
+    const Mat3 Iw = Rb * body.inertia * Rb.transpose();
+    const Vec3 torque = Iw * alpha[b] + w[b].cross(Iw * w[b]);
     m_trans += body.mass;
     m_grav += body.mass;
     f_delta += body.mass * ac;
-    t.Cqd.tail<3>().noalias() += body.mass * W.transpose() * ac;
-    t.Cqd.tail<3>().noalias() += Jw.transpose() * (Iw * f.alpha[b] + f.w[b].cross(Iw * f.w[b]));
-    t.G.tail<3>().noalias() -= body.mass * W.transpose() * g;
+    // Column j of the body's linear Jacobian on the wrist joints: axis_j x (c - o_j).
+    Vec3 W[3];
+    Vec3 IwA[3];
+    for (int j = 0; j <= b; ++j) {
+      W[j] = axis[j].cross(c - o[j]);
+      t.Cqd[3 + j] += body.mass * W[j].dot(ac) + axis[j].dot(torque);
+      t.G[3 + j] -= body.mass * W[j].dot(g);
+      if (want_b) {
+        Bdw[j] += body.mass * W[j];
+        IwA[j] = Iw * axis[j];
+      }
+    }
     if (want_b) {
-      Bdw.noalias() += body.mass * W;
-      t.B.bottomRightCorner<3, 3>().noalias() += body.mass * W.transpose() * W;
-      t.B.bottomRightCorner<3, 3>().noalias() += Jw.transpose() * Iw * Jw;
+      for (int j = 0; j <= b; ++j) {
+        for (int i = j; i <= b; ++i) {
+          // Symmetric part of axis_i^T Iw axis_j (Iw is symmetric to the description's 1e-9).
+          Bww[i][j] +=
+              body.mass * W[i].dot(W[j]) + 0.5 * (axis[i].dot(IwA[j]) + axis[j].dot(IwA[i]));
+        }
+      }
     }
   }
-  t.Cqd.head<3>().noalias() += Jd.transpose() * f_delta;
-  t.G.head<3>().noalias() -= m_grav * (Jd.transpose() * g);
-  if (want_b) {
-    t.B.topLeftCorner<3, 3>().noalias() += m_trans * Jd.transpose() * Jd;
-    const Mat3 coupling = Jd.transpose() * Bdw;
-    t.B.topRightCorner<3, 3>() += coupling;
-    t.B.bottomLeftCorner<3, 3>() += coupling.transpose();
+  for (int i = 0; i < 3; ++i) {
+    t.Cqd[i] += Jd.col(i).dot(f_delta);
+    t.G[i] -= m_grav * Jdg[i];
   }
-  if (want_b) t.B = 0.5 * (t.B + t.B.transpose()).eval();
+  if (want_b) {
+    Mat6& B = t.B;
+    for (int j = 0; j < 3; ++j) {
+      const Vec3 Jj = Jd.col(j);
+      for (int i = j; i < 3; ++i) {
+        // Delta block: motor and upper arm (+ the forearm's E_i end) on the diagonal, the
+        // forearms' E-C cross terms 0.5 k (X Jd + (X Jd)^T) with X row i = l d_i'^T, and the
+        // translating masses m_trans Jd^T Jd.
+        const double cross_ij = l * s.arm_ddir.col(i).dot(Jj);
+        const double cross_ji = l * s.arm_ddir.col(j).dot(Jd.col(i));
+        double v = 0.5 * k * (cross_ij + cross_ji) + m_trans * Jd.col(i).dot(Jj);
+        if (i == j) v += in.motor_inertia + (in.upper_arm_mass / 3.0 + k) * l * l;
+        B(i, j) = v;
+        B(j, i) = v;
+      }
+      for (int i = 0; i < 3; ++i) {
+        // Coupling: row 3 + i (wrist joint i), column j (delta joint j) = Jd_j . sum m W_i.
+        const double v = Jj.dot(Bdw[i]);
+        B(3 + i, j) = v;
+        B(j, 3 + i) = v;
+      }
+    }
+    for (int j = 0; j < 3; ++j) {
+      for (int i = j; i < 3; ++i) {
+        const double v = Bww[i][j] + (i == j ? in.motor_inertia : 0.0);
+        B(3 + i, 3 + j) = v;
+        B(3 + j, 3 + i) = v;
+      }
+    }
+  }
   t.spring = springTorques(m, q);
   return KinStatus::Ok;
 }
@@ -160,10 +232,32 @@ KinStatus forwardDynamics(const DeviceModel& m, const Vec6& q, const Vec6& qd, c
   if (!tau.allFinite()) return KinStatus::NotFinite;
   const KinStatus st = assemble(m, q, qd, true, ws);
   if (st != KinStatus::Ok) return st;
-  ws.llt.compute(ws.terms.B);
-  if (ws.llt.info() != Eigen::Success) return KinStatus::Singular;
-  qdd = ws.llt.solve(tau - ws.terms.Cqd - ws.terms.G + ws.terms.spring);
+  const Vec6 rhs = tau - ws.terms.Cqd - ws.terms.G + ws.terms.spring;
+  if (!solveSpd6(ws.terms.B, rhs, qdd)) return KinStatus::Singular;
   return KinStatus::Ok;
+}
+
+KinStatus forwardDynamics(const DeviceModel& m, const Vec6& q, const Vec6& qd, const Vec6& tau,
+                          const Vec6& wrench, DynamicsWorkspace& ws, Vec6& qdd, Vec6& tau_ext) {
+  if (!tau.allFinite() || !wrench.allFinite()) return KinStatus::NotFinite;
+  const KinStatus st = assemble(m, q, qd, true, ws);
+  if (st != KinStatus::Ok) return st;
+  Vec6 rhs = tau - ws.terms.Cqd - ws.terms.G + ws.terms.spring;
+  if (wrench.isZero(0.0)) {
+    tau_ext.setZero();
+  } else {
+    Mat6 J;
+    handleJacobian(m, ws, J);
+    tau_ext.noalias() = J.transpose() * wrench;
+    rhs += tau_ext;
+  }
+  if (!solveSpd6(ws.terms.B, rhs, qdd)) return KinStatus::Singular;
+  return KinStatus::Ok;
+}
+
+void handleJacobian(const DeviceModel& m, const DynamicsWorkspace& ws, Mat6& J) {
+  const detail::WristRotations r{ws.wrist_rotation[0], ws.wrist_rotation[1], ws.wrist_rotation[2]};
+  detail::handleJacobianFrom(m, ws.delta, r, J);
 }
 
 double kineticEnergy(const DeviceModel& m, const Vec6& q, const Vec6& qd, DynamicsWorkspace& ws) {
@@ -188,14 +282,13 @@ KinStatus potentialEnergy(const DeviceModel& m, const Vec6& q, double& V) {
     v -= in.upper_arm_mass * g.dot(0.5 * (a + e));
     v -= in.forearm_mass * g.dot(0.5 * (e + c));
   }
-  const Mat3 R4 = rotZ(q[3]);
-  const Mat3 R5 = R4 * rotY(q[4]);
-  const Mat3 R6 = R5 * rotX(q[5]);
-  const Vec3 o5 = p + R4 * m.wrist.t5;
-  const Vec3 o6 = o5 + R5 * m.wrist.t6;
-  v -= in.wrist[0].mass * g.dot(p + R4 * in.wrist[0].com);
-  v -= in.wrist[1].mass * g.dot(o5 + R5 * in.wrist[1].com);
-  v -= in.wrist[2].mass * g.dot(o6 + R6 * in.wrist[2].com);
+  detail::WristRotations r;
+  detail::wristRotations(q, r);
+  const Vec3 o5 = p + r.R4 * m.wrist.t5;
+  const Vec3 o6 = o5 + r.R5 * m.wrist.t6;
+  v -= in.wrist[0].mass * g.dot(p + r.R4 * in.wrist[0].com);
+  v -= in.wrist[1].mass * g.dot(o5 + r.R5 * in.wrist[1].com);
+  v -= in.wrist[2].mass * g.dot(o6 + r.R6 * in.wrist[2].com);
   V = v;
   return KinStatus::Ok;
 }

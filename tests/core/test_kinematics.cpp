@@ -155,6 +155,47 @@ TEST(Kinematics, HandleJacobianMatchesFiniteDifferences) {
   EXPECT_GT(checked, 50);
 }
 
+// handleKinematics: the same pose and Jacobian as handleForward / handleJacobian, and its bias
+// acceleration J_dot q_dot equal to the second difference of the handle's position along
+// q(t) = q + t q_dot (linear) and to the difference of the twist J(q + t q_dot) q_dot (angular).
+TEST(Kinematics, HandleKinematicsBiasAccelerationMatchesDifferences) {
+  std::mt19937_64 rng(14);
+  int checked = 0;
+  for (int n = 0; n < 100; ++n) {
+    const hc::Vec6 q = randomQ(rng);
+    const hc::Vec6 qd = hc::Vec6::Random() * 3.0;
+    hc::HandlePose pose, ref_pose;
+    hc::Mat6 J, ref_J;
+    hc::Vec6 jdot_qd;
+    if (hc::handleKinematics(model(), q, qd, pose, J, jdot_qd) != hc::KinStatus::Ok) continue;
+    ASSERT_EQ(hc::handleForward(model(), q, ref_pose), hc::KinStatus::Ok);
+    ASSERT_EQ(hc::handleJacobian(model(), q, ref_J), hc::KinStatus::Ok);
+    EXPECT_TRUE(matricesNear(pose.position, ref_pose.position, 1e-15));
+    EXPECT_TRUE(matricesNear(pose.platform, ref_pose.platform, 1e-15));
+    EXPECT_TRUE(matricesNear(pose.rotation, ref_pose.rotation, 1e-15));
+    EXPECT_TRUE(matricesNear(J, ref_J, 1e-15));
+    const double h = 1e-4;
+    hc::Mat6 Jp, Jm;
+    ASSERT_EQ(hc::handleJacobian(model(), q + h * qd, Jp), hc::KinStatus::Ok);
+    ASSERT_EQ(hc::handleJacobian(model(), q - h * qd, Jm), hc::KinStatus::Ok);
+    const hc::Vec3 lin_fd =
+        (handlePosition(q + h * qd) - 2.0 * handlePosition(q) + handlePosition(q - h * qd)) /
+        (h * h);
+    const hc::Vec6 twist_fd = (Jp - Jm) * qd / (2.0 * h);
+    EXPECT_TRUE(matricesNear(jdot_qd.head<3>(), lin_fd, 1e-4, 1e-4)) << "n " << n;
+    EXPECT_TRUE(matricesNear(jdot_qd, twist_fd, 1e-5, 1e-5)) << "n " << n;
+    ++checked;
+  }
+  EXPECT_GT(checked, 50);
+  hc::HandlePose pose;
+  hc::Mat6 J;
+  hc::Vec6 a;
+  hc::Vec6 bad = hc::Vec6::Zero();
+  bad[4] = std::nan("");
+  EXPECT_EQ(hc::handleKinematics(model(), hc::Vec6::Zero(), bad, pose, J, a),
+            hc::KinStatus::NotFinite);
+}
+
 TEST(Kinematics, RotationIsZyxEuler) {
   const hc::Vec6 q(0.1, 0.2, 0.3, 0.4, -0.5, 0.6);
   const hc::Mat3 expected = Eigen::AngleAxisd(0.4, hc::Vec3::UnitZ()).toRotationMatrix() *

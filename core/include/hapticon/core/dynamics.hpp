@@ -7,6 +7,8 @@
 // The functions write into a caller-owned DynamicsWorkspace: no allocation, one per thread.
 
 #include <Eigen/Cholesky>
+#include <array>
+#include <limits>
 
 #include "hapticon/core/device_model.hpp"
 #include "hapticon/core/kinematics.hpp"
@@ -23,9 +25,16 @@ struct DynamicsTerms {
 
 // Scratch space reused across calls (per thread).
 struct DynamicsWorkspace {
-  DeltaState delta;
+  DeltaState delta;  // at the q of the last successful call (cond not computed: NaN)
   DynamicsTerms terms;
-  Eigen::LLT<Mat6> llt;
+  Eigen::LLT<Mat6> llt;  // scratch for callers (the functions below do not use it)
+  // Caches (internal): the model's arm directions, keyed by its arm azimuths, and the wrist
+  // rotations R4, R5, R6 at the q of the last successful call.
+  std::array<double, 3> arm_azimuth{std::numeric_limits<double>::quiet_NaN(),
+                                    std::numeric_limits<double>::quiet_NaN(),
+                                    std::numeric_limits<double>::quiet_NaN()};
+  Mat3 arm_u = Mat3::Zero();
+  std::array<Mat3, 3> wrist_rotation{Mat3::Identity(), Mat3::Identity(), Mat3::Identity()};
 };
 
 // Computes B, C q_dot, G and tau_s at (q, q_dot) into ws.terms.
@@ -42,9 +51,21 @@ KinStatus computeGravity(const DeviceModel& m, const Vec6& q, Vec6& G);
 Vec6 springTorques(const DeviceModel& m, const Vec6& q);
 
 // Forward dynamics q_ddot = B^-1 (tau - C q_dot - G + tau_s); tau includes motor and external
-// torques. Leaves ws.terms and ws.llt filled.
+// torques. Leaves ws.terms filled. B is solved by a fixed-size Cholesky factorisation (not
+// positive definite: KinStatus::Singular).
 KinStatus forwardDynamics(const DeviceModel& m, const Vec6& q, const Vec6& qd, const Vec6& tau,
                           DynamicsWorkspace& ws, Vec6& qdd);
+
+// The same under an external wrench w at the handle (force f [N]; moment n [N·m] about the
+// handle point, base frame): q_ddot = B^-1 (tau + J_h^T w - C q_dot - G + tau_s), and
+// tau_ext = J_h^T w, with J_h from the delta state and wrist frames of the same evaluation
+// (w exactly zero: tau_ext zero, no Jacobian). For the plant simulator's inner loop.
+KinStatus forwardDynamics(const DeviceModel& m, const Vec6& q, const Vec6& qd, const Vec6& tau,
+                          const Vec6& wrench, DynamicsWorkspace& ws, Vec6& qdd, Vec6& tau_ext);
+
+// The handle Jacobian (kinematics.hpp's handleJacobian) at the q of the last successful
+// computeDynamics / computeInertia / forwardDynamics on ws, from the frames it computed.
+void handleJacobian(const DeviceModel& m, const DynamicsWorkspace& ws, Mat6& J);
 
 // Kinetic energy 1/2 q_dot^T B q_dot [J] and gravitational potential V(q) [J] (zero at the
 // base origin height), for energy checks.

@@ -35,6 +35,7 @@ struct DeltaState {
   Mat3 arm_dir = Mat3::Zero();   // column i: d_i (upper-arm direction)
   Mat3 arm_ddir = Mat3::Zero();  // column i: d_i' = d d_i / d theta_i
   Mat3 Jx = Mat3::Zero();        // rows s_i^T = (C_i - E_i)^T
+  Mat3 Jx_inv = Mat3::Zero();    // Jx^-1 (closed form; used by deltaBiasAccel)
   Vec3 Jtheta = Vec3::Zero();    // diagonal of J_theta: l (C_i - E_i)·d_i'
   Mat3 Jd = Mat3::Zero();        // p_dot = Jd theta_dot [m/rad]
   double cond = 0.0;             // condition number of Jd (2-norm); large near singularities
@@ -43,7 +44,8 @@ struct DeltaState {
 // Fills DeltaState (FK + velocity Jacobian). Singular Jx or J_theta -> KinStatus::Singular.
 KinStatus deltaState(const DeviceModel& m, const Vec3& theta, DeltaState& s);
 
-// Platform bias acceleration: p_ddot = Jd theta_ddot + deltaBiasAccel(s, theta_dot).
+// Platform bias acceleration: p_ddot = Jd theta_ddot + deltaBiasAccel(s, theta_dot), with s
+// filled by deltaState.
 Vec3 deltaBiasAccel(const DeviceModel& m, const DeltaState& s, const Vec3& theta_dot);
 
 // Singularity measures at a configuration.
@@ -69,6 +71,13 @@ KinStatus handleJacobian(const DeviceModel& m, const Vec6& q, Mat6& J);
 // The same from an already computed delta state (s = deltaState(m, q.head<3>())), for callers
 // such as the dynamics and the simulator that have one.
 void handleJacobian(const DeviceModel& m, const DeltaState& s, const Vec6& q, Mat6& J);
+
+// Pose, Jacobian and bias acceleration of the handle in one pass (one delta state, one set of
+// wrist rotations): jdot_qd = J_dot(q, q_dot) q_dot, the handle point's linear and the handle's
+// angular acceleration at q_ddot = 0 (exact, by the velocity-product recursion over the links),
+// so that the handle's acceleration is J q_ddot + jdot_qd. For the engine's cycle.
+KinStatus handleKinematics(const DeviceModel& m, const Vec6& q, const Vec6& qd, HandlePose& pose,
+                           Mat6& J, Vec6& jdot_qd);
 
 // Joint torques [N·m] of a wrench (force f [N]; moment n [N·m] about the handle point, base
 // frame) applied at the handle: tau = J_h^T (f; n).
