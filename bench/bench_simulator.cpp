@@ -93,6 +93,29 @@ void BM_SimulatorRunPaperOneSecond(benchmark::State& state) {
 }
 BENCHMARK(BM_SimulatorRunPaperOneSecond)->Unit(benchmark::kMillisecond);
 
+// The same run with every row formatted into a CSV file on the calling thread: one whole
+// `simulate` step (encoder, controller, truth, RK4 step, the row's 42 fields). `simulate` itself
+// formats and writes on a second thread, so its wall time is close to the run above when two
+// cores are free.
+void BM_SimulatorRunPaperOneSecondCsv(benchmark::State& state) {
+  const DeviceModel m;
+  SimulationSettings s;
+  s.scenario = "paper";
+  s.duration_s = 1.0;
+  const auto path = (std::filesystem::temp_directory_path() / "hapticon_bench_run.csv").string();
+  for (auto _ : state) {
+    CsvWriter w(path, simulationCsvColumns(), std::size_t(4) << 20);
+    const SimulationResult r =
+        runSimulation(m, s, [&w](const SimulationRow& row) { w.writeRow(row); });
+    w.close();
+    benchmark::DoNotOptimize(r.rows);
+  }
+  std::filesystem::remove(path);
+  state.counters["x_real_time"] =
+      benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_SimulatorRunPaperOneSecondCsv)->Unit(benchmark::kMillisecond);
+
 void BM_SimulatorEncoderMeasure(benchmark::State& state) {
   const DeviceModel m;
   EncoderModel enc(m, 1);

@@ -5,9 +5,16 @@
 // Rows: t_k = k/rate for k = 0 .. N-1 with N = round(duration·rate): the first row is t = 0,
 // the last is one period before the end, so there are exactly duration·rate rows.
 
+#include <algorithm>
 #include <chrono>
+#include <condition_variable>
 #include <cstdint>
+#include <exception>
+#include <mutex>
 #include <string>
+#include <thread>
+#include <utility>
+#include <vector>
 
 #include "cli_app.hpp"
 #include "hapticon/core/plant_simulator.hpp"
@@ -23,8 +30,99 @@ struct SimulateOptions {
   double duration = 10.0;
   std::uint64_t seed = 1;
   double rate = 1000.0;
-  int substeps = 10;
+  int substeps = 0;
+  bool substeps_given = false;  // else core::substepsForRate(rate): RK4 at 10 kHz
   std::string out;
+};
+
+// Formats and writes rows on a second thread: the simulation thread hands over blocks of rows
+// (double buffering), so number formatting and file I/O overlap the integration. A write error
+// on the writer thread is rethrown on the simulation thread at its next hand-over or at finish().
+class BackgroundRowWriter {
+ public:
+  static constexpr std::size_t kBlockRows = 2048;
+
+  explicit BackgroundRowWriter(core::CsvWriter& writer) : writer_(writer) {
+    filling_.reserve(kBlockRows);
+    pending_.reserve(kBlockRows);
+    thread_ = std::thread([this] { run(); });
+  }
+  ~BackgroundRowWriter() {
+    if (thread_.joinable()) {
+      {
+        std::lock_guard lock(mutex_);
+        done_ = true;
+      }
+      cv_.notify_all();
+      thread_.join();
+    }
+  }
+  BackgroundRowWriter(const BackgroundRowWriter&) = delete;
+  BackgroundRowWriter& operator=(const BackgroundRowWriter&) = delete;
+
+  void push(const core::SimulationRow& row) {
+    filling_.push_back(row);
+    if (filling_.size() == kBlockRows) handOver();
+  }
+
+  // Writes the remaining rows, stops the thread; throws the writer's error if there was one.
+  void finish() {
+    handOver();
+    {
+      std::lock_guard lock(mutex_);
+      done_ = true;
+    }
+    cv_.notify_all();
+    thread_.join();
+    if (error_) std::rethrow_exception(error_);
+  }
+
+ private:
+  void handOver() {
+    std::unique_lock lock(mutex_);
+    cv_.wait(lock, [this] { return !has_pending_ || error_; });
+    if (error_) std::rethrow_exception(error_);
+    std::swap(filling_, pending_);
+    has_pending_ = true;
+    lock.unlock();
+    cv_.notify_all();
+    filling_.clear();
+  }
+
+  void run() {
+    std::vector<core::SimulationRow> block;
+    block.reserve(kBlockRows);
+    for (;;) {
+      {
+        std::unique_lock lock(mutex_);
+        cv_.wait(lock, [this] { return has_pending_ || done_; });
+        if (!has_pending_) return;  // done and nothing left
+        std::swap(block, pending_);
+        has_pending_ = false;
+      }
+      cv_.notify_all();
+      try {
+        for (const core::SimulationRow& row : block)
+          writer_.writeRow(row);
+      } catch (...) {
+        std::lock_guard lock(mutex_);
+        error_ = std::current_exception();
+        cv_.notify_all();
+        return;
+      }
+      block.clear();
+    }
+  }
+
+  core::CsvWriter& writer_;
+  std::vector<core::SimulationRow> filling_;  // simulation thread
+  std::vector<core::SimulationRow> pending_;  // under mutex_
+  bool has_pending_ = false;
+  bool done_ = false;
+  std::exception_ptr error_;
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::thread thread_;
 };
 
 std::string knownScenarios() {
@@ -39,7 +137,8 @@ void runSimulate(CliContext& ctx, const SimulateOptions& o) {
   settings.scenario = o.scenario;
   settings.duration_s = o.duration;
   settings.rate_hz = o.rate;
-  settings.substeps = o.substeps;
+  // Default: RK4 at 10 kHz (at most the 1000 sub-steps a step may have, below 10 Hz).
+  settings.substeps = o.substeps_given ? o.substeps : std::min(1000, core::substepsForRate(o.rate));
   settings.seed = o.seed;
   try {
     core::checkSimulationSettings(settings);
@@ -54,8 +153,10 @@ void runSimulate(CliContext& ctx, const SimulateOptions& o) {
   core::SimulationResult result;
   try {
     core::CsvWriter writer(o.out, core::simulationCsvColumns(), std::size_t(4) << 20);
-    result = core::runSimulation(
-        model, settings, [&writer](const core::SimulationRow& row) { writer.writeRow(row); });
+    BackgroundRowWriter rows(writer);
+    result = core::runSimulation(model, settings,
+                                 [&rows](const core::SimulationRow& row) { rows.push(row); });
+    rows.finish();
     writer.close();
   } catch (const core::RecordingCsvError& e) {
     throw CliError("--out: " + std::string(e.what()));
@@ -86,7 +187,7 @@ void runSimulate(CliContext& ctx, const SimulateOptions& o) {
              {"seed", o.seed},
              {"duration_s", o.duration},
              {"rate_hz", o.rate},
-             {"substeps", o.substeps},
+             {"substeps", settings.substeps},
              {"rows", result.rows},
              {"columns", core::simulationCsvColumns().size()},
              {"file", o.out},
@@ -109,7 +210,10 @@ void registerSimulateCommands(CLI::App& app, CliContext& ctx) {
       ->required();
   cmd->add_option("--seed", opts->seed, "Seed of the scenario and the encoders");
   cmd->add_option("--rate", opts->rate, "Control rate [Hz]");
-  cmd->add_option("--substeps", opts->substeps, "RK4 sub-steps per control step");
+  CLI::Option* substeps = cmd->add_option(
+      "--substeps", opts->substeps,
+      "RK4 sub-steps per control step (default: RK4 at 10 kHz, ceil(10000/rate): 10 at 1 kHz, 3 "
+      "at 4 kHz)");
   cmd->add_option("--out", opts->out, "CSV file to write")->required();
   cmd->footer(
       "Rows at t = k/rate, k = 0..N-1, N = round(duration*rate). Each row: the encoder reading "
@@ -119,7 +223,10 @@ void registerSimulateCommands(CLI::App& app, CliContext& ctx) {
       "writing; speed_up = simulated time / wall time). Exit status: 0 success; 2 bad input "
       "(unknown scenario, bad duration/rate/substeps, unwritable --out); 1 the plant reached an "
       "invalid configuration (the file keeps the rows before it).");
-  cmd->callback([&ctx, opts] { ctx.action = [&ctx, opts] { runSimulate(ctx, *opts); }; });
+  cmd->callback([&ctx, opts, substeps] {
+    opts->substeps_given = substeps->count() > 0;
+    ctx.action = [&ctx, opts] { runSimulate(ctx, *opts); };
+  });
 }
 
 }  // namespace hapticon::cli

@@ -4,8 +4,6 @@
 #include <cmath>
 #include <utility>
 
-#include "hapticon/core/kinematics.hpp"
-
 namespace hapticon::core {
 
 namespace {
@@ -58,9 +56,8 @@ struct PlantSimulator::Impl {
   }
 
   // Accelerations at (t, q, qd) under motor torques tau_m; fills the external torques when asked.
-  // The forward dynamics run once without the wrench; its torques J_h^T w are then added
-  // through the same Cholesky factor of B, with J_h built from the delta state the dynamics
-  // already computed (one delta solution per evaluation instead of two).
+  // The wrench's joint torques J_h^T w join the right-hand side of one Cholesky solve of B, with
+  // J_h built from the delta state and wrist frames the dynamics already computed.
   KinStatus accel(double t, const Vec7& q, const Vec7& qd, const Vec7& tau_m, Scenario* world,
                   Vec7& qdd, PlantTruth* truth) {
     if (!q.allFinite() || !qd.allFinite() || !tau_m.allFinite()) return KinStatus::NotFinite;
@@ -78,15 +75,9 @@ struct PlantSimulator::Impl {
     for (int i = 0; i < kModelJoints; ++i)
       tau(i) += passiveTorque(i, q(i), qd(i));
     Vec6 qdd6;
-    const KinStatus st = forwardDynamics(plant_model, q6, qd6, tau, ws, qdd6);
+    Vec6 tau_ext;
+    const KinStatus st = forwardDynamics(plant_model, q6, qd6, tau, wrench, ws, qdd6, tau_ext);
     if (st != KinStatus::Ok) return st;
-    Vec6 tau_ext = Vec6::Zero();
-    if (!wrench.isZero(0.0)) {
-      Mat6 J;
-      handleJacobian(plant_model, ws.delta, q6, J);
-      tau_ext.noalias() = J.transpose() * wrench;
-      qdd6 += ws.llt.solve(tau_ext);
-    }
     const double tau7 = tau_m(6) + grip_ext + passiveTorque(6, q(6), qd(6));
     qdd.head<6>() = qdd6;
     qdd(6) = tau7 / plant_model.inertia.gripper_inertia;
@@ -97,6 +88,25 @@ struct PlantSimulator::Impl {
       truth->gripper_tau_ext = grip_ext;
     }
     return KinStatus::Ok;
+  }
+
+  // The last truth() evaluation, reused as the first RK4 stage of a step() from the same time,
+  // state, torque and world (the same function of the same arguments: bit-identical).
+  struct Evaluation {
+    bool valid = false;
+    double t = 0.0;
+    Vec7 q, qd, tau_m, qdd;
+    const Scenario* world = nullptr;
+  };
+  Evaluation last_eval;
+
+  bool reuse(double t, const Vec7& q, const Vec7& qd, const Vec7& tau_m, const Scenario* world,
+             Vec7& qdd) const {
+    const Evaluation& e = last_eval;
+    if (!e.valid || e.t != t || e.world != world || e.q != q || e.qd != qd || e.tau_m != tau_m)
+      return false;
+    qdd = e.qdd;
+    return true;
   }
 
   // Derivative of the full state x = (q, qd).
@@ -111,7 +121,14 @@ struct PlantSimulator::Impl {
     return KinStatus::Ok;
   }
 
+  // The latest state at which the dynamics were evaluated successfully (the start of a sub-step
+  // whose first stage succeeded, or a truth() state): where a failure leaves the simulator. The
+  // end of a sub-step is not evaluated until the next one starts, so it may be invalid itself.
+  PlantState last_valid;
+
+  // Stops integrating: the state goes back to the last valid one.
   void fail(KinStatus st) {
+    state = last_valid;
     status = st;
     failure_time = state.t;
   }
@@ -131,7 +148,15 @@ struct PlantSimulator::Impl {
     for (int k = 0; k < n; ++k) {
       // Stage times from the step start so that n sub-steps end exactly at t0 + dt.
       const double t = t0 + k * h;
-      KinStatus st = deriv(t, x, tau_m, world, k1);
+      KinStatus st = KinStatus::Ok;
+      Vec7 qdd0;
+      if (k == 0 && reuse(t, state.q, state.qd, tau_m, world, qdd0)) {
+        // truth() evaluated this very stage (and recorded the state as valid).
+        k1 << state.qd, qdd0;
+      } else {
+        st = deriv(t, x, tau_m, world, k1);
+        if (st == KinStatus::Ok) last_valid = PlantState{t, x.head<7>(), x.tail<7>()};
+      }
       if (st == KinStatus::Ok) st = deriv(t + 0.5 * h, x + (0.5 * h) * k1, tau_m, world, k2);
       if (st == KinStatus::Ok) st = deriv(t + 0.5 * h, x + (0.5 * h) * k2, tau_m, world, k3);
       if (st == KinStatus::Ok) st = deriv(t + h, x + h * k3, tau_m, world, k4);
@@ -141,10 +166,6 @@ struct PlantSimulator::Impl {
         if (!next.allFinite()) st = KinStatus::NotFinite;
       }
       if (st != KinStatus::Ok) {
-        // Keep the last valid state: the start of this sub-step.
-        state.t = t;
-        state.q = x.head<7>();
-        state.qd = x.tail<7>();
         fail(st);
         return;
       }
@@ -153,8 +174,16 @@ struct PlantSimulator::Impl {
     state.t = t0 + dt;
     state.q = x.head<7>();
     state.qd = x.tail<7>();
+    last_eval.valid = false;
   }
 };
+
+int substepsForRate(double rate_hz, double substep_hz) {
+  if (!(rate_hz > 0.0) || !(substep_hz > 0.0)) return 1;
+  // The 1e-9 keeps exact ratios (10000 / 1000) from rounding up to the next integer.
+  const double n = std::ceil(substep_hz / rate_hz - 1e-9);
+  return n < 1.0 ? 1 : (n > 1e6 ? 1000000 : static_cast<int>(n));
+}
 
 PlantSimulator::PlantSimulator(const DeviceModel& model, PlantOptions options)
     : impl_(std::make_unique<Impl>(model, options)) {}
@@ -163,11 +192,14 @@ PlantSimulator::PlantSimulator(PlantSimulator&&) noexcept = default;
 PlantSimulator& PlantSimulator::operator=(PlantSimulator&&) noexcept = default;
 
 void PlantSimulator::reset(const PlantState& s) {
+  impl_->last_eval.valid = false;
   impl_->state = s;
+  impl_->last_valid = s;
   impl_->status = KinStatus::Ok;
   impl_->failure_time = 0.0;
   if (!s.q.allFinite() || !s.qd.allFinite() || !std::isfinite(s.t)) {
     impl_->state = PlantState{};
+    impl_->last_valid = PlantState{};
     impl_->fail(KinStatus::NotFinite);
   }
 }
@@ -189,12 +221,22 @@ PlantTruth PlantSimulator::truth(const Vec7& tau_m, Scenario* world) {
       impl_->accel(impl_->state.t, impl_->state.q, impl_->state.qd, tau_m, world, qdd, &truth);
   if (st != KinStatus::Ok) {
     impl_->fail(st);
+    truth.state = impl_->state;
     truth.tau_ext.setZero();
     truth.wrench.setZero();
     truth.gripper_tau_ext = 0.0;
     return truth;
   }
   truth.qdd = qdd;
+  impl_->last_valid = impl_->state;
+  Impl::Evaluation& e = impl_->last_eval;
+  e.valid = true;
+  e.t = impl_->state.t;
+  e.q = impl_->state.q;
+  e.qd = impl_->state.qd;
+  e.tau_m = tau_m;
+  e.qdd = qdd;
+  e.world = world;
   return truth;
 }
 

@@ -166,10 +166,22 @@ class PaperScenario final : public ScenarioBase {
 
   Vec6 externalWrench(const DeviceModel& m, const PlantState& s) override {
     (void)m;
-    const double t = s.t;
+    // Eq. (7). The harmonics of t come from one sincos by complex multiplication,
+    // e^{int} = (e^{it})^n (a few ulp from std::sin/cos(n t), whose own argument n t is rounded;
+    // the simulator evaluates this at every RK4 stage).
+    struct Z {
+      double re, im;
+      Z operator*(const Z& o) const { return {re * o.re - im * o.im, re * o.im + im * o.re}; }
+    };
+    const Z z1{std::cos(s.t), std::sin(s.t)};
+    const Z z2 = z1 * z1;
+    const Z z3 = z2 * z1;
+    const Z z4 = z2 * z2;
+    const Z z5 = z4 * z1;
+    const Z z7 = z5 * z2;
+    const Z z10 = z5 * z5;
     Vec6 w;
-    w << 10.0 * std::sin(5.0 * t) * std::cos(3.0 * t), 3.0 * std::sin(10.0 * t), 4.0 * std::cos(t),
-        1.1 * std::sin(7.0 * t), 2.4 * std::cos(4.0 * t), 2.0;
+    w << 10.0 * z5.im * z3.re, 3.0 * z10.im, 4.0 * z1.re, 1.1 * z7.im, 2.4 * z4.re, 2.0;
     return w;
   }
 
@@ -268,8 +280,9 @@ class OperatorScenario final : public ScenarioBase {
     ensureHome(m);
     HandlePose pose;
     Mat6 J;
+    Vec6 jdot_qd;  // unused: pose and Jacobian from one delta state
     const Vec6 q = s.q.head<6>();
-    if (handleForward(m, q, pose) != KinStatus::Ok || handleJacobian(m, q, J) != KinStatus::Ok) {
+    if (handleKinematics(m, q, s.qd.head<6>(), pose, J, jdot_qd) != KinStatus::Ok) {
       return Vec6::Zero();  // the simulator reports the invalid state itself
     }
     const Vec6 twist = J * s.qd.head<6>();
@@ -315,8 +328,9 @@ class OperatorScenario final : public ScenarioBase {
     // penetrating and never pulling the handle into the floor.
     HandlePose pose;
     Mat6 J;
+    Vec6 jdot_qd;  // unused
     const Vec6 q = q_meas.head<6>();
-    if (handleForward(m, q, pose) == KinStatus::Ok && handleJacobian(m, q, J) == KinStatus::Ok) {
+    if (handleKinematics(m, q, Vec6::Zero(), pose, J, jdot_qd) == KinStatus::Ok) {
       const double floor_x = home_position_.x() - kFloorDepth;
       const double depth = floor_x - pose.position.x();
       if (depth > 0.0) {

@@ -33,11 +33,10 @@ SimDevice::~SimDevice() = default;
 
 core::PlantOptions SimDevice::plantOptions(const core::Scenario& scenario) const {
   if (options_.plant) return *options_.plant;
-  // The scenario's options are meant for 1 kHz; keep its sub-step length at other rates
-  // (e.g. 10 sub-steps at 1 kHz = 0.1 ms: 3 sub-steps at 4 kHz, 20 at 500 Hz).
+  // The scenario's options are meant for 1 kHz; keep its sub-step rate at other rates
+  // (e.g. 10 sub-steps at 1 kHz = 10 kHz: 3 sub-steps at 4 kHz, 20 at 500 Hz).
   core::PlantOptions p = scenario.plantOptions();
-  p.substeps =
-      std::max(1, static_cast<int>(std::ceil(p.substeps * 1000.0 / options_.rate_hz - 1e-9)));
+  p.substeps = core::substepsForRate(options_.rate_hz, p.substeps * 1000.0);
   return p;
 }
 

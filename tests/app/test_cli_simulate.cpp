@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "cli_app.hpp"
@@ -108,6 +109,34 @@ TEST(CliSimulate, SameSeedSameFile) {
   EXPECT_EQ(nlohmann::json::parse(r.out)["rows"], 100);  // default rate 1 kHz
   std::filesystem::remove(a);
   std::filesystem::remove(b);
+}
+
+// Default sub-steps: RK4 at 10 kHz whatever the control rate; --substeps overrides.
+TEST(CliSimulate, SubStepsDefaultToTenKilohertz) {
+  const std::string path = tempCsv("substeps");
+  for (const auto& [rate, expected] :
+       {std::pair<const char*, int>{"1000", 10}, {"4000", 3}, {"500", 20}, {"3000", 4}}) {
+    const Result r = run(
+        {"simulate", "--scenario", "static", "--duration", "0.02", "--rate", rate, "--out", path});
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(nlohmann::json::parse(r.out)["substeps"], expected) << rate;
+  }
+  const Result r = run({"simulate", "--scenario", "static", "--duration", "0.02", "--rate", "4000",
+                        "--substeps", "7", "--out", path});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["substeps"], 7);
+  std::filesystem::remove(path);
+}
+
+// Rows are formatted and written on a second thread: a write error there (a full device, after
+// more than the writer's 4 MB buffer) still ends the command with status 2 naming --out.
+TEST(CliSimulate, WriteErrorOnTheWriterThreadIsReported) {
+  if (!std::filesystem::exists("/dev/full")) GTEST_SKIP() << "no /dev/full";
+  const Result r =
+      run({"simulate", "--scenario", "static", "--duration", "12", "--out", "/dev/full"});
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_EQ(r.out, "");
+  EXPECT_NE(r.err.find("--out: /dev/full"), std::string::npos) << r.err;
 }
 
 void expectBadInput(const std::vector<std::string>& args, const std::string& fragment) {

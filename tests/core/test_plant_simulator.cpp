@@ -397,6 +397,18 @@ TEST(Scenarios, StaticHoldsStill) {
   }
 }
 
+TEST(PlantSimulator, SubStepsForRateKeepTheSubStepRate) {
+  EXPECT_EQ(substepsForRate(1000.0), 10);
+  EXPECT_EQ(substepsForRate(4000.0), 3);  // 12 kHz: the sub-step stays within 0.1 ms
+  EXPECT_EQ(substepsForRate(3000.0), 4);
+  EXPECT_EQ(substepsForRate(500.0), 20);
+  EXPECT_EQ(substepsForRate(10000.0), 1);
+  EXPECT_EQ(substepsForRate(20000.0), 1);
+  EXPECT_EQ(substepsForRate(2000.0, 4000.0), 2);
+  EXPECT_EQ(substepsForRate(0.0), 1);
+  EXPECT_EQ(substepsForRate(std::nan("")), 1);
+}
+
 TEST(Scenarios, FactoryNamesAndErrors) {
   EXPECT_EQ(scenarioNames(), (std::vector<std::string>{"paper", "operator", "static"}));
   for (const std::string& n : scenarioNames()) {

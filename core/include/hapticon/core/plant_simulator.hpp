@@ -45,8 +45,15 @@ struct PlantTruth {
   double gripper_tau_ext = 0.0;  // external torque on the gripper (joint 7) [N·m]
 };
 
+// The integrator's default sub-step rate: RK4 at 10 kHz (10 sub-steps in a 1 ms control step).
+inline constexpr double kDefaultSubstepRateHz = 10000.0;
+
+// Sub-steps per control step that keep the sub-step no longer than 1/substep_hz at control rate
+// rate_hz: ceil(substep_hz / rate_hz), at least 1 (10 kHz: 10 at 1 kHz, 3 at 4 kHz, 20 at 500 Hz).
+int substepsForRate(double rate_hz, double substep_hz = kDefaultSubstepRateHz);
+
 struct PlantOptions {
-  int substeps = 10;             // RK4 sub-steps per control step
+  int substeps = 10;             // RK4 sub-steps per control step (10: 10 kHz at 1 kHz)
   bool friction = true;          // apply DeviceModel::friction
   bool springs = true;           // apply DeviceModel::springs (when enabled there)
   bool end_stops = true;         // joint-limit end stops
@@ -85,7 +92,8 @@ class Scenario {
   // Initial state.
   virtual PlantState initialState(const DeviceModel& m) const = 0;
   // External wrench at the handle (f [N]; n [N·m], base frame) at time t and state s: the
-  // operator's hand or the paper's eq. (7). Real-time safe.
+  // operator's hand or the paper's eq. (7). Real-time safe. Must be a pure function of (t, s)
+  // (as gripperExternalTorque): the simulator reuses an evaluation at the same (t, s).
   virtual Vec6 externalWrench(const DeviceModel& m, const PlantState& s) = 0;
   // Motor torques [N·m] the scenario's own controller commands at a control instant, from the
   // measured positions (and any state it keeps); used by `simulate`. Real-time safe.
