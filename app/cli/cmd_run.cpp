@@ -44,6 +44,18 @@ struct RunOptions {
   std::string can_mapping;     // canopen: mapping file (default: description's, else reference)
 };
 
+// The soft joint spring of --enable-force. Joints 1-6: 1 N*m/rad, 0.02 N*m*s/rad (damping rate
+// D/J of about 20 1/s on the reference wrist). The gripper, a fiftieth of a wrist joint's inertia
+// (2e-5 kg*m^2), gets gains scaled to it, the static scenario's 0.05 N*m/rad and
+// 0.001 N*m*s/rad (50 rad/s, damping ratio 0.5, D/J = 50 1/s). The joints' 1 and 0.02 would ask
+// the gripper for D/J = 1000 1/s and 224 rad/s, beyond the bandwidth of its velocity estimate
+// (the estimators' 1-DoF filter of the gripper): the delayed damping then pumps energy in and
+// the gripper rings at about 100 Hz against its 0.15 N*m torque limit, +-0.024 rad, at 1 and
+// 4 kHz alike (tests/device/test_engine_sim.cpp).
+const core::Vec7 kHoldStiffness = (core::Vec7() << 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.05).finished();
+const core::Vec7 kHoldDamping =
+    (core::Vec7() << 0.02, 0.02, 0.02, 0.02, 0.02, 0.02, 0.001).finished();
+
 nlohmann::json percentiles(const core::Percentiles& p) {
   return {{"p50", p.p50}, {"p99", p.p99}, {"max", p.max}};
 }
@@ -144,8 +156,8 @@ void runEngine(CliContext& ctx, const RunOptions& o) {
     // Gravity compensation plus a soft joint spring holding the scenario's initial pose.
     eo.control.spring_mode = core::SpringMode::Joint;
     eo.control.joint_setpoint = core::makeScenario(o.scenario, o.seed)->initialState(model).q;
-    eo.control.joint_stiffness = core::Vec7::Constant(1.0);
-    eo.control.joint_damping = core::Vec7::Constant(0.02);
+    eo.control.joint_stiffness = kHoldStiffness;
+    eo.control.joint_damping = kHoldDamping;
   }
   auto* canopen = dynamic_cast<device::CanopenDevice*>(dev.get());
   std::unique_ptr<core::Engine> engine;
@@ -315,8 +327,9 @@ void registerRunCommands(CLI::App& app, CliContext& ctx) {
   sub->add_option("--compare", o->compare, "Comparison estimators, comma-separated (at most 8)");
   sub->add_flag("--enable-force", o->enable_force,
                 "Enable force output: the engine's control law (gravity compensation and a soft "
-                "joint spring, 1 N*m/rad, 0.02 N*m*s/rad, holding the scenario's initial pose) "
-                "drives the motors. Without it the simulated device is held by the scenario's "
+                "joint spring, 1 N*m/rad, 0.02 N*m*s/rad; gripper 0.05 N*m/rad, 0.001 N*m*s/rad; "
+                "holding the scenario's initial pose) drives the motors. Without it the simulated "
+                "device is held by the scenario's "
                 "own controller (its holding impedance; the operator scenario's floor) and the "
                 "engine writes zero torque");
   sub->add_flag("--free-run", o->free_run,

@@ -338,29 +338,17 @@ void Engine::trip(FaultInfo f) {
 
 void Engine::computeHandle(const Vec7& q, const Vec7& qd, const Vec7& qdd, bool have_rates) {
   const Vec6 q6 = q.head<6>();
-  handle_.valid = handleForward(model_, q6, handle_.pose) == KinStatus::Ok &&
-                  handleJacobian(model_, q6, handle_.J) == KinStatus::Ok;
-  if (!handle_.valid) {
+  const Vec6 qd6 = have_rates ? Vec6(qd.head<6>()) : Vec6::Zero();
+  // Pose, Jacobian and J_dot q_dot from one delta state (exact bias acceleration).
+  Vec6 jdot_qd;
+  handle_.valid =
+      handleKinematics(model_, q6, qd6, handle_.pose, handle_.J, jdot_qd) == KinStatus::Ok;
+  if (!handle_.valid || !have_rates) {
     handle_.twist.setZero();
     handle_accel_.setZero();
     return;
   }
-  if (!have_rates) {
-    handle_.twist.setZero();
-    handle_accel_.setZero();
-    return;
-  }
-  const Vec6 qd6 = qd.head<6>();
   handle_.twist = handle_.J * qd6;
-  // J_dot q_dot = d/ds [J(q + s q_dot)] q_dot at s = 0, central difference with s = h [s].
-  constexpr double h = 1e-5;
-  Mat6 Jp;
-  Mat6 Jm;
-  Vec6 jdot_qd = Vec6::Zero();
-  if (handleJacobian(model_, q6 + h * qd6, Jp) == KinStatus::Ok &&
-      handleJacobian(model_, q6 - h * qd6, Jm) == KinStatus::Ok) {
-    jdot_qd = (Jp - Jm) * qd6 / (2.0 * h);
-  }
   handle_accel_ = handle_.J * qdd.head<6>() + jdot_qd;
 }
 

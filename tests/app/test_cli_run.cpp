@@ -4,9 +4,11 @@
 // asserted.
 
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -67,10 +69,9 @@ TEST(CliRun, FreeRunReportHasTheDocumentedShape) {
   EXPECT_TRUE(j["realtime"]["memory_locked"].is_boolean());
   EXPECT_EQ(j["realtime"]["free_run"], true);
   EXPECT_TRUE(j["faults"].is_array());
-  // The final state agrees with the fault list (a fault leaves the device in "fault").
-  const std::string final_state = j["final_state"].get<std::string>();
-  EXPECT_TRUE(final_state == "enabled" || final_state == "fault") << final_state;
-  EXPECT_EQ(final_state == "fault", !j["faults"].empty()) << j["faults"].dump();
+  // The static scenario's own controller holds the device: no fault, still enabled.
+  EXPECT_EQ(j["faults"], json::array()) << j["faults"].dump();
+  EXPECT_EQ(j["final_state"], "enabled");
   EXPECT_EQ(j["force_enabled"], false);
   EXPECT_NEAR(j["sim_time_s"].get<double>(), 499.0 / 2000.0, 1e-12);
   EXPECT_EQ(j["device"], "sim");
@@ -78,6 +79,33 @@ TEST(CliRun, FreeRunReportHasTheDocumentedShape) {
   EXPECT_EQ(j["seed"], 4);
   EXPECT_TRUE(j["estimator"].is_string());
   EXPECT_TRUE(j["compare"].empty());
+}
+
+// A free run is deterministic: the built executable reports the same run as runCli() in this
+// process (cycles, faults, final state, simulated time), so a test binary and a hapticon-cli built
+// from different sources cannot silently disagree.
+TEST(CliRun, FreeRunInProcessAndExecutableAgree) {
+  const std::vector<std::string> args{"run",        "--device", "sim",        "--free-run",
+                                      "--rate",     "2000",     "--duration", "0.25",
+                                      "--scenario", "static",   "--seed",     "4"};
+  const Result in_process = run(args);
+  ASSERT_EQ(in_process.code, 0) << in_process.err;
+  std::string command = "'" HAPTICON_TEST_BINARY_DIR "/app/hapticon-cli'";
+  for (const std::string& a : args)
+    command += " " + a;
+  std::string out;
+  FILE* pipe = ::popen(command.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  char buf[4096];
+  std::size_t n = 0;
+  while ((n = std::fread(buf, 1, sizeof buf, pipe)) > 0)
+    out.append(buf, n);
+  const int status = ::pclose(pipe);
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << out;
+  const json a = json::parse(in_process.out);
+  const json b = json::parse(out);
+  for (const char* key : {"cycles", "faults", "final_state", "sim_time_s", "force_enabled"})
+    EXPECT_EQ(a[key], b[key]) << key;
 }
 
 TEST(CliRun, ForceComparisonEstimatorsAndRecording) {

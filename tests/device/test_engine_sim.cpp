@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -78,8 +79,10 @@ TEST_F(EngineSimFixture, GravityCompensationHoldsTheDeviceWhereZeroTorqueLetsItF
   EngineOptions o;
   o.control.spring_mode = core::SpringMode::Joint;
   o.control.joint_setpoint = core::makeScenario("static", 21)->initialState(model).q;
-  o.control.joint_stiffness = Vec7::Constant(1.0);
-  o.control.joint_damping = Vec7::Constant(0.02);
+  // The gains of `run --enable-force`: the gripper's scaled to its inertia (with the joints' 1 and
+  // 0.02 it rings at about 100 Hz, +-0.024 rad, against its torque limit: checked below).
+  o.control.joint_stiffness = (Vec7() << 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.05).finished();
+  o.control.joint_damping = (Vec7() << 0.02, 0.02, 0.02, 0.02, 0.02, 0.02, 0.001).finished();
   make("static", false, o);
   const Vec7 q0 = o.control.joint_setpoint;
   enableForce();
@@ -87,11 +90,36 @@ TEST_F(EngineSimFixture, GravityCompensationHoldsTheDeviceWhereZeroTorqueLetsItF
   TelemetrySample s = last();
   EXPECT_EQ(s.state, DeviceState::Enabled);
   ASSERT_TRUE(s.has_truth);
-  const double held = (s.true_q - q0).head<6>().cwiseAbs().maxCoeff();
+  const double held = (s.true_q - q0).cwiseAbs().maxCoeff();  // all 7 joints
   EXPECT_LT(held, 0.02);
-  // The primary estimate of the held rigid-body joints follows the truth (the gripper is not held
-  // by the model-based filter; its per-joint filter is tested with the estimators).
-  EXPECT_LT((s.primary.q - s.true_q).head<6>().cwiseAbs().maxCoeff(), 1e-3);
+  // Held still, not ringing: over the next 500 cycles no joint moves by more than 1 mrad.
+  Vec7 lo = s.true_q, hi = s.true_q;
+  for (int k = 0; k < 500; ++k) {
+    engine->runCycles(1);
+    const TelemetrySample x = last();
+    lo = lo.cwiseMin(x.true_q);
+    hi = hi.cwiseMax(x.true_q);
+    s = x;
+  }
+  EXPECT_LT((hi - lo).maxCoeff(), 1e-3) << (hi - lo).transpose();
+  // The primary estimate of every joint, the gripper included, follows the truth.
+  EXPECT_LT((s.primary.q - s.true_q).cwiseAbs().maxCoeff(), 1e-3);
+
+  // The joints' gains on the gripper: it rings (the reason for the scaled gains above).
+  EngineOptions ringing = o;
+  ringing.control.joint_stiffness(6) = 1.0;
+  ringing.control.joint_damping(6) = 0.02;
+  make("static", false, ringing);
+  enableForce();
+  engine->runCycles(500);
+  double lo7 = 1e9, hi7 = -1e9;
+  for (int k = 0; k < 500; ++k) {
+    engine->runCycles(1);
+    const double q7 = last().true_q(6);
+    lo7 = std::min(lo7, q7);
+    hi7 = std::max(hi7, q7);
+  }
+  EXPECT_GT(hi7 - lo7, 0.01);
 
   // The same start with force off: gravity pulls the delta away.
   make("static", false, o);
