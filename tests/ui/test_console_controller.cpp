@@ -210,8 +210,12 @@ TEST_F(ConsoleController, RealTimeWorkerDeliversTelemetryThroughTheTimer) {
   const QString file = dir.filePath(QStringLiteral("rec.csv"));
   ASSERT_EQ(c.startRecording(file).toStdString(), "");
   EXPECT_TRUE(c.status().recording);
-  const std::uint64_t start = c.history().endSequence();
-  ASSERT_TRUE(waitUntil(&c, [&] { return c.history().endSequence() > start + 100; }));
+  // The recorder drains on its own thread, which may lag the console's history on a loaded
+  // machine: wait for its own row count rather than for the history.
+  ASSERT_TRUE(waitUntil(&c, [&] {
+    c.refreshStatus();
+    return c.status().recording_rows > 100;
+  }));
   c.stopRecording();
   EXPECT_FALSE(c.status().recording);
   EXPECT_GT(c.status().recording_rows, 50u);
