@@ -1,7 +1,9 @@
 #include "cli_app.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <filesystem>
 #include <iostream>
 #include <sstream>
 
@@ -188,6 +190,34 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
   }
   out << buffered.str();
   return 0;
+}
+
+core::EstimatorPreset presetOrFail(const std::string& spec, const core::DeviceModel& m,
+                                   double rate) {
+  const auto names = core::estimatorPresetNames();
+  if (std::find(names.begin(), names.end(), spec) != names.end()) {
+    return core::builtinPreset(spec, m, rate);
+  }
+  if (!std::filesystem::exists(spec)) {
+    std::string known;
+    for (const std::string& n : names)
+      known += (known.empty() ? "" : ", ") + n;
+    throw CliError("--preset: '" + spec + "' is neither a built-in preset (" + known +
+                   ") nor an existing preset file");
+  }
+  try {
+    return core::loadPreset(spec);
+  } catch (const core::PresetError& e) {
+    throw CliError(std::string("--preset: ") + e.what());
+  }
+}
+
+void applyPresetOrFail(core::Estimator& e, const core::EstimatorPreset& p) {
+  try {
+    core::applyPreset(e, p);
+  } catch (const std::invalid_argument& ex) {
+    throw CliError(std::string("--preset: ") + ex.what());
+  }
 }
 
 }  // namespace hapticon::cli

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "hapticon/core/device_model.hpp"
+#include "hapticon/core/estimator_presets.hpp"
 
 namespace hapticon::cli {
 
@@ -51,6 +52,13 @@ std::vector<double> parseNumberList(const std::string& text, std::size_t count,
 // The same for min_count to max_count numbers (e.g. 6 or 7 joints).
 std::vector<double> parseNumberList(const std::string& text, std::size_t min_count,
                                     std::size_t max_count, const std::string& option);
+
+// A tuning preset by name (a built-in: device-default, paper) or by the path of a preset JSON
+// file; CliError ("--preset: ...") for an unknown name, a missing or malformed file.
+core::EstimatorPreset presetOrFail(const std::string& spec, const core::DeviceModel& m,
+                                   double rate);
+// Applies the preset's entry for the estimator (none: unchanged); CliError on a bad value.
+void applyPresetOrFail(core::Estimator& e, const core::EstimatorPreset& p);
 
 // JSON helpers for Eigen values: vectors as arrays, matrices as arrays of rows.
 template <typename Derived>

@@ -104,26 +104,6 @@ std::unique_ptr<core::Estimator> makeEstimatorOrFail(const std::string& name,
   }
 }
 
-core::EstimatorPreset presetOrFail(const std::string& spec, const core::DeviceModel& m,
-                                   double rate) {
-  const auto names = core::estimatorPresetNames();
-  if (std::find(names.begin(), names.end(), spec) != names.end()) {
-    return core::builtinPreset(spec, m, rate);
-  }
-  if (!std::filesystem::exists(spec)) {
-    std::string known;
-    for (const std::string& n : names)
-      known += (known.empty() ? "" : ", ") + n;
-    throw CliError("--preset: '" + spec + "' is neither a built-in preset (" + known +
-                   ") nor an existing preset file");
-  }
-  try {
-    return core::loadPreset(spec);
-  } catch (const core::PresetError& e) {
-    throw CliError(std::string("--preset: ") + e.what());
-  }
-}
-
 // "key=value" (or "estimator.key=value" when `qualified`).
 struct Assignment {
   std::string estimator, key;
@@ -155,14 +135,6 @@ void applyOrFail(core::Estimator& e, const std::string& key, double value) {
     e.setParameter(key, value);
   } catch (const std::invalid_argument& ex) {
     throw CliError(std::string("--set: ") + ex.what());
-  }
-}
-
-void applyPresetOrFail(core::Estimator& e, const core::EstimatorPreset& p) {
-  try {
-    core::applyPreset(e, p);
-  } catch (const std::invalid_argument& ex) {
-    throw CliError(std::string("--preset: ") + ex.what());
   }
 }
 

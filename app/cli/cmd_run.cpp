@@ -33,6 +33,7 @@ struct RunOptions {
   std::string record;
   std::string estimator;  // empty: the factory's first
   std::string compare;
+  std::string preset;  // empty: "paper" for the paper scenario (its sigma = 0.1 rad), else none
   bool enable_force = false;
   bool free_run = false;
   bool no_realtime = false;
@@ -142,6 +143,16 @@ void runEngine(CliContext& ctx, const RunOptions& o) {
   std::vector<std::unique_ptr<core::Estimator>> comparisons;
   for (const std::string& n : compare_names) {
     comparisons.push_back(estimatorOrError(n, model, o.rate_hz, "--compare"));
+  }
+  // Unset: the scenario's own (core::presetForScenario: the paper's tuning for its noise).
+  const std::string preset = !o.preset.empty()    ? o.preset
+                             : o.backend == "sim" ? core::presetForScenario(o.scenario)
+                                                  : std::string();
+  if (!preset.empty() && preset != "none") {
+    const core::EstimatorPreset p = presetOrFail(preset, model, o.rate_hz);
+    applyPresetOrFail(*primary, p);
+    for (auto& c : comparisons)
+      applyPresetOrFail(*c, p);
   }
 
   core::EngineOptions eo;
@@ -294,6 +305,7 @@ void runEngine(CliContext& ctx, const RunOptions& o) {
     if (!n.empty()) cmp.push_back(n);
   }
   doc["compare"] = cmp;
+  doc["preset"] = preset.empty() ? "none" : preset;
   if (recorder) {
     doc["record"] = {
         {"file", o.record}, {"rows", recorder->rowsWritten()}, {"dropped", recorder->dropped()}};
@@ -325,6 +337,10 @@ void registerRunCommands(CLI::App& app, CliContext& ctx) {
   sub->add_option("--record", o->record, "Record the telemetry to this CSV file");
   sub->add_option("--estimator", o->estimator, "Primary estimator (default: the factory's first)");
   sub->add_option("--compare", o->compare, "Comparison estimators, comma-separated (at most 8)");
+  sub->add_option("--preset", o->preset,
+                  "Tuning preset for the estimators: a built-in (device-default, paper), a preset "
+                  "JSON file, or none (default: paper for the paper scenario, else none: the "
+                  "estimators' defaults from the device description)");
   sub->add_flag("--enable-force", o->enable_force,
                 "Enable force output: the engine's control law (gravity compensation and a soft "
                 "joint spring, 1 N*m/rad, 0.02 N*m*s/rad; gripper 0.05 N*m/rad, 0.001 N*m*s/rad; "

@@ -148,4 +148,8 @@ EstimatorPreset loadPreset(const std::string& path) {
   return presetFromJson(os.str(), path);
 }
 
+std::string presetForScenario(std::string_view scenario) {
+  return scenario == "paper" ? std::string("paper") : std::string();
+}
+
 }  // namespace hapticon::core

@@ -182,6 +182,8 @@ TEST(CliRun, BadInputIsExitTwoWithOneLine) {
            {{"run", "--duration", "0.01", "--scenario", "mars", "--free-run"}, "mars"},
            {{"run", "--duration", "0.01", "--record", "/nonexistent-dir/x.csv", "--free-run"},
             "--record"},
+           {{"run", "--duration", "0.01", "--preset", "bogus", "--free-run"},
+            "neither a built-in preset"},
        }) {
     const Result r = run(c.args);
     EXPECT_EQ(r.code, 2) << c.args[1] << ": " << r.err;
@@ -189,6 +191,31 @@ TEST(CliRun, BadInputIsExitTwoWithOneLine) {
     EXPECT_TRUE(r.out.empty());
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
   }
+}
+
+// The paper scenario's sigma = 0.1 rad noise is not in the device description. Run with the
+// description's encoder-level tuning (--preset none), the estimates follow the noise and the
+// supervisor trips on the velocity in the first cycles; by default the run takes the paper's
+// tuning and stays enabled, with its estimates at the paper's noise level.
+TEST(CliRun, PaperScenarioRunsWithThePapersTuning) {
+  const std::vector<std::string> base{"run",        "--device", "sim",        "--free-run",
+                                      "--scenario", "paper",    "--duration", "1"};
+  std::vector<std::string> args = base;
+  Result r = run(args);
+  ASSERT_EQ(r.code, 0) << r.err;
+  json j = json::parse(r.out);
+  EXPECT_EQ(j["preset"], "paper");
+  EXPECT_EQ(j["final_state"], "enabled") << j["faults"].dump();
+  EXPECT_TRUE(j["faults"].empty()) << j["faults"].dump();
+
+  args.insert(args.end(), {"--preset", "none"});
+  r = run(args);
+  ASSERT_EQ(r.code, 0) << r.err;
+  j = json::parse(r.out);
+  EXPECT_EQ(j["preset"], "none");
+  EXPECT_EQ(j["final_state"], "fault");
+  ASSERT_FALSE(j["faults"].empty());
+  EXPECT_EQ(j["faults"][0]["code"], "velocity") << j["faults"].dump();
 }
 
 }  // namespace

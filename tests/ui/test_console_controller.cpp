@@ -102,6 +102,30 @@ TEST(TelemetryHistoryTest, RingKeepsTheNewestSamplesAndAnswersTimeWindows) {
   EXPECT_GT(h.generation(), gen);
 }
 
+// The paper scenario's noise (sigma = 0.1 rad) is not in the device description: connected from
+// the console it runs with the paper's tuning, so the supervisor does not trip on the velocity of
+// estimates that follow the noise (it does with the description's defaults, see CliRun).
+TEST_F(ConsoleController, PaperScenarioConnectsWithThePapersTuningAndStaysEnabled) {
+  EngineController c(session_);
+  ASSERT_EQ(c.connectDevice(simSettings("paper", EngineMode::Stepped)).toStdString(), "");
+  c.runCycles(500);
+  c.refreshStatus();
+  EXPECT_EQ(c.status().state, core::DeviceState::Enabled)
+      << c.status().last_fault_text.toStdString();
+  EXPECT_EQ(c.status().fault_count, 0u);
+  const auto schema = c.engine()->estimatorParameters(-1);
+  const auto values = c.engine()->estimatorParameterValues(-1);
+  ASSERT_EQ(schema.size(), values.size());
+  bool found = false;
+  for (std::size_t i = 0; i < schema.size(); ++i) {
+    if (schema[i].key == "sigma_q") {
+      found = true;
+      EXPECT_DOUBLE_EQ(values[i], 0.1);  // the paper's sigma, not the encoder-level default
+    }
+  }
+  EXPECT_TRUE(found);
+}
+
 TEST_F(ConsoleController, SteppedForceEstopResetTransitionsShowInStatusAndPanel) {
   EngineController c(session_);
   DevicePanel panel(c);

@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "hapticon/core/estimator.hpp"
+#include "hapticon/core/estimator_presets.hpp"
 #include "hapticon/device/backends.hpp"
 #include "hapticon/ui/device_session.hpp"
 
@@ -101,6 +102,15 @@ QString EngineController::connectDevice(const ConnectionSettings& settings) {
     const std::string est =
         settings.estimator.empty() ? core::estimatorNames().front() : settings.estimator;
     auto primary = core::makeEstimator(est, model, settings.config.rate_hz);
+    if (settings.backend == "sim") {
+      // A scenario with noise the description does not know (paper) brings its own tuning.
+      const auto scenario = settings.config.options.find("scenario");
+      const std::string preset = core::presetForScenario(
+          scenario == settings.config.options.end() ? std::string() : scenario->second);
+      if (!preset.empty()) {
+        core::applyPreset(*primary, core::builtinPreset(preset, model, settings.config.rate_hz));
+      }
+    }
     core::EngineOptions eo;
     eo.rate_hz = settings.config.rate_hz;
     eo.free_run = settings.mode == EngineMode::FreeRun;

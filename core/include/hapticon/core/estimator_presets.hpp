@@ -34,6 +34,11 @@ std::vector<std::string> estimatorPresetNames();
 // A built-in preset by name; throws std::invalid_argument listing the known names.
 EstimatorPreset builtinPreset(std::string_view name, const DeviceModel& model, double rate_hz);
 
+// The built-in preset a simulated scenario calls for: "paper" for the paper scenario, whose
+// Gaussian noise (sigma = 0.1 rad) the device description knows nothing of (with the
+// description's encoder-level defaults the estimates follow that noise at tens of rad/s and the
+// safety supervisor trips on the velocity at once); "" for every other scenario (the defaults).
+std::string presetForScenario(std::string_view scenario);
 // Applies the preset's values for estimator.name() (estimators it does not mention are left
 // as they are). Throws std::invalid_argument (from setParameter) naming a bad key or value.
 void applyPreset(Estimator& estimator, const EstimatorPreset& preset);
