@@ -131,7 +131,8 @@ TEST(CliSimulate, SubStepsDefaultToTenKilohertz) {
 // Rows are formatted and written on a second thread: a write error there (a full device, after
 // more than the writer's 4 MB buffer) still ends the command with status 2 naming --out.
 TEST(CliSimulate, WriteErrorOnTheWriterThreadIsReported) {
-  if (!std::filesystem::exists("/dev/full")) GTEST_SKIP() << "no /dev/full";
+  // /dev/full is part of every Linux system (Debian: makedev); its absence is a broken test host.
+  ASSERT_TRUE(std::filesystem::exists("/dev/full")) << "this test needs /dev/full";
   const Result r =
       run({"simulate", "--scenario", "static", "--duration", "12", "--out", "/dev/full"});
   EXPECT_EQ(r.code, 2) << r.out;

@@ -5,11 +5,10 @@
 // enabled, with the CAN monitor decoding the live frames and an injected EMCY in the table.
 #include <gtest/gtest.h>
 
-#include <QElapsedTimer>
 #include <QSignalSpy>
 #include <QTemporaryDir>
+#include <QTest>
 #include <atomic>
-#include <chrono>
 #include <filesystem>
 #include <memory>
 #include <thread>
@@ -211,14 +210,7 @@ class UnixEmulator {
 
 template <typename Pred>
 bool waitFor(Pred pred, int timeout_ms = 20000) {
-  QElapsedTimer clock;
-  clock.start();
-  while (!pred()) {
-    if (clock.elapsed() > timeout_ms) return false;
-    QCoreApplication::processEvents(QEventLoop::AllEvents, 50);
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  return true;
+  return QTest::qWaitFor(pred, timeout_ms);  // processes events until pred() or the timeout
 }
 
 TEST_F(CanDevicePanel, ConnectsToTheEmulatorOverUnixSocketsAndShowsTheDrives) {

@@ -5,7 +5,6 @@
 #include <gtest/gtest.h>
 
 #include <QApplication>
-#include <QElapsedTimer>
 #include <QLineEdit>
 #include <QMenuBar>
 #include <QSlider>
@@ -264,10 +263,7 @@ TEST_F(TuningPanelTest, AutoTuneResultIsOneUndoStep) {
   const double rw = engineValue(engine(), -1, "tau_ext_rw");
   ASSERT_EQ(panel.startAutotune(2.0), QString());
   EXPECT_TRUE(panel.autotuneRunning());
-  QElapsedTimer clock;
-  clock.start();
-  while (panel.autotuneRunning() && clock.elapsed() < 60000)
-    QTest::qWait(20);
+  ASSERT_TRUE(QTest::qWaitFor([&] { return !panel.autotuneRunning(); }, 60000));
   QApplication::processEvents();  // the watcher's finished() signal
   ASSERT_FALSE(panel.autotuneRunning());
   ASSERT_EQ(panel.lastAutotuneError(), QString());
