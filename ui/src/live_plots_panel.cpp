@@ -19,6 +19,7 @@
 #include <cmath>
 
 #include "hapticon/ui/engine_controller.hpp"
+#include "hapticon/ui/plot_controls.hpp"
 
 namespace hapticon::ui {
 
@@ -59,28 +60,12 @@ double niceStep(double span, int ticks) {
 LivePlotsPanel::LivePlotsPanel(EngineController& controller, QWidget* parent)
     : QWidget(parent), controller_(controller) {
   auto* controls = new QHBoxLayout;
-  controls->addWidget(new QLabel(QStringLiteral("Joint:")));
-  joint_box_ = new QComboBox;
-  joint_box_->setObjectName(QStringLiteral("plotJoint"));
-  joint_box_->addItem(QStringLiteral("All joints"), -1);
-  for (int j = 0; j < core::kAllJoints; ++j) {
-    joint_box_->addItem(
-        j == 6 ? QStringLiteral("Joint 7 (gripper)") : QStringLiteral("Joint %1").arg(j + 1), j);
-  }
-  controls->addWidget(joint_box_);
-  controls->addSpacing(12);
-  controls->addWidget(new QLabel(QStringLiteral("Window:")));
-  window_box_ = new QComboBox;
-  window_box_->setObjectName(QStringLiteral("plotWindow"));
-  for (double w : kWindows)
-    window_box_->addItem(QStringLiteral("%1 s").arg(w), w);
-  controls->addWidget(window_box_);
-  controls->addSpacing(12);
-  pause_button_ = new QPushButton(QStringLiteral("Pause"));
-  pause_button_->setObjectName(QStringLiteral("plotPause"));
-  pause_button_->setCheckable(true);
-  pause_button_->setToolTip(QStringLiteral("Freeze the plots (the engine and recording go on)"));
-  controls->addWidget(pause_button_);
+  const PlotControls pc =
+      addPlotControls(controls, QStringLiteral("plot"), true, kWindows,
+                      QStringLiteral("Freeze the plots (the engine and recording go on)"));
+  joint_box_ = pc.joint;
+  window_box_ = pc.window;
+  pause_button_ = pc.pause;
   autoscale_box_ = new QCheckBox(QStringLiteral("Autoscale"));
   autoscale_box_->setObjectName(QStringLiteral("plotAutoscale"));
   autoscale_box_->setChecked(true);

@@ -40,6 +40,7 @@
 #include "hapticon/ui/device_session.hpp"
 #include "hapticon/ui/engine_controller.hpp"
 #include "hapticon/ui/main_window.hpp"
+#include "hapticon/ui/plot_controls.hpp"
 #include "hapticon/ui/tuning_model.hpp"
 
 namespace hapticon::ui {
@@ -341,27 +342,12 @@ QWidget* TuningPanel::buildPlots() {
   auto* v = new QVBoxLayout(right);
   v->setContentsMargins(0, 0, 0, 0);
   auto* controls = new QHBoxLayout;
-  controls->addWidget(new QLabel(QStringLiteral("Joint:")));
-  joint_box_ = new QComboBox;
-  joint_box_->setObjectName(QStringLiteral("tuningJoint"));
-  for (int j = 0; j < core::kAllJoints; ++j) {
-    joint_box_->addItem(
-        j == 6 ? QStringLiteral("Joint 7 (gripper)") : QStringLiteral("Joint %1").arg(j + 1), j);
-  }
-  controls->addWidget(joint_box_);
-  controls->addSpacing(12);
-  controls->addWidget(new QLabel(QStringLiteral("Window:")));
-  window_box_ = new QComboBox;
-  window_box_->setObjectName(QStringLiteral("tuningWindow"));
-  for (double w : kWindows)
-    window_box_->addItem(QStringLiteral("%1 s").arg(w), w);
-  controls->addWidget(window_box_);
-  controls->addSpacing(12);
-  pause_button_ = new QPushButton(QStringLiteral("Pause"));
-  pause_button_->setObjectName(QStringLiteral("tuningPause"));
-  pause_button_->setCheckable(true);
-  pause_button_->setToolTip(QStringLiteral("Freeze the plots and scores (the engine goes on)"));
-  controls->addWidget(pause_button_);
+  const PlotControls pc =
+      addPlotControls(controls, QStringLiteral("tuning"), false, kWindows,
+                      QStringLiteral("Freeze the plots and scores (the engine goes on)"));
+  joint_box_ = pc.joint;
+  window_box_ = pc.window;
+  pause_button_ = pc.pause;
   controls->addStretch(1);
   v->addLayout(controls);
 
