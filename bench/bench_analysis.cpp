@@ -10,8 +10,8 @@
 #include <random>
 #include <vector>
 
-#include "hapticon/core/analysis.hpp"
-#include "hapticon/core/kinematics.hpp"
+#include "hapticon/core/analysis/analysis.hpp"
+#include "hapticon/core/model/kinematics.hpp"
 
 namespace {
 

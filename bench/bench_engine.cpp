@@ -11,10 +11,10 @@
 #include <memory>
 #include <string>
 
-#include "hapticon/core/engine.hpp"
-#include "hapticon/core/estimator.hpp"
-#include "hapticon/core/plant_simulator.hpp"
-#include "hapticon/device/sim_device.hpp"
+#include "hapticon/core/engine/engine.hpp"
+#include "hapticon/core/estimation/estimator.hpp"
+#include "hapticon/core/simulation/plant_simulator.hpp"
+#include "hapticon/device/sim/sim_device.hpp"
 
 namespace {
 

@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "hapticon/core/device_model.hpp"
-#include "hapticon/core/estimator.hpp"
+#include "hapticon/core/model/device_model.hpp"
+#include "hapticon/core/estimation/estimator.hpp"
 
 namespace hc = hapticon::core;
 

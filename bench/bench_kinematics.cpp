@@ -11,8 +11,8 @@
 #include <random>
 #include <vector>
 
-#include "hapticon/core/dynamics.hpp"
-#include "hapticon/core/kinematics.hpp"
+#include "hapticon/core/model/dynamics.hpp"
+#include "hapticon/core/model/kinematics.hpp"
 
 namespace {
 

@@ -8,10 +8,10 @@
 
 #include <filesystem>
 
-#include "hapticon/core/dynamics.hpp"
-#include "hapticon/core/plant_simulator.hpp"
-#include "hapticon/core/recording_csv.hpp"
-#include "hapticon/core/simulation.hpp"
+#include "hapticon/core/model/dynamics.hpp"
+#include "hapticon/core/simulation/plant_simulator.hpp"
+#include "hapticon/core/recording/recording_csv.hpp"
+#include "hapticon/core/simulation/simulation.hpp"
 
 namespace {
 

@@ -1,5 +1,5 @@
 # hapticon::device: backends (simulated, CANopen, replay). No Qt.
-file(GLOB device_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+file(GLOB_RECURSE device_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 if(device_sources)
   hapticon_library(hapticon_device ALIAS hapticon::device
     SOURCES ${device_sources}

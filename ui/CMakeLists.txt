@@ -1,7 +1,7 @@
 # hapticon::ui: Qt widgets, panels, plots and view models. No physics here.
 set(CMAKE_AUTOMOC ON)
 set(CMAKE_AUTORCC ON)
-file(GLOB ui_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp
+file(GLOB_RECURSE ui_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/include/hapticon/ui/*.hpp)
 hapticon_library(hapticon_ui ALIAS hapticon::ui
   SOURCES ${ui_sources} ${HAPTICON_RESOURCE_DIR}/hapticon.qrc

@@ -16,8 +16,8 @@
 #include <string>
 #include <vector>
 
-#include "hapticon/core/device_model.hpp"
-#include "hapticon/core/estimator_presets.hpp"
+#include "hapticon/core/model/device_model.hpp"
+#include "hapticon/core/estimation/estimator_presets.hpp"
 
 namespace hapticon::cli {
 

@@ -1,5 +1,5 @@
 // hapticon-cli workspace | accuracy | springs: the design-verification analyses of
-// hapticon::core (core/include/hapticon/core/analysis.hpp) on the command line. Each prints one
+// hapticon::core (core/include/hapticon/core/analysis/analysis.hpp) on the command line. Each prints one
 // JSON document on stdout that echoes the seed, the sample count and every setting; lengths are
 // reported in the unit their key names (…_mm, …_cm3, …_arcsec, …_nm = N·m, …_rad). `--out FILE`
 // writes the kept samples as CSV (SI units). Bad input is a CliError (exit 2).
@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "cli_app.hpp"
-#include "hapticon/core/analysis.hpp"
+#include "hapticon/core/analysis/analysis.hpp"
 
 namespace hapticon::cli {
 namespace {

@@ -7,10 +7,10 @@
 #include <cmath>
 
 #include "cli_app.hpp"
-#include "hapticon/core/engine.hpp"
-#include "hapticon/device/can_channel.hpp"
-#include "hapticon/device/can_mapping.hpp"
-#include "hapticon/device/canopen_device.hpp"
+#include "hapticon/core/engine/engine.hpp"
+#include "hapticon/device/can/can_channel.hpp"
+#include "hapticon/device/canopen/can_mapping.hpp"
+#include "hapticon/device/canopen/canopen_device.hpp"
 
 namespace hapticon::cli {
 

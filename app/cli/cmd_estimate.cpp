@@ -17,12 +17,12 @@
 #include <vector>
 
 #include "cli_app.hpp"
-#include "hapticon/core/autotune.hpp"
-#include "hapticon/core/estimator.hpp"
-#include "hapticon/core/estimator_evaluation.hpp"
-#include "hapticon/core/estimator_presets.hpp"
-#include "hapticon/core/recording_csv.hpp"
-#include "hapticon/core/simulation.hpp"
+#include "hapticon/core/estimation/autotune.hpp"
+#include "hapticon/core/estimation/estimator.hpp"
+#include "hapticon/core/estimation/estimator_evaluation.hpp"
+#include "hapticon/core/estimation/estimator_presets.hpp"
+#include "hapticon/core/recording/recording_csv.hpp"
+#include "hapticon/core/simulation/simulation.hpp"
 
 namespace hapticon::cli {
 namespace {

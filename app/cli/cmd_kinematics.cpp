@@ -13,8 +13,8 @@
 #include <vector>
 
 #include "cli_app.hpp"
-#include "hapticon/core/dynamics.hpp"
-#include "hapticon/core/kinematics.hpp"
+#include "hapticon/core/model/dynamics.hpp"
+#include "hapticon/core/model/kinematics.hpp"
 
 namespace hapticon::cli {
 namespace {

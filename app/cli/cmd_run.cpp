@@ -13,13 +13,13 @@
 #include <vector>
 
 #include "cli_app.hpp"
-#include "hapticon/core/device_io.hpp"
-#include "hapticon/core/engine.hpp"
-#include "hapticon/core/estimator.hpp"
-#include "hapticon/core/plant_simulator.hpp"
-#include "hapticon/core/recorder.hpp"
+#include "hapticon/core/engine/device_io.hpp"
+#include "hapticon/core/engine/engine.hpp"
+#include "hapticon/core/estimation/estimator.hpp"
+#include "hapticon/core/simulation/plant_simulator.hpp"
+#include "hapticon/core/recording/recorder.hpp"
 #include "hapticon/device/backends.hpp"
-#include "hapticon/device/canopen_device.hpp"
+#include "hapticon/device/canopen/canopen_device.hpp"
 
 namespace hapticon::cli {
 namespace {

@@ -1,5 +1,5 @@
 // hapticon-cli simulate: runs a named plant-simulator scenario offline and writes one CSV row per
-// control step (core/include/hapticon/core/recording_csv.hpp describes the columns; the
+// control step (core/include/hapticon/core/recording/recording_csv.hpp describes the columns; the
 // scenarios are documented in docs/scenarios.md). stdout: a JSON summary.
 //
 // Rows: t_k = k/rate for k = 0 .. N-1 with N = round(duration·rate): the first row is t = 0,
@@ -17,9 +17,9 @@
 #include <vector>
 
 #include "cli_app.hpp"
-#include "hapticon/core/plant_simulator.hpp"
-#include "hapticon/core/recording_csv.hpp"
-#include "hapticon/core/simulation.hpp"
+#include "hapticon/core/simulation/plant_simulator.hpp"
+#include "hapticon/core/recording/recording_csv.hpp"
+#include "hapticon/core/simulation/simulation.hpp"
 
 namespace hapticon::cli {
 

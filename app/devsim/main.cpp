@@ -15,11 +15,11 @@
 #include <iostream>
 #include <thread>
 
-#include "hapticon/core/device_model.hpp"
-#include "hapticon/device/can_channel.hpp"
-#include "hapticon/device/can_mapping.hpp"
-#include "hapticon/device/canopen_device.hpp"
-#include "hapticon/device/drive_emulator.hpp"
+#include "hapticon/core/model/device_model.hpp"
+#include "hapticon/device/can/can_channel.hpp"
+#include "hapticon/device/canopen/can_mapping.hpp"
+#include "hapticon/device/canopen/canopen_device.hpp"
+#include "hapticon/device/canopen/drive_emulator.hpp"
 
 namespace {
 

@@ -1,7 +1,7 @@
-// hapticon: the operator console. Options, exit status: see hapticon/ui/console.hpp.
+// hapticon: the operator console. Options, exit status: see hapticon/ui/shell/console.hpp.
 #include <QApplication>
 
-#include "hapticon/ui/console.hpp"
+#include "hapticon/ui/shell/console.hpp"
 
 int main(int argc, char** argv) {
   QApplication app(argc, argv);

@@ -1,7 +1,7 @@
 #include "hapticon/device/backends.hpp"
 
-#include "hapticon/device/canopen_device.hpp"
-#include "hapticon/device/sim_device.hpp"
+#include "hapticon/device/canopen/canopen_device.hpp"
+#include "hapticon/device/sim/sim_device.hpp"
 
 namespace hapticon::device {
 

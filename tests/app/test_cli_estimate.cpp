@@ -14,8 +14,8 @@
 #include <vector>
 
 #include "cli_app.hpp"
-#include "hapticon/core/estimator.hpp"
-#include "hapticon/core/recording_csv.hpp"
+#include "hapticon/core/estimation/estimator.hpp"
+#include "hapticon/core/recording/recording_csv.hpp"
 
 namespace hapticon::cli {
 namespace {

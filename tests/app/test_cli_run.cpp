@@ -17,7 +17,7 @@
 #include <vector>
 
 #include "cli_app.hpp"
-#include "hapticon/core/device_model.hpp"
+#include "hapticon/core/model/device_model.hpp"
 
 namespace hapticon::cli {
 namespace {

@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "cli_app.hpp"
-#include "hapticon/core/recording_csv.hpp"
+#include "hapticon/core/recording/recording_csv.hpp"
 
 namespace hapticon::cli {
 namespace {

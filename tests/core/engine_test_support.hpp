@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "hapticon/core/device_io.hpp"
-#include "hapticon/core/estimator.hpp"
+#include "hapticon/core/engine/device_io.hpp"
+#include "hapticon/core/estimation/estimator.hpp"
 
 namespace hapticon::test {
 

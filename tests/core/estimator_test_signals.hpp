@@ -8,8 +8,8 @@
 #include <random>
 #include <vector>
 
-#include "hapticon/core/dynamics.hpp"
-#include "hapticon/core/estimator.hpp"
+#include "hapticon/core/model/dynamics.hpp"
+#include "hapticon/core/estimation/estimator.hpp"
 
 namespace hapticon::test {
 

@@ -11,9 +11,9 @@
 #include <stdexcept>
 
 #include "alloc_guard.hpp"
-#include "hapticon/core/analysis.hpp"
-#include "hapticon/core/dynamics.hpp"
-#include "hapticon/core/kinematics.hpp"
+#include "hapticon/core/analysis/analysis.hpp"
+#include "hapticon/core/model/dynamics.hpp"
+#include "hapticon/core/model/kinematics.hpp"
 #include "matrix_compare.hpp"
 
 namespace hapticon::core {

@@ -2,9 +2,9 @@
 
 #include <Eigen/LU>
 
-#include "hapticon/core/control_law.hpp"
-#include "hapticon/core/dynamics.hpp"
-#include "hapticon/core/kinematics.hpp"
+#include "hapticon/core/engine/control_law.hpp"
+#include "hapticon/core/model/dynamics.hpp"
+#include "hapticon/core/model/kinematics.hpp"
 
 namespace hapticon::core {
 namespace {

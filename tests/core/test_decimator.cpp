@@ -12,7 +12,7 @@
 #include <tuple>
 #include <vector>
 
-#include "hapticon/core/decimator.hpp"
+#include "hapticon/core/util/decimator.hpp"
 
 namespace hapticon::core {
 namespace {

@@ -4,7 +4,7 @@
 #include <string>
 
 #include "engine_test_support.hpp"
-#include "hapticon/core/device_lifecycle.hpp"
+#include "hapticon/core/engine/device_lifecycle.hpp"
 
 namespace hapticon::core {
 namespace {

@@ -12,7 +12,7 @@
 #include <sstream>
 #include <string>
 
-#include "hapticon/core/device_model.hpp"
+#include "hapticon/core/model/device_model.hpp"
 #include "matrix_compare.hpp"
 
 namespace hapticon::core {

@@ -7,9 +7,9 @@
 #include <cmath>
 #include <random>
 
-#include "hapticon/core/device_model.hpp"
-#include "hapticon/core/dynamics.hpp"
-#include "hapticon/core/kinematics.hpp"
+#include "hapticon/core/model/device_model.hpp"
+#include "hapticon/core/model/dynamics.hpp"
+#include "hapticon/core/model/kinematics.hpp"
 #include "matrix_compare.hpp"
 
 namespace hc = hapticon::core;

@@ -11,9 +11,9 @@
 
 #include "alloc_guard.hpp"
 #include "engine_test_support.hpp"
-#include "hapticon/core/dynamics.hpp"
-#include "hapticon/core/engine.hpp"
-#include "hapticon/core/kinematics.hpp"
+#include "hapticon/core/model/dynamics.hpp"
+#include "hapticon/core/engine/engine.hpp"
+#include "hapticon/core/model/kinematics.hpp"
 
 namespace hapticon::core {
 namespace {

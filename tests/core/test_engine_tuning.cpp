@@ -7,8 +7,8 @@
 #include <memory>
 
 #include "engine_test_support.hpp"  // ScriptedDevice
-#include "hapticon/core/device_model.hpp"
-#include "hapticon/core/engine.hpp"
+#include "hapticon/core/model/device_model.hpp"
+#include "hapticon/core/engine/engine.hpp"
 
 namespace hapticon::core {
 namespace {

@@ -9,8 +9,8 @@
 #include <random>
 #include <unsupported/Eigen/MatrixFunctions>
 
-#include "hapticon/core/dynamics.hpp"
-#include "hapticon/core/nmkf_model.hpp"
+#include "hapticon/core/model/dynamics.hpp"
+#include "hapticon/core/estimation/nmkf_model.hpp"
 #include "matrix_compare.hpp"
 
 namespace hc = hapticon::core;

@@ -11,10 +11,10 @@
 #include <vector>
 
 #include "estimator_test_signals.hpp"
-#include "hapticon/core/autotune.hpp"
-#include "hapticon/core/estimator_evaluation.hpp"
-#include "hapticon/core/estimator_scoring.hpp"
-#include "hapticon/core/simulation.hpp"
+#include "hapticon/core/estimation/autotune.hpp"
+#include "hapticon/core/estimation/estimator_evaluation.hpp"
+#include "hapticon/core/estimation/estimator_scoring.hpp"
+#include "hapticon/core/simulation/simulation.hpp"
 
 namespace hc = hapticon::core;
 

@@ -1,4 +1,4 @@
-// Window scores of the live score panel (core/estimator_window_score.hpp), checked against
+// Window scores of the live score panel (core/estimation/estimator_window_score.hpp), checked against
 // figures computed here by hand from the synthetic signals.
 
 #include <gtest/gtest.h>
@@ -7,7 +7,7 @@
 #include <limits>
 #include <random>
 
-#include "hapticon/core/estimator_window_score.hpp"
+#include "hapticon/core/estimation/estimator_window_score.hpp"
 
 namespace hapticon::core {
 namespace {

@@ -9,9 +9,9 @@
 
 #include "alloc_guard.hpp"
 #include "estimator_test_signals.hpp"
-#include "hapticon/core/device_model.hpp"
-#include "hapticon/core/estimator.hpp"
-#include "hapticon/core/estimator_presets.hpp"
+#include "hapticon/core/model/device_model.hpp"
+#include "hapticon/core/estimation/estimator.hpp"
+#include "hapticon/core/estimation/estimator_presets.hpp"
 
 namespace hc = hapticon::core;
 using hapticon::test::TruthSample;

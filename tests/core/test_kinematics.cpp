@@ -7,8 +7,8 @@
 #include <numbers>
 #include <random>
 
-#include "hapticon/core/device_model.hpp"
-#include "hapticon/core/kinematics.hpp"
+#include "hapticon/core/model/device_model.hpp"
+#include "hapticon/core/model/kinematics.hpp"
 #include "matrix_compare.hpp"
 
 namespace hc = hapticon::core;

@@ -14,11 +14,11 @@
 #include <string>
 #include <vector>
 
-#include "hapticon/core/dynamics.hpp"
-#include "hapticon/core/kinematics.hpp"
-#include "hapticon/core/plant_simulator.hpp"
-#include "hapticon/core/recording_csv.hpp"
-#include "hapticon/core/simulation.hpp"
+#include "hapticon/core/model/dynamics.hpp"
+#include "hapticon/core/model/kinematics.hpp"
+#include "hapticon/core/simulation/plant_simulator.hpp"
+#include "hapticon/core/recording/recording_csv.hpp"
+#include "hapticon/core/simulation/simulation.hpp"
 #include "matrix_compare.hpp"
 
 namespace hapticon::core {

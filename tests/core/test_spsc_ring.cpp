@@ -7,8 +7,8 @@
 #include <thread>
 #include <vector>
 
-#include "hapticon/core/spsc_ring.hpp"
-#include "hapticon/core/timing_histogram.hpp"
+#include "hapticon/core/util/spsc_ring.hpp"
+#include "hapticon/core/engine/timing_histogram.hpp"
 
 namespace hapticon::core {
 namespace {

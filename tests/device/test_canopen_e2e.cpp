@@ -6,14 +6,14 @@
 #include <filesystem>
 #include <memory>
 
-#include "hapticon/core/device_model.hpp"
-#include "hapticon/core/engine.hpp"
-#include "hapticon/core/estimator.hpp"
+#include "hapticon/core/model/device_model.hpp"
+#include "hapticon/core/engine/engine.hpp"
+#include "hapticon/core/estimation/estimator.hpp"
 #include "hapticon/device/backends.hpp"
-#include "hapticon/device/can_mapping.hpp"
-#include "hapticon/device/canopen_device.hpp"
-#include "hapticon/device/drive_emulator.hpp"
-#include "hapticon/device/sim_device.hpp"
+#include "hapticon/device/canopen/can_mapping.hpp"
+#include "hapticon/device/canopen/canopen_device.hpp"
+#include "hapticon/device/canopen/drive_emulator.hpp"
+#include "hapticon/device/sim/sim_device.hpp"
 
 namespace hapticon::device {
 namespace {

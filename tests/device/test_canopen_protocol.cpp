@@ -9,11 +9,11 @@
 #include <nlohmann/json.hpp>
 #include <random>
 
-#include "hapticon/core/device_model.hpp"
-#include "hapticon/device/can_channel.hpp"
-#include "hapticon/device/can_mapping.hpp"
-#include "hapticon/device/canopen_device.hpp"
-#include "hapticon/device/canopen_protocol.hpp"
+#include "hapticon/core/model/device_model.hpp"
+#include "hapticon/device/can/can_channel.hpp"
+#include "hapticon/device/canopen/can_mapping.hpp"
+#include "hapticon/device/canopen/canopen_device.hpp"
+#include "hapticon/device/canopen/canopen_protocol.hpp"
 
 namespace hapticon::device {
 namespace {

@@ -16,10 +16,10 @@
 
 #include "alloc_guard.hpp"
 #include "csv_test_reader.hpp"
-#include "hapticon/core/dynamics.hpp"
-#include "hapticon/core/engine.hpp"
-#include "hapticon/core/recorder.hpp"
-#include "hapticon/device/sim_device.hpp"
+#include "hapticon/core/model/dynamics.hpp"
+#include "hapticon/core/engine/engine.hpp"
+#include "hapticon/core/recording/recorder.hpp"
+#include "hapticon/device/sim/sim_device.hpp"
 
 namespace hapticon::device {
 namespace {

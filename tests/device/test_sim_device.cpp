@@ -5,11 +5,11 @@
 #include <memory>
 #include <string>
 
-#include "hapticon/core/device_io.hpp"
-#include "hapticon/core/dynamics.hpp"
-#include "hapticon/core/plant_simulator.hpp"
+#include "hapticon/core/engine/device_io.hpp"
+#include "hapticon/core/model/dynamics.hpp"
+#include "hapticon/core/simulation/plant_simulator.hpp"
 #include "hapticon/device/backends.hpp"
-#include "hapticon/device/sim_device.hpp"
+#include "hapticon/device/sim/sim_device.hpp"
 
 namespace hapticon::device {
 namespace {

@@ -20,18 +20,18 @@
 #include <QTextStream>
 #include <cmath>
 
-#include "hapticon/core/analysis.hpp"
-#include "hapticon/core/device_model.hpp"
-#include "hapticon/ui/accuracy_panel.hpp"
-#include "hapticon/ui/accuracy_view_model.hpp"
-#include "hapticon/ui/analysis_plots.hpp"
-#include "hapticon/ui/console.hpp"
-#include "hapticon/ui/device_session.hpp"
-#include "hapticon/ui/panel_busy.hpp"
-#include "hapticon/ui/springs_panel.hpp"
-#include "hapticon/ui/springs_view_model.hpp"
-#include "hapticon/ui/workspace_panel.hpp"
-#include "hapticon/ui/workspace_view_model.hpp"
+#include "hapticon/core/analysis/analysis.hpp"
+#include "hapticon/core/model/device_model.hpp"
+#include "hapticon/ui/analysis/accuracy_panel.hpp"
+#include "hapticon/ui/analysis/accuracy_view_model.hpp"
+#include "hapticon/ui/analysis/analysis_plots.hpp"
+#include "hapticon/ui/shell/console.hpp"
+#include "hapticon/ui/session/device_session.hpp"
+#include "hapticon/ui/shell/panel_busy.hpp"
+#include "hapticon/ui/analysis/springs_panel.hpp"
+#include "hapticon/ui/analysis/springs_view_model.hpp"
+#include "hapticon/ui/analysis/workspace_panel.hpp"
+#include "hapticon/ui/analysis/workspace_view_model.hpp"
 #include "qt_app.hpp"
 
 namespace hapticon::ui {

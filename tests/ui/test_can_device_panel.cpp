@@ -13,18 +13,18 @@
 #include <memory>
 #include <thread>
 
-#include "hapticon/core/device_model.hpp"
-#include "hapticon/device/can_channel.hpp"
-#include "hapticon/device/can_mapping.hpp"
-#include "hapticon/device/canopen_protocol.hpp"
-#include "hapticon/device/drive_emulator.hpp"
-#include "hapticon/ui/can_drive_table.hpp"
-#include "hapticon/ui/can_link.hpp"
-#include "hapticon/ui/can_monitor_panel.hpp"
-#include "hapticon/ui/can_settings_form.hpp"
-#include "hapticon/ui/device_panel.hpp"
-#include "hapticon/ui/device_session.hpp"
-#include "hapticon/ui/engine_controller.hpp"
+#include "hapticon/core/model/device_model.hpp"
+#include "hapticon/device/can/can_channel.hpp"
+#include "hapticon/device/canopen/can_mapping.hpp"
+#include "hapticon/device/canopen/canopen_protocol.hpp"
+#include "hapticon/device/canopen/drive_emulator.hpp"
+#include "hapticon/ui/can/can_drive_table.hpp"
+#include "hapticon/ui/can/can_link.hpp"
+#include "hapticon/ui/can/can_monitor_panel.hpp"
+#include "hapticon/ui/can/can_settings_form.hpp"
+#include "hapticon/ui/device/device_panel.hpp"
+#include "hapticon/ui/session/device_session.hpp"
+#include "hapticon/ui/session/engine_controller.hpp"
 #include "qt_app.hpp"
 
 namespace hapticon::ui {

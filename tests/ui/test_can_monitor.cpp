@@ -10,13 +10,13 @@
 #include <string>
 #include <vector>
 
-#include "hapticon/core/device_model.hpp"
-#include "hapticon/device/can_channel.hpp"
-#include "hapticon/ui/can_link.hpp"
-#include "hapticon/ui/can_monitor_model.hpp"
-#include "hapticon/ui/can_monitor_panel.hpp"
-#include "hapticon/ui/device_session.hpp"
-#include "hapticon/ui/engine_controller.hpp"
+#include "hapticon/core/model/device_model.hpp"
+#include "hapticon/device/can/can_channel.hpp"
+#include "hapticon/ui/can/can_link.hpp"
+#include "hapticon/ui/can/can_monitor_model.hpp"
+#include "hapticon/ui/can/can_monitor_panel.hpp"
+#include "hapticon/ui/session/device_session.hpp"
+#include "hapticon/ui/session/engine_controller.hpp"
 #include "qt_app.hpp"
 
 namespace hapticon::ui {

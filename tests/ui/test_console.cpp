@@ -5,7 +5,7 @@
 #include <QTemporaryDir>
 #include <fstream>
 
-#include "hapticon/ui/console.hpp"
+#include "hapticon/ui/shell/console.hpp"
 #include "qt_app.hpp"
 
 namespace hapticon::ui {

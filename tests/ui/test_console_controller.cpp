@@ -12,11 +12,11 @@
 #include <fstream>
 #include <string>
 
-#include "hapticon/core/device_model.hpp"
-#include "hapticon/ui/device_panel.hpp"
-#include "hapticon/ui/device_session.hpp"
-#include "hapticon/ui/engine_controller.hpp"
-#include "hapticon/ui/telemetry_history.hpp"
+#include "hapticon/core/model/device_model.hpp"
+#include "hapticon/ui/device/device_panel.hpp"
+#include "hapticon/ui/session/device_session.hpp"
+#include "hapticon/ui/session/engine_controller.hpp"
+#include "hapticon/ui/session/telemetry_history.hpp"
 #include "qt_app.hpp"
 
 namespace hapticon::ui {

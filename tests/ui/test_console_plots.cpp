@@ -10,12 +10,12 @@
 #include <QValueAxis>
 #include <cmath>
 
-#include "hapticon/core/device_model.hpp"
-#include "hapticon/ui/console.hpp"
-#include "hapticon/ui/device_session.hpp"
-#include "hapticon/ui/engine_controller.hpp"
-#include "hapticon/ui/live_plots_model.hpp"
-#include "hapticon/ui/live_plots_panel.hpp"
+#include "hapticon/core/model/device_model.hpp"
+#include "hapticon/ui/shell/console.hpp"
+#include "hapticon/ui/session/device_session.hpp"
+#include "hapticon/ui/session/engine_controller.hpp"
+#include "hapticon/ui/plots/live_plots_model.hpp"
+#include "hapticon/ui/plots/live_plots_panel.hpp"
 #include "qt_app.hpp"
 
 namespace hapticon::ui {

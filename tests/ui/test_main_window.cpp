@@ -16,12 +16,12 @@
 #include <fstream>
 #include <sstream>
 
-#include "hapticon/core/kinematics.hpp"
-#include "hapticon/ui/console.hpp"
-#include "hapticon/ui/device_session.hpp"
-#include "hapticon/ui/main_window.hpp"
-#include "hapticon/ui/mechanism_view.hpp"
-#include "hapticon/ui/model_panel.hpp"
+#include "hapticon/core/model/kinematics.hpp"
+#include "hapticon/ui/shell/console.hpp"
+#include "hapticon/ui/session/device_session.hpp"
+#include "hapticon/ui/shell/main_window.hpp"
+#include "hapticon/ui/model/mechanism_view.hpp"
+#include "hapticon/ui/model/model_panel.hpp"
 #include "matrix_compare.hpp"
 #include "qt_app.hpp"
 

@@ -9,9 +9,9 @@
 #include <sstream>
 #include <string>
 
-#include "hapticon/core/kinematics.hpp"
-#include "hapticon/ui/device_session.hpp"
-#include "hapticon/ui/model_view_model.hpp"
+#include "hapticon/core/model/kinematics.hpp"
+#include "hapticon/ui/session/device_session.hpp"
+#include "hapticon/ui/model/model_view_model.hpp"
 #include "matrix_compare.hpp"
 #include "qt_app.hpp"
 

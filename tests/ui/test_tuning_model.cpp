@@ -1,4 +1,4 @@
-// The Tuning panel's logic without widgets (ui/tuning_model.hpp): the slider mapping, typed
+// The Tuning panel's logic without widgets (ui/tuning/tuning_model.hpp): the slider mapping, typed
 // value validation, the live score of a history window (checked against figures computed here
 // from the synthetic samples) and the auto-tune input.
 #include <gtest/gtest.h>
@@ -6,8 +6,8 @@
 #include <cmath>
 #include <vector>
 
-#include "hapticon/core/estimator_scoring.hpp"
-#include "hapticon/ui/tuning_model.hpp"
+#include "hapticon/core/estimation/estimator_scoring.hpp"
+#include "hapticon/ui/tuning/tuning_model.hpp"
 #include "qt_app.hpp"
 
 namespace hapticon::ui {

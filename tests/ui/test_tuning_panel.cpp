@@ -15,14 +15,14 @@
 #include <fstream>
 #include <string>
 
-#include "hapticon/core/device_model.hpp"
-#include "hapticon/core/engine.hpp"
-#include "hapticon/core/estimator_presets.hpp"
-#include "hapticon/ui/device_session.hpp"
-#include "hapticon/ui/engine_controller.hpp"
-#include "hapticon/ui/main_window.hpp"
-#include "hapticon/ui/tuning_model.hpp"
-#include "hapticon/ui/tuning_panel.hpp"
+#include "hapticon/core/model/device_model.hpp"
+#include "hapticon/core/engine/engine.hpp"
+#include "hapticon/core/estimation/estimator_presets.hpp"
+#include "hapticon/ui/session/device_session.hpp"
+#include "hapticon/ui/session/engine_controller.hpp"
+#include "hapticon/ui/shell/main_window.hpp"
+#include "hapticon/ui/tuning/tuning_model.hpp"
+#include "hapticon/ui/tuning/tuning_panel.hpp"
 #include "qt_app.hpp"
 
 namespace hapticon::ui {

@@ -1,0 +1,82 @@
+#pragma once
+// ControlLaw: the torque the engine commands each cycle (haptic rendering):
+//   tau = [G(q) - tau_s(q)]            gravity compensation from the model (springs subtracted)
+//       + J_h^T w_env                  Cartesian virtual environment at the handle point
+//       + K_j (q_set - q) - D_j q_dot  joint-space spring to a set point
+// with w_env = (f; 0), f the sum of a virtual wall and a Cartesian spring to a set point, then
+// clamped per joint to DeviceModel::motors.torque_limit (unless ControlParams::saturate is off).
+//
+// Virtual wall: a plane through `wall_point` with unit normal `wall_normal` pointing into free
+// space. Penetration d = -(n·(x - wall_point)) > 0 gives f = (k d - b n·v) n, never pulling
+// (f·n >= 0): a one-sided spring-damper.
+//
+// Threads: a ControlLaw belongs to the engine's worker thread; compute() is real-time safe.
+// ControlParams is plain data copied through the engine's mailbox.
+
+#include <array>
+
+#include "hapticon/core/model/device_model.hpp"
+#include "hapticon/core/model/kinematics.hpp"
+#include "hapticon/core/model/types.hpp"
+
+namespace hapticon::core {
+
+enum class SpringMode : std::uint8_t { Off, Joint, Cartesian };
+
+struct ControlParams {
+  bool gravity_compensation = true;
+
+  bool wall_enabled = false;
+  Vec3 wall_point = Vec3::Zero();           // a point on the wall [m], base frame
+  Vec3 wall_normal = Vec3(0.0, 0.0, -1.0);  // unit normal into free space, base frame
+  double wall_stiffness = 2000.0;           // [N/m]
+  double wall_damping = 5.0;                // [N·s/m]
+
+  SpringMode spring_mode = SpringMode::Off;
+  Vec7 joint_setpoint = Vec7::Zero();      // [rad]
+  Vec7 joint_stiffness = Vec7::Zero();     // [N·m/rad]
+  Vec7 joint_damping = Vec7::Zero();       // [N·m·s/rad]
+  Vec3 cartesian_setpoint = Vec3::Zero();  // handle point set point [m], base frame
+  double cartesian_stiffness = 0.0;        // [N/m]
+  double cartesian_damping = 0.0;          // [N·s/m]
+
+  bool saturate = true;  // clamp to the motors' torque limits (tests may turn it off)
+};
+
+// Checks a parameter set; returns nullptr when valid, else a reason (a string literal).
+const char* validate(const ControlParams& p);
+
+// The handle's state the environment acts on (computed once per cycle by the engine).
+struct HandleState {
+  bool valid = false;         // kinematics succeeded at q
+  HandlePose pose;            // [m], base frame
+  Mat6 J = Mat6::Zero();      // geometric Jacobian J_h(q)
+  Vec6 twist = Vec6::Zero();  // (v [m/s]; omega [rad/s]), base frame
+};
+
+struct ControlInput {
+  Vec7 q = Vec7::Zero();   // [rad]
+  Vec7 qd = Vec7::Zero();  // [rad/s]
+  HandleState handle;
+};
+
+struct ControlOutput {
+  Vec7 tau = Vec7::Zero();          // commanded torque after saturation [N·m]
+  Vec7 tau_gravity = Vec7::Zero();  // gravity-compensation part [N·m]
+  Vec6 wrench = Vec6::Zero();       // environment wrench at the handle (f [N]; n [N·m])
+  std::array<bool, kAllJoints> saturated{};
+  bool wall_contact = false;
+  double wall_penetration = 0.0;     // [m], > 0 inside the wall
+  KinStatus status = KinStatus::Ok;  // gravity or Jacobian failure -> only joint terms applied
+};
+
+class ControlLaw {
+ public:
+  explicit ControlLaw(const DeviceModel& model) : model_(&model) {}
+  void compute(const ControlInput& in, const ControlParams& p, ControlOutput& out) const;
+
+ private:
+  const DeviceModel* model_;
+};
+
+}  // namespace hapticon::core

@@ -1,0 +1,121 @@
+#pragma once
+// DeviceIo: the backend interface of a haptic device (after ros2_control's hardware component).
+// A backend implements configure / activate / deactivate / read / write / shutdown and returns
+// status values; it owns no state machine. DeviceLifecycle (device_lifecycle.hpp) owns the
+// lifecycle and is the only caller of these methods, so every backend behaves the same.
+//
+// Threads: a backend is used by one thread at a time. configure() and shutdown() run on a
+// control thread while the engine is stopped; activate(), deactivate(), read(), write() and
+// completeTruth() run on the engine's worker thread (or on the control thread while the engine
+// is stopped). read(), write() and completeTruth() are real-time safe: no allocation, no lock,
+// no exception, no blocking I/O beyond the device's own transfer.
+//
+// Backends are created by name through a small registry (deviceBackendNames / makeDeviceBackend);
+// the device layer registers "sim" (and later "canopen", "replay") with registerDeviceBackend().
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "hapticon/core/model/device_model.hpp"
+#include "hapticon/core/simulation/plant_simulator.hpp"
+#include "hapticon/core/model/types.hpp"
+
+namespace hapticon::core {
+
+enum class IoStatus : std::uint8_t {
+  Ok,
+  NoData,           // read: no new sample this cycle (missing)
+  NotReady,         // called in a state where the call is not possible (e.g. write before activate)
+  InvalidArgument,  // configuration or argument rejected
+  Failed,           // the device or its transport reported an error
+};
+std::string_view toString(IoStatus s);
+
+// A status and a short reason. `reason` always points to a string literal (static storage), so
+// results can be copied and stored on the real-time path without allocation.
+struct IoResult {
+  IoStatus status = IoStatus::Ok;
+  const char* reason = "ok";
+
+  bool ok() const { return status == IoStatus::Ok; }
+  static constexpr IoResult success() { return {IoStatus::Ok, "ok"}; }
+};
+
+// One sample from the device at the device's time t [s] (monotonic, the device's own clock or
+// the simulated time).
+struct DeviceSample {
+  double t = 0.0;
+  Vec7 q = Vec7::Zero();                 // measured joint positions [rad]
+  std::array<bool, kAllJoints> valid{};  // per-joint validity flag from the backend
+  bool has_truth = false;                // ground truth present (simulated device)
+  PlantTruth truth;                      // ground truth at t (state; see completeTruth)
+};
+
+class DeviceIo {
+ public:
+  virtual ~DeviceIo() = default;
+  DeviceIo(const DeviceIo&) = delete;
+  DeviceIo& operator=(const DeviceIo&) = delete;
+
+  // Registry key, e.g. "sim".
+  virtual std::string_view name() const = 0;
+  // Control rate the backend runs at [Hz] (a simulated device steps 1/rate per read).
+  virtual double rateHz() const = 0;
+  // True when the backend's time advances one period per read() whatever the wall clock does
+  // (a simulated device): the engine may then run it faster than real time.
+  virtual bool simulated() const = 0;
+
+  // Opens the device and prepares it (disconnected -> configured).
+  virtual IoResult configure() = 0;
+  // Enables the drives so write() takes effect (configured -> enabled).
+  virtual IoResult activate() = 0;
+  // Disables the drives; torques stop (enabled -> configured).
+  virtual IoResult deactivate() = 0;
+  // Reads the newest sample. NoData when there is none this cycle.
+  virtual IoResult read(DeviceSample& sample) = 0;
+  // Commands motor torques [N·m] (7 joints), held until the next write.
+  virtual IoResult write(const Vec7& tau) = 0;
+  // Closes the device (any state -> disconnected).
+  virtual IoResult shutdown() = 0;
+  // Called by DeviceLifecycle::reset() (fault -> enabled) before the state changes: a backend
+  // whose drives latch faults refuses while the cause persists, else clears them (e.g. a CiA 402
+  // fault reset and re-enable, which may complete over the next cycles). Real-time safe.
+  // Default: nothing to clear.
+  virtual IoResult recover() { return IoResult::success(); }
+  // Simulated backends: completes the ground truth of the last sample (acceleration, external
+  // torque and wrench) for the torque tau [N·m] just written. Default: nothing to add.
+  virtual void completeTruth(const Vec7& tau, PlantTruth& truth) {
+    (void)tau;
+    (void)truth;
+  }
+
+ protected:
+  DeviceIo() = default;
+};
+
+// Settings for creating a backend by name. Keys a backend does not know are an error.
+struct DeviceBackendConfig {
+  double rate_hz = 1000.0;
+  std::uint64_t seed = 1;
+  std::map<std::string, std::string> options;  // e.g. {"scenario": "operator"}
+};
+
+using DeviceBackendFactory =
+    std::function<std::unique_ptr<DeviceIo>(const DeviceModel&, const DeviceBackendConfig&)>;
+
+// Registers a backend creator under `name` (replacing any earlier one). Thread-safe.
+void registerDeviceBackend(const std::string& name, DeviceBackendFactory factory);
+// Registered names, sorted.
+std::vector<std::string> deviceBackendNames();
+// Creates a backend; throws std::invalid_argument naming the unknown backend and the known ones
+// (or whatever the backend's creator throws for a bad configuration).
+std::unique_ptr<DeviceIo> makeDeviceBackend(std::string_view name, const DeviceModel& model,
+                                            const DeviceBackendConfig& config);
+
+}  // namespace hapticon::core

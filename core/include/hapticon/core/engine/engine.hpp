@@ -1,0 +1,306 @@
+#pragma once
+// Engine: the real-time loop of the console. It owns the device (through DeviceLifecycle), the
+// estimators (one primary, whose output feeds the control law and the outputs, and up to
+// kMaxComparisonEstimators comparison estimators run side by side on the same samples), the
+// control law and the safety supervisor. One cycle:
+//   apply mailbox commands -> wait for the period -> read -> safety (measurement) -> estimate
+//   (primary + comparison) -> handle kinematics -> control law -> safety (state, torque)
+//   -> write -> publish telemetry.
+// Any safety trip zeroes the torque written in that same cycle, puts the device in fault with the
+// reason, and waits for an explicit operator reset (refused while the cause persists).
+//
+// Modes:
+//   - real time (default): a dedicated std::thread, absolute-time waits (clock_nanosleep
+//     TIMER_ABSTIME on CLOCK_MONOTONIC), SCHED_FIFO and mlockall when permitted;
+//   - free run: the same thread with no sleeping (simulated devices only), cycling as fast as it
+//     can with the device's simulated time;
+//   - stepped: runCycles(n) runs n cycles on the calling thread (tests, offline runs): fully
+//     deterministic with a simulated device.
+// Timing (real-time mode): period = wake-up time minus the previous wake-up; jitter = |period -
+// T|; wake latency = wake-up minus the scheduled time; compute = end of the cycle's work minus
+// wake-up. A cycle misses its deadline when compute > T or wake latency > T. When the loop falls
+// more than a period behind, the missed periods are skipped (counted in `skipped_periods`) rather
+// than run back to back.
+//
+// Threads:
+//   - constructor, connect(), disconnect(), start(), stop(), wait(), runCycles(): one control
+//     thread (the owner);
+//   - the command methods (enableForce ... setSafetyLimits), commandResult(), status(),
+//     faults(), estimatorTable(), subscribe(): any control thread, also while running (they take
+//     a control-side mutex the worker never touches);
+//   - everything else runs on the worker. The worker never allocates, locks or does I/O except
+//     through the device backend's read/write.
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <thread>
+#include <vector>
+
+#include "hapticon/core/engine/control_law.hpp"
+#include "hapticon/core/engine/device_io.hpp"
+#include "hapticon/core/engine/device_lifecycle.hpp"
+#include "hapticon/core/estimation/estimator.hpp"
+#include "hapticon/core/engine/safety.hpp"
+#include "hapticon/core/util/spsc_ring.hpp"
+#include "hapticon/core/engine/telemetry.hpp"
+#include "hapticon/core/engine/timing_histogram.hpp"
+
+namespace hapticon::core {
+
+inline constexpr double kMinEngineRate = 100.0;   // [Hz]
+inline constexpr double kMaxEngineRate = 4000.0;  // [Hz]
+
+struct EngineOptions {
+  double rate_hz = 1000.0;   // [kMinEngineRate, kMaxEngineRate]; must equal the device's rate
+  bool free_run = false;     // no sleeping (simulated devices only)
+  bool try_realtime = true;  // request SCHED_FIFO at rt_priority for the worker
+  int rt_priority = 80;      // 1..99
+  bool lock_memory = true;   // mlockall(MCL_CURRENT | MCL_FUTURE)
+  // Real-time mode: sleep until this long before each deadline, then spin on the clock to the
+  // deadline (trades CPU for wake-up precision where timer wake-ups are coarse) [s].
+  // 0: sleep to the deadline. At most half a period.
+  double spin_s = 0.0;
+  std::uint64_t max_cycles = 0;  // the worker stops by itself after this many cycles (0: never)
+  ControlParams control;
+  SafetyLimits safety;
+};
+
+enum class CommandType : std::uint8_t {
+  EnableForce,
+  DisableForce,
+  EmergencyStop,
+  ResetFault,
+  EnableDrives,
+  DisableDrives,
+  SetEstimatorParameter,
+  SetPrimaryEstimator,
+  SetComparisonEstimator,
+  SetControlParams,
+  SetSafetyLimits,
+};
+std::string_view toString(CommandType t);
+
+// What post returns: the command's sequence number (0 when refused before posting, with the
+// reason: a validation error or a full mailbox).
+struct CommandTicket {
+  std::uint64_t seq = 0;
+  std::string error;  // empty when posted
+  bool posted() const { return seq != 0; }
+};
+
+// The engine's answer to a command, once applied between cycles.
+struct CommandAck {
+  std::uint64_t seq = 0;
+  CommandType type = CommandType::EnableForce;
+  bool ok = false;
+  std::uint64_t cycle = 0;          // cycle before which it was applied
+  std::array<char, 128> message{};  // "ok" or why it was refused (NUL-terminated)
+  FaultInfo cause;                  // ResetFault refused: the violation still present
+
+  std::string_view text() const { return std::string_view(message.data()); }
+};
+
+// Names of the estimators for samples of one epoch. Slot 0 of `comparison` is comparison slot 0.
+struct EstimatorTable {
+  std::uint64_t epoch = 0;
+  std::string primary;
+  std::array<std::string, kMaxComparisonEstimators> comparison;  // empty: slot unused
+};
+
+struct EngineStatus {
+  bool running = false;  // the worker thread is cycling
+  bool free_run = false;
+  double rate_hz = 0.0;
+  DeviceState state = DeviceState::Disconnected;
+  bool force_enabled = false;
+  FaultCode fault = FaultCode::None;  // active fault
+  std::uint64_t fault_count = 0;      // trips since construction
+  std::uint64_t cycles = 0;
+  std::uint64_t missed_deadlines = 0;
+  std::uint64_t skipped_periods = 0;
+  double sim_time = 0.0;         // device time of the last cycle [s]
+  Percentiles period_jitter_us;  // |period - T| (real-time mode)
+  Percentiles compute_us;
+  Percentiles wake_latency_us;  // real-time mode
+  std::string scheduler;        // "SCHED_FIFO 80", "SCHED_OTHER (EPERM)", "not started"
+  bool memory_locked = false;
+  std::string memory_lock_error;  // empty when locked or not requested
+  std::uint64_t commands_applied = 0;
+};
+
+class Engine {
+ public:
+  // Takes the device backend and the primary estimator (non-null, built for this model and rate).
+  // Throws std::invalid_argument for a rate outside [kMinEngineRate, kMaxEngineRate], a device
+  // rate that differs, free run on a real device, invalid control or safety parameters.
+  Engine(const DeviceModel& model, std::unique_ptr<DeviceIo> device,
+         std::unique_ptr<Estimator> primary, EngineOptions options = {});
+  ~Engine();  // stops and disconnects
+  Engine(const Engine&) = delete;
+  Engine& operator=(const Engine&) = delete;
+
+  // Connects the device and enables its drives (disconnected -> configured -> enabled). Force
+  // output stays off until enableForce(). Throws std::runtime_error with the backend's reason.
+  void connect();
+  void disconnect();  // stops the worker first
+
+  // Starts the worker thread (real-time or free run). Throws when not connected or running.
+  void start();
+  // Asks the worker to stop after the current cycle and joins it.
+  void stop();
+  // Joins a worker that stops by itself (max_cycles); returns false if it is not bounded.
+  bool wait();
+  bool running() const { return running_.load(std::memory_order_acquire); }
+
+  // Stepped mode: runs n cycles on the calling thread (the engine must be connected, not
+  // started). Mailbox commands are applied between these cycles too.
+  void runCycles(std::uint64_t n);
+
+  // Commands (lock-free mailbox, applied before the next cycle). Validation happens here, so an
+  // invalid value is refused at once with the reason and never reaches the worker.
+  CommandTicket enableForce(bool on);
+  CommandTicket emergencyStop();
+  CommandTicket resetFault();
+  CommandTicket enableDrives(bool on);
+  // slot -1: the primary estimator; 0..kMaxComparisonEstimators-1: a comparison slot.
+  CommandTicket setEstimatorParameter(int slot, std::string_view key, double value);
+  // Estimators are built by the caller (off the real-time thread); the engine resets them to the
+  // current position when they take over, and hands the replaced one back to be deleted here.
+  CommandTicket setPrimaryEstimator(std::unique_ptr<Estimator> estimator);
+  CommandTicket setComparisonEstimator(int slot,
+                                       std::unique_ptr<Estimator> estimator);  // null: clear
+  CommandTicket setControlParams(const ControlParams& params);
+  CommandTicket setSafetyLimits(const SafetyLimits& limits);
+
+  // The ack of a posted command once applied; nullopt while pending. Acks are kept for the last
+  // 256 commands.
+  std::optional<CommandAck> commandResult(std::uint64_t seq);
+  // Sequence number of the last command the worker applied.
+  std::uint64_t lastAppliedCommand() const { return last_applied_.load(std::memory_order_acquire); }
+
+  // Telemetry: a new subscriber ring (nullptr when kMaxTelemetrySubscribers are taken).
+  std::unique_ptr<TelemetrySubscription> subscribe() { return hub_->subscribe(); }
+
+  EngineStatus status();
+  // Every fault tripped since construction, oldest first.
+  std::vector<FaultInfo> faults();
+  // Estimator names for samples whose estimator_epoch == epoch (the latest table if unknown).
+  EstimatorTable estimatorTable(std::uint64_t epoch);
+  EstimatorTable estimatorTable();  // the latest
+  // Parameter schema and current values are read through the estimator objects by the control
+  // side only for validation; this lists the schema of a slot (-1 primary). Empty if unused.
+  std::vector<ParameterInfo> estimatorParameters(int slot);
+  // The current values of that schema, same order (empty if unused): the estimator's values
+  // when it was handed to the engine, then every setEstimatorParameter accepted since (a
+  // command is applied before the next cycle, so after one cycle these are the filter's).
+  std::vector<double> estimatorParameterValues(int slot);
+
+  const DeviceModel& model() const { return model_; }
+  const EngineOptions& options() const { return options_; }
+  bool simulatedDevice() const { return device_.backend().simulated(); }
+
+ private:
+  struct Command {
+    CommandType type = CommandType::EnableForce;
+    std::uint64_t seq = 0;
+    int slot = -1;
+    double value = 0.0;
+    std::array<char, 48> key{};
+    Estimator* estimator = nullptr;  // ownership passes to the worker with the command
+    ControlParams control;
+    SafetyLimits safety;
+  };
+  using CommandRing = SpscRing<Command, 64>;
+  using AckRing = SpscRing<CommandAck, 64>;
+  using RetireRing = SpscRing<Estimator*, 256>;
+  using FaultRing = SpscRing<FaultInfo, 64>;
+
+  // Control side (under control_mutex_).
+  CommandTicket post(Command& cmd);
+  void collectLocked();
+  const Estimator* shadowLocked(int slot) const;
+
+  // Worker side.
+  void threadMain();
+  void setupRealtime();
+  void applyCommands();
+  void applyCommand(Command& cmd);
+  void ack(const Command& cmd, bool ok, const char* message, const FaultInfo& cause = {});
+  void cycle(double period, double wake_latency, double wake_time);
+  void trip(FaultInfo f);
+  void computeHandle(const Vec7& q, const Vec7& qd, const Vec7& qdd, bool have_rates);
+  void retire(Estimator* e);
+
+  DeviceModel model_;
+  EngineOptions options_;
+  double period_;  // 1 / rate [s]
+  DeviceLifecycle device_;
+  ControlLaw control_law_;
+  SafetySupervisor safety_;
+  std::shared_ptr<TelemetryHub> hub_;
+
+  // Worker-owned state.
+  std::unique_ptr<Estimator> primary_;
+  std::array<std::unique_ptr<Estimator>, kMaxComparisonEstimators> comparison_;
+  EstimatorOutput primary_out_;
+  std::array<EstimatorOutput, kMaxComparisonEstimators> comparison_out_;
+  ControlParams control_params_;
+  DeviceSample sample_;
+  TelemetrySample telemetry_;
+  ControlOutput control_out_;
+  HandleState handle_;
+  Vec6 handle_accel_ = Vec6::Zero();
+  Vec7 tau_prev_ = Vec7::Zero();
+  Vec7 last_q_ = Vec7::Zero();
+  bool have_q_ = false;
+  bool estimators_started_ = false;
+  bool force_enabled_ = false;
+  bool estop_pending_ = false;
+  FaultInfo violation_;  // the first check failing in the last cycle (None: all clear)
+  FaultInfo active_fault_;
+  std::uint64_t cycle_ = 0;
+  std::uint64_t epoch_ = 0;
+
+  // Shared with control threads.
+  CommandRing commands_;
+  AckRing acks_;
+  RetireRing retired_;
+  FaultRing fault_ring_;
+  std::atomic<std::uint64_t> last_applied_{0};
+  std::atomic<std::uint64_t> commands_applied_{0};
+  std::atomic<std::uint64_t> cycles_done_{0};
+  std::atomic<std::uint64_t> missed_{0};
+  std::atomic<std::uint64_t> skipped_{0};
+  std::atomic<std::uint64_t> fault_count_{0};
+  std::atomic<FaultCode> fault_code_{FaultCode::None};
+  std::atomic<bool> force_flag_{false};
+  std::atomic<double> sim_time_{0.0};
+  std::atomic<bool> running_{false};
+  std::atomic<bool> stop_requested_{false};
+  std::atomic<bool> stepping_{false};
+  std::atomic<bool> realtime_done_{false};
+  TimingHistogram jitter_hist_;
+  TimingHistogram compute_hist_;
+  TimingHistogram latency_hist_;
+  std::thread worker_;
+  std::string scheduler_ = "not started";  // written before running_ is set, read after
+  bool memory_locked_ = false;
+  std::string memory_lock_error_;
+
+  // Control side.
+  std::mutex control_mutex_;
+  std::uint64_t next_seq_ = 1;
+  std::vector<CommandAck> ack_log_;  // last 256
+  std::vector<FaultInfo> fault_log_;
+  std::vector<EstimatorTable> tables_;  // recent tables by epoch (= seq of the change)
+  std::array<const Estimator*, kMaxComparisonEstimators + 1> shadow_{};          // [0] primary
+  std::array<std::vector<double>, kMaxComparisonEstimators + 1> shadow_values_;  // by schema
+};
+
+}  // namespace hapticon::core

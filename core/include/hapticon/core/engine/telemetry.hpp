@@ -1,0 +1,152 @@
+#pragma once
+// Telemetry: one plain TelemetrySample per engine cycle, broadcast to every subscriber through
+// its own lock-free SPSC ring (one ring per consumer: the UI, the recorder, a stream...), so a
+// slow consumer loses its own samples (counted in dropped()) and never slows the engine or the
+// other consumers.
+//
+// Threads: the engine's worker thread is the only producer (TelemetryHub::publish). Each
+// TelemetrySubscription is consumed by one thread (pop/drain); subscribe and unsubscribe run on
+// control threads, at any time, also while the engine runs. A subscription may outlive the
+// engine (the hub is shared).
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+
+#include "hapticon/core/engine/device_lifecycle.hpp"
+#include "hapticon/core/engine/safety.hpp"
+#include "hapticon/core/util/spsc_ring.hpp"
+#include "hapticon/core/model/types.hpp"
+
+namespace hapticon::core {
+
+inline constexpr int kMaxComparisonEstimators = 8;  // comparison slots beside the primary
+inline constexpr int kMaxTelemetrySubscribers = 4;
+inline constexpr std::size_t kTelemetryRingCapacity = 2048;  // per subscriber (0.5 s at 4 kHz)
+
+// One estimator's output in a cycle.
+struct EstimateTelemetry {
+  bool active = false;      // a comparison slot holds an estimator
+  bool valid = false;       // EstimatorOutput::valid
+  Vec7 q = Vec7::Zero();    // [rad]
+  Vec7 qd = Vec7::Zero();   // [rad/s]
+  Vec7 qdd = Vec7::Zero();  // [rad/s²]
+  bool has_tau_ext = false;
+  Vec6 tau_ext = Vec6::Zero();  // [N·m]
+  double nis = 0.0;             // normalised innovation squared, when the estimator has one
+  // Innovation of joints 1-6 normalised by its own standard deviation, nu_j / sqrt(S_jj)
+  // (dimensionless; white and of unit variance for a well-tuned filter), when it has one.
+  bool has_innovation = false;
+  Vec6 innovation_norm = Vec6::Zero();
+};
+
+struct TelemetrySample {
+  double t = 0.0;           // device time [s]
+  std::uint64_t cycle = 0;  // engine cycle index since start (0-based)
+
+  // Measurement.
+  Vec7 q_meas = Vec7::Zero();       // [rad]
+  bool measurement_usable = false;  // fed to the estimators this cycle
+  std::uint8_t read_status = 0;     // IoStatus of the read
+
+  // Estimates: the primary (feeds the control law) and the comparison slots; names in
+  // Engine::estimatorTable(), valid for samples with the same estimator_epoch.
+  EstimateTelemetry primary;
+  std::array<EstimateTelemetry, kMaxComparisonEstimators> comparison;
+  std::uint64_t estimator_epoch = 0;
+
+  // Commands.
+  Vec7 tau = Vec7::Zero();          // torque written this cycle [N·m] (zero unless enabled)
+  Vec7 tau_gravity = Vec7::Zero();  // gravity-compensation part of the demand [N·m]
+  Vec6 env_wrench = Vec6::Zero();   // virtual-environment wrench at the handle (f [N]; n [N·m])
+  bool wall_contact = false;
+  std::uint8_t saturated_mask = 0;  // bit i: joint i clamped to its torque limit
+
+  // Handle, from the primary estimate (base frame): position [m], rotation R = Rz Ry Rx, twist
+  // (v [m/s]; omega [rad/s]) = J_h q_dot, acceleration (a [m/s²]; alpha [rad/s²]) =
+  // J_h q_ddot + J_h_dot q_dot, J_h_dot q_dot exact (handleKinematics).
+  bool handle_valid = false;
+  Vec3 handle_position = Vec3::Zero();
+  Mat3 handle_rotation = Mat3::Identity();
+  Vec6 handle_twist = Vec6::Zero();
+  Vec6 handle_accel = Vec6::Zero();
+
+  // Ground truth (simulated device only): state at t, forward-dynamics acceleration at the
+  // written torque, external torque on joints 1-6 and the external wrench at the handle.
+  bool has_truth = false;
+  Vec7 true_q = Vec7::Zero();
+  Vec7 true_qd = Vec7::Zero();
+  Vec7 true_qdd = Vec7::Zero();
+  Vec6 true_tau_ext = Vec6::Zero();
+  Vec6 true_wrench = Vec6::Zero();
+
+  // Timing of this cycle [s]: time since the previous cycle's wake-up (nominal in free-run),
+  // compute time from wake-up to publication, lateness of the wake-up.
+  double period = 0.0;
+  double compute = 0.0;
+  double wake_latency = 0.0;
+  bool deadline_missed = false;
+
+  // Flags.
+  DeviceState state = DeviceState::Disconnected;
+  FaultCode fault = FaultCode::None;  // active fault (None unless state == Fault)
+  bool force_enabled = false;
+};
+
+using TelemetryRing = SpscRing<TelemetrySample, kTelemetryRingCapacity>;
+
+class TelemetryHub;
+
+// A consumer's end. pop()/drain() from one thread; the destructor unsubscribes.
+class TelemetrySubscription {
+ public:
+  ~TelemetrySubscription();
+  TelemetrySubscription(const TelemetrySubscription&) = delete;
+  TelemetrySubscription& operator=(const TelemetrySubscription&) = delete;
+
+  bool pop(TelemetrySample& out) { return ring_->tryPop(out); }
+  // Calls f(const TelemetrySample&) for up to max queued samples, oldest first; returns the count.
+  template <typename F>
+  std::size_t drain(F&& f, std::size_t max = kTelemetryRingCapacity) {
+    std::size_t n = 0;
+    while (n < max && ring_->tryPop(scratch_)) {
+      f(static_cast<const TelemetrySample&>(scratch_));
+      ++n;
+    }
+    return n;
+  }
+  std::size_t queued() const { return ring_->size(); }
+  std::uint64_t dropped() const { return ring_->dropped(); }   // lost because this consumer lagged
+  std::uint64_t delivered() const { return ring_->pushed(); }  // accepted into this ring
+
+ private:
+  friend class TelemetryHub;
+  TelemetrySubscription(std::shared_ptr<TelemetryHub> hub, int slot);
+
+  std::shared_ptr<TelemetryHub> hub_;
+  int slot_;
+  std::unique_ptr<TelemetryRing> ring_;
+  TelemetrySample scratch_;
+};
+
+// The broadcast point. Created by the engine; shared with its subscriptions.
+class TelemetryHub : public std::enable_shared_from_this<TelemetryHub> {
+ public:
+  // Control thread: a new subscription, or nullptr when all kMaxTelemetrySubscribers are taken.
+  std::unique_ptr<TelemetrySubscription> subscribe();
+  // Worker thread: copies s into every subscriber's ring. Real-time safe.
+  void publish(const TelemetrySample& s) noexcept;
+  int subscribers() const;
+
+ private:
+  friend class TelemetrySubscription;
+  void unsubscribe(int slot);
+
+  std::mutex control_mutex_;  // control threads only; publish() never takes it
+  std::array<std::atomic<TelemetryRing*>, kMaxTelemetrySubscribers> rings_{};
+  std::atomic<std::uint64_t> publish_seq_{0};  // odd while publish() runs
+};
+
+}  // namespace hapticon::core

@@ -1,0 +1,89 @@
+#pragma once
+// Velocity/acceleration estimators (docs/estimation.md): one interface, a string-keyed factory.
+//
+// Threads: an Estimator instance belongs to one thread (the engine's worker, or an offline run).
+// step() is real-time safe: no allocation, no lock, no I/O. setParameter() may be called between
+// steps by the owning thread (the engine applies mailbox changes between cycles); the schema
+// (parameters()) is immutable after construction and may be read from any thread.
+
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "hapticon/core/model/device_model.hpp"
+#include "hapticon/core/model/types.hpp"
+
+namespace hapticon::core {
+
+// One tunable parameter: documented with its unit and default, and its sensible range for a
+// logarithmic slider.
+struct ParameterInfo {
+  std::string key;          // e.g. "sigma_q"
+  std::string unit;         // e.g. "rad", "N·m/s^0.5"
+  std::string description;  // one line
+  double default_value = 0.0;
+  double min_value = 0.0;
+  double max_value = 0.0;
+  bool log_scale = true;
+  bool resets_state = false;  // changing it restarts the filter (e.g. a window length)
+};
+
+// One sample in: time [s], measured joint positions [rad] (7: joint 7 is the gripper), commanded
+// motor torques [N·m] (7).
+struct EstimatorInput {
+  double t = 0.0;
+  Vec7 q_meas = Vec7::Zero();
+  Vec7 tau_m = Vec7::Zero();
+};
+
+// Estimates out, for all 7 joints (the gripper by a per-joint filter).
+struct EstimatorOutput {
+  Vec7 q = Vec7::Zero();        // [rad]
+  Vec7 qd = Vec7::Zero();       // [rad/s]
+  Vec7 qdd = Vec7::Zero();      // [rad/s²]
+  Vec6 tau_ext = Vec6::Zero();  // estimated external torque [N·m], where the estimator has one
+  bool has_tau_ext = false;
+  // Innovation y - Z x^- [rad] and its covariance S = Z P^- Z^T + V [rad²] (joints 1-6), where
+  // the estimator has one; NIS = innovation^T S^-1 innovation.
+  Vec6 innovation = Vec6::Zero();
+  Mat6 innovation_cov = Mat6::Identity();
+  bool has_innovation = false;
+  double nis = 0.0;
+  bool valid = false;  // false until the estimator has enough samples, or after a model error
+};
+
+class Estimator {
+ public:
+  virtual ~Estimator() = default;
+  Estimator(const Estimator&) = delete;
+  Estimator& operator=(const Estimator&) = delete;
+
+  // Factory key, e.g. "nmkf".
+  virtual std::string_view name() const = 0;
+  // Parameter schema (fixed after construction).
+  virtual const std::vector<ParameterInfo>& parameters() const = 0;
+  // Current value of a parameter; throws std::invalid_argument for an unknown key.
+  virtual double parameter(std::string_view key) const = 0;
+  // Sets a parameter without resetting the filter state unless the parameter says so. Throws
+  // std::invalid_argument for an unknown key or a value out of [min_value, max_value] or not
+  // finite. Not real-time safe only in that it may throw; it never allocates.
+  virtual void setParameter(std::string_view key, double value) = 0;
+  // Restarts the estimate from the given positions at rest.
+  virtual void reset(const Vec7& q0) = 0;
+  // One sample: real-time safe, no allocation.
+  virtual void step(const EstimatorInput& in, EstimatorOutput& out) = 0;
+
+ protected:
+  Estimator() = default;
+};
+
+// Names the factory knows, in a stable order ("nmkf" first).
+std::vector<std::string> estimatorNames();
+// Creates an estimator for `model` at sample rate `rate_hz` [Hz] with default parameters (taken
+// from the device description: encoder resolution and accuracy, model uncertainty). Throws
+// std::invalid_argument naming the unknown estimator and listing the known ones.
+std::unique_ptr<Estimator> makeEstimator(std::string_view name, const DeviceModel& model,
+                                         double rate_hz);
+
+}  // namespace hapticon::core

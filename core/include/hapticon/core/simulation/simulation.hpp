@@ -1,0 +1,50 @@
+#pragma once
+// Offline simulation of a named scenario (`hapticon-cli simulate`): the scenario's controller
+// closes the loop on the encoder readings, the plant simulator integrates the truth.
+//
+// Rows: one per control step k = 0 .. N-1 at t_k = k/rate, N = round(duration·rate) (so t = 0
+// is the first row and the last is at duration - 1/rate). Row k holds the measurement taken at
+// t_k, the torque the controller commands from it (held over [t_k, t_{k+1})), and the truth at
+// t_k: state, forward-dynamics acceleration under that torque and the external torque.
+//
+// Threads: runSimulation runs on the calling thread; the sink is called from it, in row order.
+
+#include <cstdint>
+#include <functional>
+#include <string>
+
+#include "hapticon/core/model/device_model.hpp"
+#include "hapticon/core/model/kinematics.hpp"
+#include "hapticon/core/recording/recording_csv.hpp"
+
+namespace hapticon::core {
+
+struct SimulationSettings {
+  std::string scenario = "paper";  // scenarioNames()
+  double duration_s = 1.0;         // (0, 1e6] [s]
+  double rate_hz = 1000.0;         // control rate (0, 100000] [Hz]
+  int substeps = 10;               // RK4 sub-steps per control step, 1..1000
+  std::uint64_t seed = 1;          // scenario and encoder seed
+};
+
+struct SimulationResult {
+  std::size_t rows = 0;
+  Vec7 q_min = Vec7::Zero();  // range of the true positions over the run [rad]
+  Vec7 q_max = Vec7::Zero();
+  KinStatus status = KinStatus::Ok;  // not Ok: the plant hit an invalid state and the run
+  double failure_time = 0.0;         // stopped there [s]; the rows before it are valid
+  double wall_time_s = 0.0;          // simulation and sink, measured with a steady clock
+};
+
+using SimulationSink = std::function<void(const SimulationRow&)>;
+
+// Throws std::invalid_argument naming the bad setting (unknown scenario, rate, duration,
+// sub-steps); nothing else.
+void checkSimulationSettings(const SimulationSettings& settings);
+
+// Throws std::invalid_argument naming the bad setting (unknown scenario, rate, duration,
+// sub-steps) before simulating anything.
+SimulationResult runSimulation(const DeviceModel& model, const SimulationSettings& settings,
+                               const SimulationSink& sink);
+
+}  // namespace hapticon::core

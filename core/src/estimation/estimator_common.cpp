@@ -1,0 +1,243 @@
+// The estimator factory, the shared parameter bookkeeping and the per-joint filters.
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include "estimation/estimator_detail.hpp"
+
+namespace hapticon::core {
+namespace detail {
+
+EstimatorBase::EstimatorBase(std::string name, double rate_hz, std::vector<ParameterInfo> schema)
+    : name_(std::move(name)), rate_hz_(rate_hz), dt_(1.0 / rate_hz), schema_(std::move(schema)) {
+  values_.reserve(schema_.size());
+  for (const ParameterInfo& p : schema_)
+    values_.push_back(p.default_value);
+}
+
+std::size_t EstimatorBase::indexOf(std::string_view key) const {
+  for (std::size_t i = 0; i < schema_.size(); ++i) {
+    if (schema_[i].key == key) return i;
+  }
+  std::string known;
+  for (const ParameterInfo& p : schema_)
+    known += (known.empty() ? "" : ", ") + p.key;
+  throw std::invalid_argument(name_ + ": unknown parameter '" + std::string(key) +
+                              "' (known: " + known + ")");
+}
+
+double EstimatorBase::parameter(std::string_view key) const {
+  return values_[indexOf(key)];
+}
+
+void EstimatorBase::setParameter(std::string_view key, double value) {
+  const std::size_t i = indexOf(key);
+  const ParameterInfo& p = schema_[i];
+  if (!std::isfinite(value) || value < p.min_value || value > p.max_value) {
+    std::ostringstream os;
+    os << name_ << ": parameter '" << p.key << "' = " << value << " is out of range ["
+       << p.min_value << ", " << p.max_value << "] " << p.unit << " (expected a finite value)";
+    throw std::invalid_argument(os.str());
+  }
+  values_[i] = value;
+  applyParameters();
+  if (p.resets_state && started_) resetState(q_last_);
+}
+
+void EstimatorBase::reset(const Vec7& q0) {
+  q_last_ = q0;
+  started_ = true;
+  resetState(q0);
+}
+
+void EstimatorBase::step(const EstimatorInput& in, EstimatorOutput& out) {
+  if (!in.q_meas.allFinite() || !in.tau_m.allFinite()) {
+    out.valid = false;  // a corrupt sample is skipped; the state is kept
+    return;
+  }
+  if (!started_) reset(in.q_meas);
+  q_last_ = in.q_meas;
+  doStep(in, out);
+}
+
+DeviceNoise deviceNoise(const DeviceModel& model) {
+  DeviceNoise n;
+  const int bits = std::clamp(model.encoders.bits_per_turn, 1, 40);
+  n.lsb = 2.0 * kPi / std::ldexp(1.0, bits);
+  n.sigma_quant = n.lsb / std::sqrt(12.0);
+  n.accuracy = degToRad(model.encoders.accuracy_arcsec / 3600.0);
+  // The accuracy error is bounded and a smooth function of the angle; to a filter it is an
+  // error it cannot tell from motion. Counting it with the std of a uniform error on [-a, a],
+  // a/sqrt(3), makes the filter trust the encoder only as far as its accuracy: on the
+  // `operator` scenario this is also the best hand-found value (docs/estimation-results.md).
+  // Quantisation (LSB/sqrt(12)) and additive noise add in quadrature.
+  const double accuracy_std = n.accuracy / std::sqrt(3.0);
+  n.sigma_q = std::sqrt(n.sigma_quant * n.sigma_quant + accuracy_std * accuracy_std +
+                        model.encoders.noise_std * model.encoders.noise_std);
+  double tau = 0.0;
+  for (int i = 0; i < kModelJoints; ++i)
+    tau += model.motors.torque_limit(i);
+  n.tau_scale = tau / kModelJoints;
+  n.b_min = model.inertia.motor_inertia;
+  return n;
+}
+
+ParameterInfo gripperJerkParameter(const DeviceNoise& noise) {
+  (void)noise;
+  return {"gripper_jerk",
+          "rad/s^2.5",
+          "gripper (joint 7) filter: square root of the white-jerk PSD of its triple integrator",
+          3.0e3,
+          1.0,
+          1.0e7,
+          true,
+          false};
+}
+
+// ---------------------------------------------------------------- TripleIntegratorKf
+
+void TripleIntegratorKf::configure(double dt, double q_jerk, double r, double q_bias,
+                                   double p0_bias) {
+  dt_ = dt;
+  r_ = r;
+  q_jerk_ = q_jerk;
+  p0_bias_ = p0_bias;
+  phi_ << 1, 1, 0.5, 0,  //
+      0, 1, 1, 0,        //
+      0, 0, 1, 0,        //
+      0, 0, 0, 1;
+  const double t5 = q_jerk * std::pow(dt, 5);
+  qd_.setZero();
+  qd_.topLeftCorner<3, 3>() << 1.0 / 20, 1.0 / 8, 1.0 / 6,  //
+      1.0 / 8, 1.0 / 3, 1.0 / 2,                            //
+      1.0 / 6, 1.0 / 2, 1.0;
+  qd_.topLeftCorner<3, 3>() *= t5;
+  qd_(3, 3) = q_bias * dt;
+}
+
+void TripleIntegratorKf::reset(double q0) {
+  x_ << q0, 0, 0, 0;
+  // Initial uncertainty: the measurement's, 1 rad/s and 100 rad/s² (scaled), the bias prior.
+  p_.setZero();
+  p_(0, 0) = r_;
+  p_(1, 1) = dt_ * dt_;
+  p_(2, 2) = std::pow(100.0 * dt_ * dt_, 2);
+  p_(3, 3) = p0_bias_;
+  innovation_ = 0.0;
+  s_ = r_;
+}
+
+void TripleIntegratorKf::step(double y) {
+  x_ = phi_ * x_;
+  p_ = phi_ * p_ * phi_.transpose() + qd_;
+  // H = [1 0 0 1]
+  const Vec4 ph = p_.col(0) + p_.col(3);
+  s_ = ph(0) + ph(3) + r_;
+  innovation_ = y - x_(0) - x_(3);
+  const Vec4 k = ph / s_;
+  x_ += k * innovation_;
+  // Joseph form: (I - k h) P (I - k h)^T + r k k^T
+  Mat4 a = Mat4::Identity();
+  a.col(0) -= k;
+  a.col(3) -= k;
+  p_ = a * p_ * a.transpose() + r_ * k * k.transpose();
+  p_ = 0.5 * (p_ + p_.transpose()).eval();
+}
+
+// ---------------------------------------------------------------- DoubleIntegratorKf
+
+void DoubleIntegratorKf::configure(double dt, double q_acc, double r) {
+  dt_ = dt;
+  r_ = r;
+  const double t3 = q_acc * dt * dt * dt;
+  qd_ << t3 / 3, t3 / 2, t3 / 2, t3;
+}
+
+void DoubleIntegratorKf::reset(double q0) {
+  x_ << q0, 0;
+  p_.setZero();
+  p_(0, 0) = r_;
+  p_(1, 1) = dt_ * dt_;
+  innovation_ = 0.0;
+  s_ = r_;
+}
+
+void DoubleIntegratorKf::step(double y) {
+  Eigen::Matrix2d phi;
+  phi << 1, 1, 0, 1;
+  x_ = phi * x_;
+  p_ = phi * p_ * phi.transpose() + qd_;
+  s_ = p_(0, 0) + r_;
+  innovation_ = y - x_(0);
+  const Eigen::Vector2d k = p_.col(0) / s_;
+  x_ += k * innovation_;
+  Eigen::Matrix2d a = Eigen::Matrix2d::Identity();
+  a.col(0) -= k;
+  p_ = a * p_ * a.transpose() + r_ * k * k.transpose();
+  p_ = 0.5 * (p_ + p_.transpose()).eval();
+}
+
+// ---------------------------------------------------------------- Butterworth2
+
+void Butterworth2::design(double fc_hz, double fs_hz) {
+  const double k = std::tan(kPi * fc_hz / fs_hz);
+  const double k2 = k * k;
+  const double sqrt2 = std::sqrt(2.0);
+  const double norm = 1.0 / (1.0 + sqrt2 * k + k2);
+  b0_ = k2 * norm;
+  b1_ = 2.0 * b0_;
+  b2_ = b0_;
+  a1_ = 2.0 * (k2 - 1.0) * norm;
+  a2_ = (1.0 - sqrt2 * k + k2) * norm;
+}
+
+void Butterworth2::reset(double x0) {
+  x1_ = x2_ = y1_ = y2_ = x0;
+}
+
+double Butterworth2::step(double x) {
+  const double y = b0_ * x + b1_ * x1_ + b2_ * x2_ - a1_ * y1_ - a2_ * y2_;
+  x2_ = x1_;
+  x1_ = x;
+  y2_ = y1_;
+  y1_ = y;
+  return y;
+}
+
+}  // namespace detail
+
+std::vector<std::string> estimatorNames() {
+  return {"nmkf", "ti-kf", "kf-pll", "fd-lpf", "window", "levant", "levant-tanh", "ekf"};
+}
+
+std::unique_ptr<Estimator> makeEstimator(std::string_view name, const DeviceModel& model,
+                                         double rate_hz) {
+  if (!std::isfinite(rate_hz) || rate_hz < 10.0 || rate_hz > 1.0e6) {
+    std::ostringstream os;
+    os << "estimator '" << name << "': sample rate " << rate_hz
+       << " Hz is out of range (expected 10 to 1e6 Hz)";
+    throw std::invalid_argument(os.str());
+  }
+  std::unique_ptr<detail::EstimatorBase> e;
+  if (name == "nmkf") e = detail::makeNmkf(model, rate_hz);
+  if (name == "ti-kf") e = detail::makeTiKf(model, rate_hz);
+  if (name == "kf-pll") e = detail::makeKfPll(model, rate_hz);
+  if (name == "fd-lpf") e = detail::makeFdLpf(model, rate_hz);
+  if (name == "window") e = detail::makeWindow(model, rate_hz);
+  if (name == "levant") e = detail::makeLevant(model, rate_hz, false);
+  if (name == "levant-tanh") e = detail::makeLevant(model, rate_hz, true);
+  if (name == "ekf") e = detail::makeEkf(model, rate_hz);
+  if (!e) {
+    std::string known;
+    for (const std::string& n : estimatorNames())
+      known += (known.empty() ? "" : ", ") + n;
+    throw std::invalid_argument("unknown estimator '" + std::string(name) + "' (known: " + known +
+                                ")");
+  }
+  e->initialise();
+  return e;
+}
+
+}  // namespace hapticon::core

@@ -1,0 +1,193 @@
+// ekf: extended Kalman filter on the nmkf's rigid-body model (docs/estimators.md, "ekf"), to
+// test the paper's "no linearisation" claim: the same state [q, qd, tau_ext], the same noise
+// model and Joseph update, but the dynamics evaluated at the estimated state and linearised in
+// it, including the derivatives of B^-1(q)(tau_m + tau_s(q) - G(q) - C(q, qd) qd + tau_ext)
+// with respect to q and qd (forward differences, one dynamics evaluation per joint and
+// variable).
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <cmath>
+
+#include "estimation/estimator_detail.hpp"
+#include "hapticon/core/model/dynamics.hpp"
+#include "hapticon/core/estimation/nmkf_model.hpp"
+
+namespace hapticon::core::detail {
+namespace {
+
+enum EkfParam : std::size_t {
+  kSigmaQ,
+  kTauExtRw,
+  kTorqueNoise,
+  kCoriolis,
+  kTauExtP0,
+  kFdStep,
+  kGripperJerk,
+};
+
+std::vector<ParameterInfo> ekfSchema(const DeviceNoise& n) {
+  return {
+      {"sigma_q", "rad", "measurement noise std of the joint encoders (V = sigma_q² I)", n.sigma_q,
+       1e-8, 1.0, true, false},
+      {"tau_ext_rw", "N·m/s^0.5", "random-walk intensity of tau_ext (every joint), as nmkf's",
+       n.tau_scale / std::sqrt(0.3), 1e-9, 1e4, true, false},
+      {"torque_noise", "N·m·s^0.5", "white input-torque noise (every joint), as nmkf's",
+       1e-3 * n.tau_scale, 1e-12, 1e2, true, false},
+      {"coriolis", "0/1", "1: include C(q, qd) qd in the model and its qd-derivative", 1.0, 0.0,
+       1.0, false, false},
+      {"tau_ext_p0", "N·m", "initial std of tau_ext after a reset", n.tau_scale, 1e-6, 1e3, true,
+       true},
+      {"fd_step", "rad", "forward-difference step of the Jacobian in q (and in qd, in rad/s)", 1e-6,
+       1e-9, 1e-2, true, false},
+      gripperJerkParameter(n),
+  };
+}
+
+class Ekf final : public EstimatorBase {
+ public:
+  Ekf(const DeviceModel& model, double rate_hz)
+      : EstimatorBase("ekf", rate_hz, ekfSchema(deviceNoise(model))), model_(model) {}
+
+ protected:
+  void applyParameters() override {
+    r_ = value(kSigmaQ) * value(kSigmaQ);
+    const double rw = value(kTauExtRw), wn = value(kTorqueNoise);
+    tau_psd_.setConstant(rw * rw);
+    w_psd_.setConstant(wn * wn);
+    coriolis_ = value(kCoriolis) > 0.5;
+    h_ = value(kFdStep);
+    gripper_.configure(dt(), std::pow(value(kGripperJerk), 2), r_, 0.0, 0.0);
+  }
+
+  void resetState(const Vec7& q0) override {
+    x_.setZero();
+    x_.head<6>() = q0.head<6>();
+    p_.setZero();
+    p_.diagonal().head<6>().setConstant(r_);
+    p_.diagonal().segment<6>(6).setConstant(1.0);
+    const double p0 = value(kTauExtP0);
+    p_.diagonal().tail<6>().setConstant(p0 * p0);
+    gripper_.reset(q0(6));
+    have_model_ = false;
+  }
+
+  // a = B^-1(q) (tau_m + tau_s - G - C qd + tau) at (q, qd); B^-1 into binv when asked.
+  bool acceleration(const Vec6& q, const Vec6& qd, const Vec6& tau_m, const Vec6& tau, Vec6& a,
+                    Mat6* binv) {
+    if (computeDynamics(model_, q, coriolis_ ? qd : Vec6::Zero().eval(), ws_) != KinStatus::Ok) {
+      return false;
+    }
+    ws_.llt.compute(ws_.terms.B);
+    if (ws_.llt.info() != Eigen::Success) return false;
+    const Vec6 rhs = tau_m + ws_.terms.spring - ws_.terms.G -
+                     (coriolis_ ? ws_.terms.Cqd : Vec6::Zero().eval()) + tau;
+    a = ws_.llt.solve(rhs);
+    if (binv != nullptr) *binv = ws_.llt.solve(Mat6::Identity());
+    return a.allFinite();
+  }
+
+  void doStep(const EstimatorInput& in, EstimatorOutput& out) override {
+    const Vec6 y = in.q_meas.head<6>();
+    Vec6 nu;
+    Mat6 s;
+    const double nis = nmkfCorrect(y, r_, x_, p_, nu, s);
+    bool ok = nis >= 0.0;
+
+    const Vec6 q = x_.head<6>(), qd = x_.segment<6>(6), tau = x_.tail<6>();
+    const Vec6 tau_m = in.tau_m.head<6>();
+    Vec6 a;
+    if (acceleration(q, qd, tau_m, tau, a, &binv_)) {
+      // Jacobians of a in q and qd by forward differences.
+      bool jac_ok = true;
+      for (int j = 0; j < kModelJoints && jac_ok; ++j) {
+        Vec6 qp = q, ap;
+        qp(j) += h_;
+        jac_ok = acceleration(qp, qd, tau_m, tau, ap, nullptr);
+        a_q_.col(j) = (ap - a) / h_;
+      }
+      a_qd_.setZero();
+      for (int j = 0; j < kModelJoints && jac_ok && coriolis_; ++j) {
+        Vec6 vp = qd, ap;
+        vp(j) += h_;
+        jac_ok = acceleration(q, vp, tau_m, tau, ap, nullptr);
+        a_qd_.col(j) = (ap - a) / h_;
+      }
+      if (jac_ok) {
+        a_ = a;
+        have_model_ = true;
+      } else {
+        ok = false;
+      }
+    } else {
+      ok = false;
+    }
+    if (!have_model_) {
+      out.valid = false;
+      return;
+    }
+    // (!ok: the last good linearisation and acceleration are kept, the output marked invalid.)
+
+    gripper_.step(in.q_meas(6));
+    out.q.head<6>() = q;
+    out.qd.head<6>() = qd;
+    out.qdd.head<6>() = a_;
+    out.q(6) = gripper_.q();
+    out.qd(6) = gripper_.qd();
+    out.qdd(6) = gripper_.qdd();
+    out.tau_ext = tau;
+    out.has_tau_ext = true;
+    out.innovation = nu;
+    out.innovation_cov = s;
+    out.has_innovation = true;
+    out.nis = nis;
+    out.valid = ok;
+
+    // Predict: x- = f(x+) with f the same step as nmkf's (q + T qd + T²/2 a, qd + T a, tau),
+    // F = df/dx at x+ (the EKF's linearisation), P- = F P F^T + Qd.
+    const double t = dt(), h2 = 0.5 * t * t;
+    x_.head<6>() += t * qd + h2 * a_;
+    x_.segment<6>(6) += t * a_;
+    f_.setIdentity();
+    f_.block<6, 6>(0, 0) += h2 * a_q_;
+    f_.block<6, 6>(0, 6) = t * Mat6::Identity() + h2 * a_qd_;
+    f_.block<6, 6>(0, 12) = h2 * binv_;
+    f_.block<6, 6>(6, 0) = t * a_q_;
+    f_.block<6, 6>(6, 6) += t * a_qd_;
+    f_.block<6, 6>(6, 12) = t * binv_;
+    nmkfProcessNoise(binv_, t, w_psd_, tau_psd_, qd_);
+    fp_.noalias() = f_ * p_;
+    p_.noalias() = fp_ * f_.transpose();
+    p_ += qd_;
+    p_ = 0.5 * (p_ + p_.transpose()).eval();
+    if (!x_.allFinite() || !p_.allFinite()) {  // diverged: restart from the measurement
+      resetState(in.q_meas);
+      out.q.head<6>() = y;
+      out.qd.head<6>().setZero();
+      out.qdd.head<6>().setZero();
+      out.tau_ext.setZero();
+      out.valid = false;
+    }
+  }
+
+ private:
+  DeviceModel model_;
+  double r_ = 1e-10, h_ = 1e-6;
+  Vec6 w_psd_ = Vec6::Zero(), tau_psd_ = Vec6::Zero();
+  bool coriolis_ = true;
+  Vec18 x_ = Vec18::Zero();
+  Mat18 p_ = Mat18::Identity(), qd_ = Mat18::Zero(), f_ = Mat18::Identity(), fp_ = Mat18::Zero();
+  Mat6 binv_ = Mat6::Identity(), a_q_ = Mat6::Zero(), a_qd_ = Mat6::Zero();
+  Vec6 a_ = Vec6::Zero();
+  bool have_model_ = false;
+  DynamicsWorkspace ws_;
+  TripleIntegratorKf gripper_;
+};
+
+}  // namespace
+
+std::unique_ptr<EstimatorBase> makeEkf(const DeviceModel& model, double rate_hz) {
+  return std::make_unique<Ekf>(model, rate_hz);
+}
+
+}  // namespace hapticon::core::detail
