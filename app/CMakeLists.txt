@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Executables: thin main()s and wiring only.
 
 # The command-line front end lives in a library so tests can drive it in-process.

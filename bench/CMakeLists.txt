@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Google Benchmark micro-benchmarks, one executable; files are picked up by folder.
 file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(hapticon_bench ${bench_sources})

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Throughput of the workspace and accuracy Monte Carlo loops (configurations per second) at 1
 // and 2 threads, and the delta kinematics the workspace loop runs per sample. The Monte Carlo
 // time is the loop alone (loop_seconds: sampling, kinematics, accumulation), not the coverage

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Cost of one engine cycle with the simulated device, in stepped mode (Engine::runCycles(1) on
 // the benchmark's thread, no sleeping): read (one plant step of 1/rate with the sub-steps of RK4
 // at 10 kHz), safety, the primary estimator, handle kinematics, control law, write, the truth and

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Cost of one estimator step (all 7 joints: six in the filter, the gripper by its per-joint
 // filter) on the reference device, at 1 kHz, on a moving configuration so the nmkf's
 // dynamics are evaluated at a new point every step.

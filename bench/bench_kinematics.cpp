@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Kinematics and dynamics of the reference device, ns per call. Each benchmark cycles through a
 // fixed set of seeded pseudo-random valid configurations, so branch prediction and caches see a
 // realistic stream rather than one repeated input. Aim (issue 2): B, C(q,qd) qd and G together

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Cost of the plant simulator: one control step (RK4 with K sub-steps, the paper's wrench at
 // every stage), one full `simulate` row (encoder, scenario controller, truth, step), the encoder
 // and the CSV writer. The end-to-end figure is `simulate`'s own wall-time report:

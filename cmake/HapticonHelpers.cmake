@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Small helpers so every folder's CMakeLists stays a few lines (after Qt Creator's add_qtc_*).
 
 # Standard settings for every Hapticon target: warnings, sanitizers.

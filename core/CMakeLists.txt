@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # hapticon::core: no Qt, ever. Eigen, the standard library and nlohmann_json only.
 file(GLOB_RECURSE core_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 hapticon_library(hapticon_core ALIAS hapticon::core

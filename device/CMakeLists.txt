@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # hapticon::device: backends (simulated, CANopen, replay). No Qt.
 file(GLOB_RECURSE device_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 if(device_sources)

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Debian package: `cmake --build <dir> --target package` writes hapticon_<version>_<arch>.deb.
 # The executables and the device descriptions are installed by app/CMakeLists.txt; this folder adds
 # the desktop integration and the CPack settings.

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
 # Installs every Debian 12 package that Hapticon's build, tests and console need.
 # Idempotent and non-interactive: when everything is already installed it does nothing (no
 # apt-get at all); otherwise it runs apt-get update and installs what is missing. Uses sudo

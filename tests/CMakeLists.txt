@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # One GoogleTest executable per layer; files are picked up by folder.
 file(GLOB core_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/core/*.cpp)
 hapticon_test(hapticon_core_tests SOURCES ${core_tests} DEPS hapticon::core)

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # hapticon::ui: Qt widgets, panels, plots and view models. No physics here.
 set(CMAKE_AUTOMOC ON)
 set(CMAKE_AUTORCC ON)

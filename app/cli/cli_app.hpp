@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // hapticon-cli: the headless front end. Every subcommand prints JSON on stdout (SI units).
 // Exit status: 0 on success; 2 on bad input, with one clear line on stderr and nothing on stdout;

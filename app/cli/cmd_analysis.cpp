@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // hapticon-cli workspace | accuracy | springs: the design-verification analyses of
 // hapticon::core (core/include/hapticon/core/analysis/analysis.hpp) on the command line. Each prints one
 // JSON document on stdout that echoes the seed, the sample count and every setting; lengths are

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // hapticon-cli CAN commands:
 //   busload [--rate HZ] [--can-mapping FILE] [--limit PERCENT]: the load of the CAN mapping per
 //       bus (unstuffed and worst case) at the loop rate, and whether it fits the limit;

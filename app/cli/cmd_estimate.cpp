@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // hapticon-cli estimate | benchmark | autotune | truth-tune: the estimators of hapticon::core
 // offline.
 //   estimate   runs one estimator over a recording (the `simulate` CSV format) and scores it;

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // hapticon-cli fk | ik | jacobian | dynamics: the kinematics and dynamics of hapticon::core on
 // the command line. Every command prints one JSON document on stdout (SI units: m, rad, s, kg,
 // N·m); bad input is a CliError (exit status 2, one line on stderr, nothing on stdout).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // hapticon-cli run: runs the real-time engine headless with a device backend (the simulated
 // device now) and prints a JSON report of the run: cycles, deadline misses, period jitter and
 // compute time percentiles, the real-time scheduling obtained, faults and the final state.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // hapticon-cli simulate: runs a named plant-simulator scenario offline and writes one CSV row per
 // control step (core/include/hapticon/core/recording/recording_csv.hpp describes the columns; the
 // scenarios are documented in docs/scenarios.md). stdout: a JSON summary.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // hapticon-devsim: the device's drives emulated as CANopen slaves (CiA 301 + CiA 402), backed by
 // the plant simulator, so the console runs against it exactly as against hardware.
 //   hapticon-devsim --listen unix:/tmp/hc0[,unix:/tmp/hc1]   (one endpoint per bus of the mapping)

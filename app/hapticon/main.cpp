@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // hapticon: the operator console. Options, exit status: see hapticon/ui/shell/console.hpp.
 #include <QApplication>
 

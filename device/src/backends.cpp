@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/device/backends.hpp"
 
 #include "hapticon/device/canopen/canopen_device.hpp"

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: MIT
 """Regenerates the figures and the JSON results of docs/analysis-results.md.
 
 Runs hapticon-cli workspace / accuracy / springs with fixed seeds, keeps their JSON documents

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: MIT
 """Tables and plots of docs/estimation-results.md.
 
   bench_table.py-style use:  estimation_figures.py table BENCH.json

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // hapticon-cli workspace / accuracy / springs: JSON shape, echoed settings, CSV output checked
 // against the kinematics, and exit status 2 on bad input.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // hapticon-cli estimate / benchmark / autotune / truth-tune, in-process through runCli().
 // Recordings are written here from an analytic trajectory (closed-form derivatives as the truth),
 // so the scores printed can be checked against numbers computed in the test.

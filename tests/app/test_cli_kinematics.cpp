@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // hapticon-cli fk / ik / jacobian / dynamics, driven in-process through runCli() and once through
 // the real executable. Every number is checked against a computation made here from the device
 // description's parameters (closure equations, rotation products, finite differences, body

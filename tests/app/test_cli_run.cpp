@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // hapticon-cli run, in-process through runCli(): the JSON report's shape and counts, option
 // parsing (the subcommand's --device backend beside the global --device description file, in
 // both orders), errors, and --record. Free-run or a few real-time cycles only: no timing is

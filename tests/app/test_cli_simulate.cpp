@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // hapticon-cli simulate, driven in-process through runCli(): the file's header and row count,
 // the JSON summary checked against the file itself, and the exit status of bad input.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Test doubles for the engine tests: a scripted device whose measurements the test sets
 // directly, and small estimators with known outputs.

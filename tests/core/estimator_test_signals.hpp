@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Synthetic test data for the estimator tests, generated independently of the estimators:
 // analytic joint trajectories with their closed-form derivatives, and a small rigid-body

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Workspace, accuracy and spring analyses: determinism, cancellation, progress, validity of the
 // samples, and numbers checked against independent computations (closed forms, the lead's
 // kinematics and dynamics, the Jacobian linearisation).

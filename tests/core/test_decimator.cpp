@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Min/max plot decimation against a brute-force reference: for every grid column, the minimum
 // and maximum sample (first occurrence), in time order.
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Device description files: the shipped reference, the round trip, and one test per class of
 // error, each matched by its text (file, JSON pointer of the field, what was expected).
 

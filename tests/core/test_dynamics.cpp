@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Dynamics checked without trusting the code: kinetic energy from finite-difference body
 // velocities, the Christoffel form from finite differences of B, G as the gradient of the
 // potential, skew-symmetry of B_dot - 2C, and energy conservation in an unforced simulation.

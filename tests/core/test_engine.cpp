@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Engine tests with a scripted device and test estimators, in stepped mode (deterministic: no
 // wall-clock timing is asserted anywhere).
 

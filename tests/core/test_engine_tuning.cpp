@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // What the console's Tuning panel reads from the engine: the parameter values in force per
 // estimator slot (Engine::estimatorParameterValues) and each estimator's normalised innovation
 // in the telemetry.

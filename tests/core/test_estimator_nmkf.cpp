@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // nmkf's linear algebra against independent computations: Phi and Gamma against Eigen's matrix
 // exponential, Q_d against Van Loan's method, the structured covariance prediction against the
 // dense product, the Joseph update against the textbook formula, and symmetry / positive

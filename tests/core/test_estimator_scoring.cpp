@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Scoring functions against hand-computed cases and tables; auto-tune on synthetic data with a
 // known measurement noise and on the operator scenario, against the truth-based optimum.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Window scores of the live score panel (core/estimation/estimator_window_score.hpp), checked against
 // figures computed here by hand from the synthetic signals.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Estimators: factory, parameters, tracking of analytic signals, nmkf on a simulated plant,
 // determinism, no allocation per step.
 

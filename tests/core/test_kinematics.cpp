@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Kinematics checked against device-model.md's closed values, finite differences of the forward
 // kinematics, and FK/IK round trips.
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Plant simulator, encoder model and scenarios. Every check is against an independent
 // computation: energy from dynamics.hpp's body energies, the equation of motion assembled from
 // computeDynamics, the paper's wrench evaluated here from eq. (7), finite differences of the

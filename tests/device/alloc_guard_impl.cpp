@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The one definition of the counting operator new/delete for hapticon_device_tests
 // (tests/support/alloc_guard.hpp).
 #define HAPTICON_ALLOC_GUARD_IMPLEMENTATION

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Strict CSV reading for the recorder tests: every line must be complete (end with '\n') and
 // every row must have one finite number per header column.

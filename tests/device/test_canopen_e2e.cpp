@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // End-to-end: the CANopen master (CanopenDevice, under the engine) against the drive emulator over
 // in-process AF_UNIX SOCK_SEQPACKET socket pairs, in lock-step mode (deterministic).
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // CANopen protocol pieces: bus load (canopen.md's table), mapping validation, decoders, candump,
 // the transport's framing, and a long seeded fuzz of every decoder and the master's receive path.
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The engine with the simulated device: faults injected at the device, torque at the plant,
 // the allocation guard on a full cycle, and the recorder (valid CSV after each flush and after
 // an abrupt end of the process).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Allocation guard for tests (after Drake's LimitMalloc): counts heap allocations made by the
 // current thread while a guard is alive, so a test can assert that a real-time step never

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // One QApplication for the whole hapticon_ui_tests executable (the offscreen platform is set by
 // CTest), plus a guard that records Qt warnings so a test can fail on any.

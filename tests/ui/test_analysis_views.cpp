@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The Workspace, Accuracy and Springs tabs: view models against independent calls of core with
 // the same settings, cancel and progress, the no-OpenGL fallback, Table 1, the springs write,
 // CSV export and each tab's screenshot. Offscreen (the 3D test also runs under xvfb-run, see

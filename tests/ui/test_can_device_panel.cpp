@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The Device panel's CANopen section: the bus load it shows against the closed-form figures of
 // canopen.md (47 + 8n bits unstuffed, 55 + 10n worst case per classic frame of n data bytes),
 // refusal over the limit with the figure, and end to end: connecting through the form to the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The CAN monitor: its model's filters (by node and by service), the bound on kept frames and
 // rows, pause, frame rates, candump export -> import round trip and the error of a malformed log.
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The console's command line and its screenshot path, run in-process.
 #include <gtest/gtest.h>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The console's engine controller, telemetry history and Device panel with the simulated
 // backend. Transitions are checked in stepped mode (deterministic: telemetry counts, not
 // timing); one test runs the real-time worker and waits on telemetry.

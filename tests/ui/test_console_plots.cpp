@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Live plots (model and Qt Charts panel) fed from the telemetry history, and the console's
 // --connect sim screenshot and --stats-after-ms paths.
 #include <gtest/gtest.h>

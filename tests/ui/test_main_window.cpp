@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Widget tests of the main window and the Model panel (offscreen platform): panel API, menus,
 // sliders bounded by the joint limits, the out-of-reach overlay, File -> Open errors.
 #include <gtest/gtest.h>

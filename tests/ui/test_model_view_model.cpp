@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The Model panel's logic, without widgets: joint angles to poses through hapticon::core,
 // joint limits, out-of-reach configurations, Euler angles, description loading.
 #include <gtest/gtest.h>

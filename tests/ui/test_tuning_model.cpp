@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The Tuning panel's logic without widgets (ui/tuning/tuning_model.hpp): the slider mapping, typed
 // value validation, the live score of a history window (checked against figures computed here
 // from the synthetic samples) and the auto-tune input.

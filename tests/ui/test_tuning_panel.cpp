@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The Tuning panel end to end on a stepped simulated engine (deterministic: cycles, not time):
 // slider drags and typed values reach the engine and undo as one step each, presets round-trip
 // through a file, a malformed file is refused with the file, key and what was expected, the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Accuracy Monte Carlo (paper figures 4-5, Table 1): encoder errors propagated to the platform
 // and handle position and the handle orientation through the full forward kinematics.
 

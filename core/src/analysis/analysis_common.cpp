@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Pieces shared by the analyses: seeding, histograms, voxel sets, bounds, the required region and
 // its coverage, and the fast delta kinematics of the workspace loop.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Internals shared by analysis_*.cpp: the seeded per-block random numbers, the block scheduler
 // and order-independent statistics. Not public API.

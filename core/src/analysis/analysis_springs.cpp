@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Gravity-compensation springs on joints 1-3: the least-squares stiffness under the constraint
 // that the springs balance gravity exactly at the set position (derivation in analysis.hpp and
 // docs/analysis-results.md).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Workspace Monte Carlo (paper figure 3): reachable platform and handle positions, volume by
 // voxel counting, coverage of the required workspace, reachable wrist angles per position.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/core/engine/control_law.hpp"
 
 #include <algorithm>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/core/engine/device_io.hpp"
 
 #include <mutex>

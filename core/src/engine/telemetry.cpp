@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/core/engine/telemetry.hpp"
 
 #include <thread>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Auto-tune without ground truth (multi-step prediction error, or innovation maximum
 // likelihood) and the truth-based reference search (hapticon/core/estimation/autotune.hpp).
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The estimator factory, the shared parameter bookkeeping and the per-joint filters.
 
 #include <algorithm>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Internals shared by the estimators (core/src/estimator_*.cpp): the parameter table every
 // estimator keeps apart from its state, the per-joint triple-integrator Kalman filter (ti-kf's

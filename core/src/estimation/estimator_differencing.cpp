@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // fd-lpf: backward differences with 2nd-order Butterworth low-passes (the industry default), and
 // window: a fixed-window difference like commercial haptic SDKs use. Per joint, all 7 joints.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // ekf: extended Kalman filter on the nmkf's rigid-body model (docs/estimators.md, "ekf"), to
 // test the paper's "no linearisation" claim: the same state [q, qd, tau_ext], the same noise
 // model and Joseph update, but the dynamics evaluated at the estimated state and linearised in

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Offline evaluation of an estimator (hapticon/core/estimation/estimator_evaluation.hpp).
 
 #include "hapticon/core/estimation/estimator_evaluation.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // levant: Levant's 2nd-order robust exact differentiator in its non-recursive form
 //   dz0 = -k1 |e|^(2/3) sign(e) + z1,  dz1 = -k2 |e|^(1/3) sign(e) + z2,  dz2 = -k3 sign(e),
 //   e = z0 - f,  k1 = 2 L^(1/3), k2 = 2.12 L^(2/3), k3 = 1.1 L  (L: bound on |f'''| [rad/s³]),

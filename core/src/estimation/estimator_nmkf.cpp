@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // nmkf: the paper's nonlinear model-based Kalman filter (docs/estimation.md, docs/estimators.md).
 
 #include <Eigen/Cholesky>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Built-in estimator presets and their JSON file format.
 
 #include "hapticon/core/estimation/estimator_presets.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Scores of estimators: statistics, error against truth, consistency.
 
 #include "hapticon/core/estimation/estimator_scoring.hpp"

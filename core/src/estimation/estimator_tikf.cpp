@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // ti-kf: linear triple-integrator Kalman filter with biases (paper eq. 8, its ref. [12]), and
 // kf-pll: a velocity Kalman filter with a phase-locked loop for acceleration (paper ref. [7]).
 // Both are decoupled per joint (the model has no coupling), so each is 7 small filters.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Scores of an estimator over a window of samples (hapticon/core/estimation/estimator_window_score.hpp).
 
 #include "hapticon/core/estimation/estimator_window_score.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Loading, validating and writing device description files (docs/device-description.md).
 //
 // Every field is read through a small Reader that knows the JSON pointer of what it reads, so

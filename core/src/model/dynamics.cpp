@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/core/model/dynamics.hpp"
 
 #include <Eigen/Dense>

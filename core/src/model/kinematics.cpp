@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/core/model/kinematics.hpp"
 
 #include <Eigen/Dense>

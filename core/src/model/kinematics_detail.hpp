@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Internals of kinematics.cpp shared with the dynamics and the plant simulator, whose inner loop
 // (every RK4 stage) runs the delta state: the same computation from arm directions computed once

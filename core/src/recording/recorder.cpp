@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/core/recording/recorder.hpp"
 
 #include <fcntl.h>

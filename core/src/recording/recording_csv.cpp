@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/core/recording/recording_csv.hpp"
 
 #include <cerrno>

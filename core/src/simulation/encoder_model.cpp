@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Encoder model of docs/scenarios.md ("Encoder model"): reading = round((q + e(q)) / LSB)·LSB
 // + n, with e(q) a smooth, bounded accuracy error (a few harmonics of the angle per turn with
 // seeded amplitudes and phases) and n optional Gaussian noise.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/core/simulation/plant_simulator.hpp"
 
 #include <Eigen/Geometry>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The named scenarios of the plant simulator: `paper`, `operator`, `static`. Their recipes,
 // gains and the reasons for them are in docs/scenarios.md; the constants below are those.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Seed derivation for the simulator's random sources (encoders, scenarios): one user seed feeds
 // several independent streams through SplitMix64, so that e.g. the encoder noise does not change

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/core/util/decimator.hpp"
 
 #include <stdexcept>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/device/can/can_channel.hpp"
 
 #include <fcntl.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/device/canopen/can_mapping.hpp"
 
 #include <algorithm>

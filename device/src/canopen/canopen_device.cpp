@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/device/canopen/canopen_device.hpp"
 
 #include <poll.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/device/canopen/drive_emulator.hpp"
 
 #include <poll.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/device/sim/sim_device.hpp"
 
 #include <algorithm>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/ui/analysis/accuracy_panel.hpp"
 
 #include <QComboBox>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/ui/analysis/accuracy_view_model.hpp"
 
 #include <QFile>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/ui/analysis/analysis_panel_frame.hpp"
 
 #include <QFileDialog>

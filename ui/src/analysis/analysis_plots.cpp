@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/ui/analysis/analysis_plots.hpp"
 
 #include <QImage>

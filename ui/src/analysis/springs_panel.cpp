@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/ui/analysis/springs_panel.hpp"
 
 #include <QDir>

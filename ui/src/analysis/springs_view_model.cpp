@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/ui/analysis/springs_view_model.hpp"
 
 #include <QDir>

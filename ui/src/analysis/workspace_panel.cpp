@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/ui/analysis/workspace_panel.hpp"
 
 #include <QComboBox>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/ui/analysis/workspace_view_model.hpp"
 
 #include <QFile>

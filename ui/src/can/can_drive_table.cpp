@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/ui/can/can_drive_table.hpp"
 
 #include <QBrush>

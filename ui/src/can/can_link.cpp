@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/ui/can/can_link.hpp"
 
 #include "hapticon/ui/session/engine_controller.hpp"

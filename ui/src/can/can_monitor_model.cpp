@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/ui/can/can_monitor_model.hpp"
 
 #include <QBrush>

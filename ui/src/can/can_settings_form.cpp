@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/ui/can/can_settings_form.hpp"
 
 #include <QCheckBox>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/ui/device/device_panel.hpp"
 
 #include <QCheckBox>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/ui/model/mechanism_view.hpp"
 
 #include <QFontMetrics>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/ui/model/model_panel.hpp"
 
 #include <QDoubleSpinBox>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/ui/model/model_view_model.hpp"
 
 #include <algorithm>

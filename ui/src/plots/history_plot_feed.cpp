@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/ui/plots/history_plot_feed.hpp"
 
 #include <algorithm>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/ui/plots/live_plots_panel.hpp"
 
 #include <QChart>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/ui/plots/plot_controls.hpp"
 
 #include <QComboBox>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/ui/session/device_session.hpp"
 
 #include <exception>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/ui/session/engine_controller.hpp"
 
 #include <QDateTime>

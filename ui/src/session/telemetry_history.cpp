@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/ui/session/telemetry_history.hpp"
 
 #include <algorithm>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/ui/shell/console.hpp"
 
 #include <QApplication>

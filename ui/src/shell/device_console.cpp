@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/ui/shell/device_console.hpp"
 
 #include <QAction>

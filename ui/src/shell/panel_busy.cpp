@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/ui/shell/panel_busy.hpp"
 
 #include <QElapsedTimer>

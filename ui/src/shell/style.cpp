@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/ui/shell/style.hpp"
 
 #include <QApplication>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "hapticon/ui/tuning/tuning_model.hpp"
 
 #include <QLocale>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Registers every backend this layer provides ("sim" now) in core's backend registry, so that
 // core::makeDeviceBackend(name, ...) finds them. Call once from a program's start-up (the CLI,

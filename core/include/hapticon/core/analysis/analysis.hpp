@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Design-verification analyses of the paper's section 2 (figures 3-5, Table 1): the workspace
 // Monte Carlo, the encoder-accuracy Monte Carlo and the gravity-compensation spring fit.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // ControlLaw: the torque the engine commands each cycle (haptic rendering):
 //   tau = [G(q) - tau_s(q)]            gravity compensation from the model (springs subtracted)

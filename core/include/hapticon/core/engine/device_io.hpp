@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // DeviceIo: the backend interface of a haptic device (after ros2_control's hardware component).
 // A backend implements configure / activate / deactivate / read / write / shutdown and returns

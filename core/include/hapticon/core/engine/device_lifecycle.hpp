@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // DeviceLifecycle: the one state machine every device backend runs under (ros2_control style).
 //

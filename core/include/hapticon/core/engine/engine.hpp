@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Engine: the real-time loop of the console. It owns the device (through DeviceLifecycle), the
 // estimators (one primary, whose output feeds the control law and the outputs, and up to

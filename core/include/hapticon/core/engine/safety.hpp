@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // SafetySupervisor: the engine's checks, run every cycle (also while in fault, so a reset can be
 // refused while the cause persists).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Telemetry: one plain TelemetrySample per engine cycle, broadcast to every subscriber through
 // its own lock-free SPSC ring (one ring per consumer: the UI, the recorder, a stream...), so a

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // TimingHistogram: fixed-bin histogram of durations for percentiles without allocation:
 // kBins bins of 1 µs covering [0, kBins) µs plus one overflow bin, and the exact maximum.

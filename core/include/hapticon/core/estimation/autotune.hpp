@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Auto-tune of an estimator's parameters without ground truth (docs/estimators.md, "Auto-tune"),
 // over recorded samples (t, q_meas, tau_m).

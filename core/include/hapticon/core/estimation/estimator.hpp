@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Velocity/acceleration estimators (docs/estimation.md): one interface, a string-keyed factory.
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Offline evaluation of an estimator over a sequence of samples: runs it, times it, and scores
 // it (estimator_scoring.hpp) against ground truth when given, and by NIS always. Used by

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Named tuning presets for the estimators: values per estimator and parameter key, loadable from
 // and savable to a JSON file. The console's tuning panel loads and saves these; `hapticon-cli

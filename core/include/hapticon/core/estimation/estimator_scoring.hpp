@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // How estimators are judged (docs/estimation.md, "How estimators are judged"): error figures
 // against ground truth (RMSE over the steady state, max error, lag by cross-correlation), and

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Scores of one estimator over a window of recent samples (the console's live score panel):
 // RMSE, max |error| and lag against ground truth per signal (q, q̇, q̈) when truth is known, and

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The linear algebra of the nonlinear model-based Kalman filter `nmkf` (docs/estimation.md,
 // docs/estimators.md), exposed so that tests can check it against independent computations

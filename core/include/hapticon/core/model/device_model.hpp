@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // DeviceModel: the immutable description of one haptic device, loaded from a JSON description
 // file (resources/devices/reference.json is the reference device of docs/device-model.md).

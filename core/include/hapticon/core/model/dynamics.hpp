@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Rigid-body dynamics of the 6-joint model of docs/device-model.md:
 //   B(q) q_ddot + C(q, q_dot) q_dot + G(q) = tau_m + tau_s(q) + tau_ext.

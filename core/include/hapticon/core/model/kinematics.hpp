@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Kinematics of the delta (joints 1-3) and the serial wrist (joints 4-6), as defined in
 // docs/device-model.md. Pure functions of (const DeviceModel&, inputs); no allocation.

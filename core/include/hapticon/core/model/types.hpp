@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Fixed-size Eigen types used on every hot path. Units are SI everywhere (m, rad, s, kg, N, N·m).
 

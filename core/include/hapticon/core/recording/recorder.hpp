@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Recorder: writes the engine's telemetry to a CSV file on its own thread, consuming its own
 // telemetry subscription (so recording never touches the real-time thread).

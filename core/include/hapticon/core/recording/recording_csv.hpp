@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Recording CSV files: the format of `hapticon-cli simulate` and of the engine's recorder.
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Plant simulator: integrates the full dynamics of docs/device-model.md (B, C, G, springs,
 // optional viscous and Coulomb friction, joint-limit end stops as stiff damped springs) with a

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Offline simulation of a named scenario (`hapticon-cli simulate`): the scenario's controller
 // closes the loop on the encoder readings, the plant simulator integrates the truth.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Min/max plot decimation: a time axis is cut into columns of equal width (one per pixel of the
 // plot), and each column that holds samples is drawn as its minimum and its maximum sample, in

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // SpscRing<T, N>: a lock-free, wait-free single-producer/single-consumer ring of N elements
 // (N a power of two), used for telemetry (engine -> UI/recorder), parameter commands

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // CAN transport: a channel over one file descriptor that reads and writes Linux `struct
 // can_frame` (16 bytes) and, where the interface allows, `struct canfd_frame` (72 bytes) records.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The CAN mapping of a device description (DeviceModel::can.json, the "can" section): which
 // buses exist, which drive (CANopen node) serves which joint, the encoder and torque scaling,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // CanopenDevice: the "canopen" device backend. The console is the CANopen master of one CiA 402
 // drive per joint in cyclic synchronous torque mode (docs: docs/canopen.md), on one or

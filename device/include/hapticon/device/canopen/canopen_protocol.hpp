@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The CANopen (CiA 301) and CiA 402 subset Hapticon speaks (docs: docs/canopen.md):
 // identifiers, texts for EMCY error codes and SDO abort codes, CiA 402 state decoding, a frame

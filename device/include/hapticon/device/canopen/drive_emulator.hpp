@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // DriveEmulator: the device's servo drives as CANopen (CiA 301 + CiA 402) slaves, one per joint,
 // on one channel per bus, backed by the plant simulator (through SimDevice: the same plant,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // SimDevice: the simulated device, a complete DeviceIo backend ("sim"). It runs the plant
 // simulator, a Scenario's world (the external wrench at the handle) and the encoder model in

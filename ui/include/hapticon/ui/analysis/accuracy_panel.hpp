@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // AccuracyPanel: the "Accuracy" tab. Settings of the encoder-accuracy Monte Carlo, Run / Cancel /
 // progress, the platform's error maps in the three planes with a colour bar [mm] (figure 4), the

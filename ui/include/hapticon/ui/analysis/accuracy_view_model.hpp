@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // AccuracyViewModel: the logic of the "Accuracy" tab. Holds the accuracy Monte Carlo's settings
 // (core::AccuracySettings, SI), runs core::runAccuracy off the GUI thread through an

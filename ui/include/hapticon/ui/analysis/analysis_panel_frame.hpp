@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // AnalysisPanelFrame: the scaffolding the Workspace, Accuracy and Springs tabs share. On the left
 // a scrolling column of fixed width holding, top to bottom: the panel's settings (addSettings),

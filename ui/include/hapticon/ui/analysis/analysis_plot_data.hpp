@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Plain plot data the analysis view models hand to their widgets (no Qt widgets here): a colour
 // map on a regular grid, polylines drawn over it, and histogram series. Everything is already in

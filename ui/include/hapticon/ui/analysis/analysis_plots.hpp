@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Painted plots of the analysis tabs: a colour map on a grid with equal axis scales, outlines and
 // a colour-bar legend (GridMapView), and a histogram of several series drawn as step lines with a

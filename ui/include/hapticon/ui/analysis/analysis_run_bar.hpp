@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // AnalysisRunBar: the Run / Cancel buttons, progress bar and status line shared by the analysis
 // tabs. It follows an AnalysisRunner (busy, progress, finished, failed) and emits runRequested()

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // AnalysisRunner: runs one core analysis (core/analysis/analysis.hpp) at a time on a worker std::thread it
 // owns, and reports progress, completion and failure on the GUI thread. The view models of the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // SpringsPanel: the "Springs" tab. Set position q1..q3 [deg] and the fit's settings, Run / Cancel
 // / progress, the gravity torque the motors carry over the workspace with and without the fitted

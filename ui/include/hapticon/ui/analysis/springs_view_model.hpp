@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // SpringsViewModel: the logic of the "Springs" tab. Holds the spring fit's settings
 // (core::SpringSettings, SI; the set position is entered in degrees), runs core::runSprings off

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // WorkspacePanel: the "Workspace" tab. Settings of the workspace Monte Carlo, Run / Cancel /
 // progress, the three 2D projections (x-y, y-z, z-x) coloured by the chosen quantity with the

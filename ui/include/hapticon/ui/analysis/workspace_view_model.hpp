@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // WorkspaceViewModel: the logic of the "Workspace" tab. Holds the workspace Monte Carlo's
 // settings (core::WorkspaceSettings, SI), runs core::runWorkspace off the GUI thread through an

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // CanDriveTableModel: the Device panel's per-drive table of a CANopen connection, one row per
 // joint: bus and node, NMT state, CiA 402 state, last EMCY (code and text, count), heartbeat

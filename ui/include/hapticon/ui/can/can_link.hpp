@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // CanopenLink: the console's single reader of a connected CANopen master's view API
 // (device::CanopenDevice::pollStatus and frameLog, both single-consumer lock-free exchanges

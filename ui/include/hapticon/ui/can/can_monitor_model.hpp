@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The CAN monitor's data: a bounded store of frames (the newest `capacity` kept, older ones
 // evicted), the rows that pass the filter (a subset of the store, so the table never grows

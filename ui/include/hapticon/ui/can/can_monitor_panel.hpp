@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // CanMonitorPanel ("CAN" tab, id "can"): the frames of the connected CANopen master as a live
 // list (time since the first frame, bus, direction, ID, service, decoded meaning, data bytes)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // CanopenSettingsForm: the Device panel's CANopen backend ("canopen"). Starts from the
 // description's CAN mapping (or a two-bus default when it has none) and lets the operator set

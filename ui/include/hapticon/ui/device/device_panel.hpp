@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // DevicePanel: choose a device backend and its settings, Connect / Disconnect, Enable /
 // Disable force, Reset fault; shows the lifecycle state and the last fault with its reason,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // MechanismView: a QPainter drawing of the delta, wrist and handle in one orthogonal projection
 // of the base frame, with grid, axes, scale bar and legend. It draws a MechanismPose computed by

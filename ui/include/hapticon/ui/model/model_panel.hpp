@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // ModelPanel: the "Model" tab. Shows the loaded device description, seven joint sliders (degrees,
 // bounded by the joint limits, with spin boxes for typed entry), the handle pose read out live and

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // ModelViewModel: the logic behind the Model panel, free of widgets and of QObject so it is
 // tested without a screen. It holds a device description and the seven joint angles the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // HistoryPlotFeed: series of TelemetryHistory signals decimated to their plot's pixel width,
 // over a rolling window ending at the newest sample. Shared by the Live plots and the Tuning

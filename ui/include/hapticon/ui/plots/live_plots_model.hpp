@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // LivePlotsModel: what the Live plots panel draws, computed without Qt. Three plots over a
 // rolling time window (kMinWindow..kMaxWindow s, ending at the newest sample):

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // LivePlotsPanel: Qt Charts views of LivePlotsModel (joint angles measured and true, handle
 // position, motor torques) over a rolling window, redrawn when the EngineController announces

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // PlotControls: the row above the console's rolling plots (Live plots, Tuning): a joint chooser
 // (optionally with "All joints", data -1; else joint index 0..6, joint 7 named the gripper), a

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // DeviceSession: the device description the console is working with, shared by every panel.
 // Loading is a plain function (tested without Qt widgets); the session only holds the result and

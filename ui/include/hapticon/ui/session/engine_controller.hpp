@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // EngineController: the console's handle on the real-time engine. It owns the core::Engine and
 // the device backend it runs (created by name through core::makeDeviceBackend, so a backend is

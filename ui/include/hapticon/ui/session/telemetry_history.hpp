@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // TelemetryHistory: the console's memory of the engine's telemetry, the last N samples at the
 // engine's rate (N fixed at construction or reset(); EngineController sizes it to 60 s, at most

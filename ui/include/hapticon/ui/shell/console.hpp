@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The console application: command-line options, the standard panels, and the run loop that
 // app/hapticon/main.cpp calls. Exit status: 0 on success, 2 on a bad option or a device file

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The device side of the console, added to a MainWindow by addStandardPanels(): the
 // EngineController (a child of the window), the Device and Live plots panels, the Device menu

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // MainWindow: menus, tool bar, status bar and a tab widget of panels. It knows no panel's
 // internals: panels are added with addPanel() (see console.hpp, which registers the standard

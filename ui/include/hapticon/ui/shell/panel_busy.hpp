@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // A panel that is computing something its picture depends on (e.g. an analysis run started when
 // the tab was first shown) marks itself busy; the console's --screenshot waits until no panel is

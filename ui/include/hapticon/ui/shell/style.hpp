@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The console's look: Fusion style, a light palette with dark text, DejaVu fonts, and the
 // colours the mechanism drawings share. Threads: GUI thread only.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The Tuning panel's logic without widgets (docs/console.md, "Tuning"):
 //   - the slider mapping of a parameter (logarithmic over [min, max] when the parameter says so

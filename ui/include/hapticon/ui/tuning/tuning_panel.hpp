@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // TuningPanel: the console's estimator tuning tab (docs/console.md, "Tuning").
 //   - Estimators: the primary (feeds the control law) and comparison estimators run side by

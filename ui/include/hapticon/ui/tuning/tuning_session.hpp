@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // TuningSession: the Tuning panel's link to the running estimators. It mirrors, per estimator
 // slot (-1 primary, 0..kMaxComparisonEstimators-1 comparison), the estimator's name, its
