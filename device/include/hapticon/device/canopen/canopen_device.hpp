@@ -51,6 +51,7 @@
 #include "hapticon/device/can/can_channel.hpp"
 #include "hapticon/device/canopen/can_mapping.hpp"
 #include "hapticon/device/canopen/canopen_protocol.hpp"
+#include "hapticon/device/canopen/latest_value.hpp"
 
 namespace hapticon::device {
 
@@ -115,35 +116,6 @@ struct CanopenStatus {
   std::array<DriveStatusView, core::kAllJoints> drives{};  // by joint
   int bus_count = 0;
   std::array<BusStatusView, kMaxCanBuses> buses{};
-};
-
-// Latest-value exchange between one writer and one reader (a triple buffer): the writer never
-// waits and the reader always gets the newest complete value. Lock-free, no allocation.
-template <typename T>
-class LatestValue {
- public:
-  // Writer.
-  void publish(const T& v) {
-    buffers_[back_] = v;
-    const unsigned prev = middle_.exchange(back_ | kFresh, std::memory_order_acq_rel);
-    back_ = prev & kIndex;
-  }
-  // Reader: false when nothing new since the last take.
-  bool take(T& out) {
-    if ((middle_.load(std::memory_order_acquire) & kFresh) == 0) return false;
-    const unsigned prev = middle_.exchange(front_, std::memory_order_acq_rel);
-    front_ = prev & kIndex;
-    out = buffers_[front_];
-    return true;
-  }
-
- private:
-  static constexpr unsigned kFresh = 4u;
-  static constexpr unsigned kIndex = 3u;
-  std::array<T, 3> buffers_{};
-  unsigned back_ = 0;
-  unsigned front_ = 1;
-  std::atomic<unsigned> middle_{2};
 };
 
 // Per-cycle cost of the protocol layer (thread CPU time of read() + write() without the wait
