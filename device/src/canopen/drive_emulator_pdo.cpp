@@ -53,25 +53,7 @@ void DriveEmulator::handleSync(Bus& bus) {
       const auto k = static_cast<std::size_t>(i);
       if (!n.pending_has[k]) continue;
       n.pending_has[k] = false;
-      const PdoConfig& cfg = n.rpdo[k];
-      std::size_t off = 0;
-      for (int e = 0; e < cfg.count; ++e) {
-        const std::uint32_t entry = cfg.entries[static_cast<std::size_t>(e)];
-        const auto index = static_cast<std::uint16_t>(entry >> 16);
-        const int bytes = static_cast<int>(entry & 0xFF) / 8;
-        std::uint32_t v = 0;
-        for (int b = 0; b < bytes; ++b)
-          v |= static_cast<std::uint32_t>(n.pending_data[k][off + static_cast<std::size_t>(b)])
-               << (8 * b);
-        off += static_cast<std::size_t>(bytes);
-        if (index == kObjControlword) {
-          applyControlword(n, static_cast<std::uint16_t>(v));
-        } else if (index == kObjTargetTorque) {
-          n.target = static_cast<std::int16_t>(v);
-        } else if (index == kObjModes) {
-          n.mode = static_cast<std::int8_t>(v);
-        }
-      }
+      applyRpdo(n, i + 1, n.pending_data[k].data());
     }
     if (n.state == DriveState::FaultReactionActive) n.state = DriveState::Fault;
     const std::int16_t limit = static_cast<std::int16_t>(std::min<int>(n.max_torque, 32767));
@@ -176,6 +158,11 @@ void DriveEmulator::handleRpdo(Bus& bus, Node& n, int number, const CanFrame& f)
     return;
   }
   // Event-driven RPDO: applied at once.
+  applyRpdo(n, number, f.data.data());
+}
+
+void DriveEmulator::applyRpdo(Node& n, int number, const std::uint8_t* data) {
+  const PdoConfig& cfg = n.rpdo[static_cast<std::size_t>(number - 1)];
   std::size_t off = 0;
   for (int e = 0; e < cfg.count; ++e) {
     const std::uint32_t entry = cfg.entries[static_cast<std::size_t>(e)];
@@ -183,7 +170,7 @@ void DriveEmulator::handleRpdo(Bus& bus, Node& n, int number, const CanFrame& f)
     const int bytes = static_cast<int>(entry & 0xFF) / 8;
     std::uint32_t v = 0;
     for (int b = 0; b < bytes; ++b)
-      v |= static_cast<std::uint32_t>(f.data[off + static_cast<std::size_t>(b)]) << (8 * b);
+      v |= static_cast<std::uint32_t>(data[off + static_cast<std::size_t>(b)]) << (8 * b);
     off += static_cast<std::size_t>(bytes);
     if (index == kObjControlword) {
       applyControlword(n, static_cast<std::uint16_t>(v));

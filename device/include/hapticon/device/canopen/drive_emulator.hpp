@@ -108,6 +108,8 @@ class DriveEmulator {
   void handleSync(Bus& bus);
   void handleSdo(Bus& bus, Node& n, const CanFrame& f);
   void handleRpdo(Bus& bus, Node& n, int number, const CanFrame& f);
+  // Applies the entries of RPDO `number` (1..4) as mapped, from its data bytes.
+  void applyRpdo(Node& n, int number, const std::uint8_t* data);
   void applyControlword(Node& n, std::uint16_t cw);
   void sendTpdo(Bus& bus, Node& n, int number, bool sync_event);
   void sendHeartbeat(Bus& bus, Node& n);
