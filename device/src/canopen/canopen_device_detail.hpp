@@ -1,12 +1,10 @@
 // SPDX-License-Identifier: MIT
 #pragma once
 // Private to CanopenDevice's sources (canopen_device*.cpp): the per-drive and per-bus state of
-// the master, the set-up error, the latched fault reasons and the clocks.
+// the master, the set-up error and the latched fault reasons.
 //
 // Threads: as CanopenDevice (canopen_device.hpp): Node and Bus are touched by the thread that
 // runs the DeviceIo methods only.
-
-#include <time.h>
 
 #include <array>
 #include <cstdint>
@@ -15,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "canopen/clock_detail.hpp"
 #include "hapticon/device/can/can_channel.hpp"
 #include "hapticon/device/canopen/can_mapping.hpp"
 #include "hapticon/device/canopen/canopen_device.hpp"
@@ -23,18 +22,6 @@
 namespace hapticon::device {
 
 namespace detail {
-
-inline double threadCpu() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
-
-inline double monotonic() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
 
 // A set-up failure: a category (a literal, the IoResult reason) and the full text.
 class SetupError : public std::runtime_error {

@@ -134,7 +134,7 @@ void DriveEmulator::resetNode(Bus& bus, Node& n, bool communication_only) {
   }
   n.nmt = NmtState::PreOperational;
   n.last_heartbeat =
-      options_.lockstep ? static_cast<double>(bus.syncs) / options_.rate_hz : wallSeconds();
+      options_.lockstep ? static_cast<double>(bus.syncs) / options_.rate_hz : monotonic();
   CanFrame boot = makeFrame(kHeartbeat + static_cast<std::uint32_t>(n.drive.node_id), {0x00});
   transmit(bus, boot);
 }
@@ -205,7 +205,7 @@ bool DriveEmulator::poll(double timeout_s) {
     }
   }
   if (!options_.lockstep) {
-    const double now = wallSeconds();
+    const double now = monotonic();
     for (auto& b : buses_) {
       for (Node& n : b->nodes) {
         if (n.heartbeat_ms > 0 && now - n.last_heartbeat >= 1e-3 * n.heartbeat_ms) {

@@ -6,13 +6,12 @@
 // Threads: as DriveEmulator (drive_emulator.hpp): Node and Bus are touched under the emulator's
 // mutex only.
 
-#include <time.h>
-
 #include <array>
 #include <cstdint>
 #include <memory>
 #include <vector>
 
+#include "canopen/clock_detail.hpp"
 #include "hapticon/device/can/can_channel.hpp"
 #include "hapticon/device/canopen/can_mapping.hpp"
 #include "hapticon/device/canopen/canopen_protocol.hpp"
@@ -21,12 +20,6 @@
 namespace hapticon::device {
 
 namespace detail {
-
-inline double wallSeconds() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
 
 struct PdoConfig {
   std::uint32_t cob_id = canopen::kCobIdInvalid;
