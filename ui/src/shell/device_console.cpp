@@ -7,11 +7,9 @@
 #include <QLabel>
 #include <QMenu>
 #include <QMessageBox>
-#include <QSizePolicy>
 #include <QStatusBar>
 #include <QStyle>
 #include <QToolBar>
-#include <QToolButton>
 #include <ctime>
 
 #include "hapticon/ui/device/device_panel.hpp"
@@ -86,8 +84,8 @@ EngineController& addDeviceConsole(MainWindow& window, DeviceSession& session) {
                    [controller] { controller->emergencyStop(); });
 
   // Recording.
+  // (The emergency stop's button is the main window's, beside the tool bar.)
   QToolBar* bar = window.mainToolBar();
-  bar->removeAction(estop);
   QStyle* st = window.style();
   bar->addSeparator();
   QAction* rec_start = bar->addAction(st->standardIcon(QStyle::SP_DialogSaveButton),
@@ -108,21 +106,6 @@ EngineController& addDeviceConsole(MainWindow& window, DeviceSession& session) {
   });
   QObject::connect(rec_stop, &QAction::triggered, controller,
                    [controller] { controller->stopRecording(); });
-
-  // The emergency stop, always visible at the right end of the tool bar.
-  auto* spacer = new QWidget;
-  spacer->setSizePolicy(QSizePolicy::Expanding, QSizePolicy::Preferred);
-  bar->addWidget(spacer);
-  auto* estop_button = new QToolButton;
-  estop_button->setObjectName(QStringLiteral("emergencyStopButton"));
-  estop_button->setDefaultAction(estop);
-  estop_button->setToolButtonStyle(Qt::ToolButtonTextOnly);
-  estop_button->setMinimumHeight(40);
-  estop_button->setStyleSheet(QStringLiteral(
-      "QToolButton { background: #c0171d; color: white; font-weight: bold; font-size: 13pt;"
-      " border: 2px solid #7a0e12; border-radius: 4px; padding: 4px 14px; }"
-      "QToolButton:pressed { background: #8a1015; }"));
-  bar->addWidget(estop_button);
 
   // Status bar.
   auto* loop_label = new QLabel;

@@ -13,6 +13,8 @@
 #include <QStyle>
 #include <QTabWidget>
 #include <QToolBar>
+#include <QToolButton>
+#include <QVBoxLayout>
 
 #include "hapticon/ui/session/device_session.hpp"
 
@@ -24,8 +26,8 @@ MainWindow::MainWindow(DeviceSession& session, QWidget* parent)
   tabs_ = new QTabWidget;
   tabs_->setDocumentMode(true);
   tabs_->setObjectName(QStringLiteral("panels"));
-  setCentralWidget(tabs_);
   buildMenus();
+  buildCommandStrip();
 
   file_status_ = new QLabel;
   file_status_->setObjectName(QStringLiteral("statusDeviceFile"));
@@ -45,10 +47,12 @@ void MainWindow::buildMenus() {
                                   &MainWindow::chooseDeviceFile);
   open->setShortcut(QKeySequence::Open);
   open->setObjectName(QStringLiteral("actionOpenDevice"));
+  open->setIconText(QStringLiteral("Open device\u2026"));  // the tool bar's shorter label
   QAction* shot = file->addAction(st->standardIcon(QStyle::SP_DialogSaveButton),
                                   QStringLiteral("Save &screenshot\u2026"), this,
                                   &MainWindow::chooseScreenshotFile);
   shot->setObjectName(QStringLiteral("actionScreenshot"));
+  shot->setIconText(QStringLiteral("Screenshot\u2026"));
   file->addSeparator();
   QAction* quit = file->addAction(QStringLiteral("&Quit"), this, &QWidget::close);
   quit->setShortcut(QKeySequence::Quit);
@@ -82,7 +86,7 @@ void MainWindow::buildMenus() {
   help->addAction(QStringLiteral("&About Hapticon"), this, &MainWindow::showAbout);
   help->addAction(QStringLiteral("About &Qt"), qApp, &QApplication::aboutQt);
 
-  tool_bar_ = addToolBar(QStringLiteral("Main"));
+  tool_bar_ = new QToolBar(QStringLiteral("Main"));
   tool_bar_->setObjectName(QStringLiteral("mainToolBar"));
   tool_bar_->setMovable(false);
   tool_bar_->setToolButtonStyle(Qt::ToolButtonTextBesideIcon);
@@ -92,7 +96,40 @@ void MainWindow::buildMenus() {
   tool_bar_->addAction(connect_action_);
   tool_bar_->addAction(disconnect_action_);
   tool_bar_->addAction(enable_force_action_);
-  tool_bar_->addAction(estop_action_);
+
+  // Not a tool-bar item: a narrow window pushes the tool bar's last items into its » menu.
+  estop_button_ = new QToolButton;
+  estop_button_->setObjectName(QStringLiteral("emergencyStopButton"));
+  estop_button_->setDefaultAction(estop_action_);
+  estop_button_->setToolButtonStyle(Qt::ToolButtonTextOnly);
+  estop_button_->setSizePolicy(QSizePolicy::Fixed, QSizePolicy::Fixed);
+  estop_button_->setMinimumHeight(40);
+  estop_button_->setStyleSheet(QStringLiteral(
+      "QToolButton { background: #c0171d; color: white; font-weight: bold; font-size: 13pt;"
+      " border: 2px solid #7a0e12; border-radius: 4px; padding: 4px 14px; }"
+      "QToolButton:pressed { background: #8a1015; }"
+      "QToolButton:disabled { background: #d8a3a5; color: #f6e8e8; border-color: #b98486; }"));
+}
+
+void MainWindow::buildCommandStrip() {
+  // The strip above the tabs: the tool bar takes what is left beside the emergency stop, so the
+  // stop keeps its place and its size at any window width (the tool bar overflows instead).
+  auto* strip = new QWidget;
+  strip->setObjectName(QStringLiteral("commandStrip"));
+  auto* row = new QHBoxLayout(strip);
+  row->setContentsMargins(0, 2, 6, 2);
+  row->setSpacing(6);
+  row->addWidget(tool_bar_, 1);
+  row->addWidget(estop_button_, 0, Qt::AlignVCenter);
+
+  auto* body = new QWidget;
+  body->setObjectName(QStringLiteral("consoleBody"));
+  auto* column = new QVBoxLayout(body);
+  column->setContentsMargins(0, 0, 0, 0);
+  column->setSpacing(0);
+  column->addWidget(strip);
+  column->addWidget(tabs_, 1);
+  setCentralWidget(body);
 }
 
 bool MainWindow::addPanel(const QString& id, const QString& title, QWidget* panel) {

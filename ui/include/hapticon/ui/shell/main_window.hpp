@@ -1,9 +1,13 @@
 // SPDX-License-Identifier: MIT
 #pragma once
-// MainWindow: menus, tool bar, status bar and a tab widget of panels. It knows no panel's
-// internals: panels are added with addPanel() (see console.hpp, which registers the standard
-// ones) and get a View menu entry each. Device actions exist from the start, disabled, for the
-// engine issue to wire.
+// MainWindow: menus, a command strip (the tool bar and, at its right end, the emergency stop),
+// status bar and a tab widget of panels. It knows no panel's internals: panels are added with
+// addPanel() (see console.hpp, which registers the standard ones) and get a View menu entry
+// each. Device actions exist from the start, disabled, for the engine issue to wire.
+//
+// The emergency stop button is not a tool-bar item: the strip lays it out beside the tool bar at
+// its own size, so it stays visible at every window size, while the tool bar's last items go to
+// its overflow menu (») when the window is narrow.
 //
 // Threads: GUI thread only.
 
@@ -17,6 +21,7 @@ class QLabel;
 class QMenu;
 class QTabWidget;
 class QToolBar;
+class QToolButton;
 
 namespace hapticon::ui {
 
@@ -52,6 +57,8 @@ class MainWindow : public QMainWindow {
   QAction* disconnectAction() const { return disconnect_action_; }
   QAction* enableForceAction() const { return enable_force_action_; }
   QAction* emergencyStopAction() const { return estop_action_; }
+  // The always-visible button of emergencyStopAction() (object name "emergencyStopButton").
+  QToolButton* emergencyStopButton() const { return estop_button_; }
   // Device state shown in the status bar (e.g. "disconnected").
   void setDeviceState(const QString& state);
 
@@ -60,6 +67,7 @@ class MainWindow : public QMainWindow {
 
  private:
   void buildMenus();
+  void buildCommandStrip();
   void refreshStatus();
   void chooseDeviceFile();
   void chooseScreenshotFile();
@@ -81,6 +89,7 @@ class MainWindow : public QMainWindow {
   QAction* disconnect_action_ = nullptr;
   QAction* enable_force_action_ = nullptr;
   QAction* estop_action_ = nullptr;
+  QToolButton* estop_button_ = nullptr;
   QLabel* file_status_ = nullptr;
   QLabel* state_status_ = nullptr;
   QString device_state_;
