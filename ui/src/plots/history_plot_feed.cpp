@@ -121,6 +121,49 @@ bool HistoryPlotFeed::valueRange(int plot, double& lo, double& hi) const {
   return any;
 }
 
+bool HistoryPlotFeed::robustRange(int plot, double& lo, double& hi) const {
+  bool any = false;
+  auto join = [&](double a, double b) {
+    lo = any ? std::min(lo, a) : a;
+    hi = any ? std::max(hi, b) : b;
+    any = true;
+  };
+  for (const PlotSeries& s : series(plot)) {
+    if (s.points.empty()) continue;
+    scratch_.clear();
+    for (const core::DecimatedPoint& p : s.points)
+      scratch_.push_back(p.v);
+    const std::size_t n = scratch_.size();
+    const auto [min_it, max_it] = std::minmax_element(scratch_.begin(), scratch_.end());
+    const double min = *min_it;
+    const double max = *max_it;
+    if (n < kRobustMinPoints) {
+      join(min, max);
+      continue;
+    }
+    const auto k_lo = static_cast<std::ptrdiff_t>(std::floor(kRobustTail * double(n - 1)));
+    const auto k_hi = static_cast<std::ptrdiff_t>(n - 1) - k_lo;
+    std::nth_element(scratch_.begin(), scratch_.begin() + k_lo, scratch_.end());
+    const double q_lo = scratch_[std::size_t(k_lo)];
+    std::nth_element(scratch_.begin() + k_lo, scratch_.begin() + k_hi, scratch_.end());
+    const double q_hi = scratch_[std::size_t(k_hi)];
+    const double fence = kRobustFence * (q_hi - q_lo);
+    if (min >= q_lo - fence && max <= q_hi + fence) {
+      join(min, max);
+      continue;
+    }
+    // The extent of the points inside the fences (q_lo and q_hi themselves always are).
+    double in_lo = q_lo;
+    double in_hi = q_hi;
+    for (double v : scratch_) {
+      if (v >= q_lo - fence && v < in_lo) in_lo = v;
+      if (v <= q_hi + fence && v > in_hi) in_hi = v;
+    }
+    join(in_lo, in_hi);
+  }
+  return any;
+}
+
 std::size_t HistoryPlotFeed::pointCount(int plot) const {
   std::size_t n = 0;
   for (const PlotSeries& s : series(plot))

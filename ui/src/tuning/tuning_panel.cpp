@@ -985,7 +985,8 @@ void TuningPanel::applyAxes(int plot) {
   x_axes_[std::size_t(plot)]->setRange(t0, t0 + feed_.window());
   double lo = 0.0;
   double hi = 0.0;
-  if (!feed_.valueRange(plot, lo, hi)) return;
+  // Robust: a filter's start-up transient after a (re)start does not set the scale.
+  if (!feed_.robustRange(plot, lo, hi)) return;
   const double min_span = kMinSpan[std::size_t(plot)];
   if (hi - lo < min_span) {
     const double mid = 0.5 * (lo + hi);

@@ -59,6 +59,17 @@ class HistoryPlotFeed {
   double windowEnd() const { return t1_; }
   // Range of the plot's points in the displayed unit; false when it has none.
   bool valueRange(int plot, double& lo, double& hi) const;
+  // The range an autoscale should show: per series, the points inside the fences
+  // [q_lo - k s, q_hi + k s] around the series' bulk (q_lo, q_hi: its kRobustTail and
+  // 1 - kRobustTail quantiles, s = q_hi - q_lo, k = kRobustFence), joined over the series.
+  // A short excursion far outside the bulk (a filter's start-up transient after a (re)start,
+  // a single spike) is left out, so it cannot fix the scale for the whole window; motion that
+  // fills more than kRobustTail of the window, or stays within k s of the bulk, is kept whole.
+  // A series of fewer than kRobustMinPoints points counts whole. False when there are no points.
+  bool robustRange(int plot, double& lo, double& hi) const;
+  static constexpr double kRobustTail = 0.02;
+  static constexpr double kRobustFence = 0.5;
+  static constexpr std::size_t kRobustMinPoints = 50;
   std::size_t pointCount(int plot) const;
   std::uint64_t rebuilds() const { return rebuilds_; }
 
@@ -78,6 +89,7 @@ class HistoryPlotFeed {
   std::uint64_t consumed_ = 0;  // history sequence fed so far
   double t1_ = 0.0;
   std::uint64_t rebuilds_ = 0;
+  mutable std::vector<double> scratch_;  // robustRange()'s quantiles
 };
 
 }  // namespace hapticon::ui
