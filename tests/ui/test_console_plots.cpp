@@ -267,9 +267,9 @@ TEST(LivePlotsPanelTest, ChartsFillFromTheControllerAndFollowTheWindow) {
     EXPECT_GE(panel.yAxis(p)->max(), hi);
   }
   EXPECT_EQ(panel.yAxis(LivePlotsModel::Positions)->titleText(),
-            QStringLiteral("joint angle [\u00b0]"));
+            QStringLiteral("[\u00b0]"));
   EXPECT_EQ(panel.yAxis(LivePlotsModel::Handle)->titleText(),
-            QStringLiteral("handle position [mm]"));
+            QStringLiteral("[mm]"));
   // One joint: measured and true of that joint only; pause freezes the points.
   panel.setJoint(2);
   EXPECT_EQ(panel.chartSeries(LivePlotsModel::Positions).size(), 2u);

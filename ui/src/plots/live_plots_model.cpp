@@ -21,11 +21,11 @@ LivePlotsModel::LivePlotsModel() {
 const char* LivePlotsModel::yTitle(int plot) {
   switch (plot) {
     case Positions:
-      return "joint angle [\u00b0]";
+      return "[\u00b0]";
     case Handle:
-      return "handle position [mm]";
+      return "[mm]";
     default:
-      return "motor torque [N\u00b7m]";
+      return "[N\u00b7m]";
   }
 }
 

@@ -90,7 +90,9 @@ LivePlotsPanel::LivePlotsPanel(EngineController& controller, QWidget* parent)
     chart->legend()->setAlignment(Qt::AlignRight);
     chart->legend()->setShowToolTips(true);
     auto* x = new QValueAxis;
-    x->setTitleText(QStringLiteral("device time [s]"));
+    // The three plots share the time axis; only the bottom one titles it (the height goes to
+    // the plots, which must hold 7 legend entries at the window's minimum size).
+    if (p == LivePlotsModel::kPlotCount - 1) x->setTitleText(QStringLiteral("device time [s]"));
     x->setLabelFormat(QStringLiteral("%.1f"));
     x->setTickCount(7);
     auto* y = new QValueAxis;
@@ -111,9 +113,10 @@ LivePlotsPanel::LivePlotsPanel(EngineController& controller, QWidget* parent)
     y_axes_[static_cast<std::size_t>(p)] = y;
     connect(chart, &QChart::plotAreaChanged, this, [this] { syncColumns(); });
   }
+  // Joint angles and torques list 7 joints in their legends; the handle has 3 coordinates.
   splitter->setStretchFactor(0, 3);
   splitter->setStretchFactor(1, 2);
-  splitter->setStretchFactor(2, 2);
+  splitter->setStretchFactor(2, 3);
 
   auto* layout = new QVBoxLayout(this);
   layout->setContentsMargins(6, 6, 6, 6);

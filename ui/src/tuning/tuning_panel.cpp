@@ -58,7 +58,6 @@ const std::array<Quantity, 3> kEstimateQuantity{Quantity::EstimateQ, Quantity::E
                                                 Quantity::EstimateQdd};
 const std::array<Quantity, 3> kTrueQuantity{Quantity::TrueQ, Quantity::TrueQd, Quantity::TrueQdd};
 const std::array<const char*, 3> kSignalUnit{"\u00b0", "\u00b0/s", "\u00b0/s\u00b2"};
-const std::array<const char*, 3> kSignalName{"position", "velocity", "acceleration"};
 const std::array<double, 3> kMinSpan{0.5, 5.0, 50.0};  // smallest y span [°, °/s, °/s²]
 
 QString slotLabel(int slot, const std::string& estimator) {
@@ -112,7 +111,7 @@ TuningPanel::TuningPanel(EngineController& controller, QWidget* parent)
   split->setStretchFactor(0, 0);
   split->setStretchFactor(1, 1);
   split->setChildrenCollapsible(false);
-  split->setSizes({690, 910});
+  split->setSizes({580, 1020});
   auto* layout = new QHBoxLayout(this);
   layout->setContentsMargins(6, 6, 6, 6);
   layout->addWidget(split);
@@ -383,10 +382,10 @@ QWidget* TuningPanel::buildPlots() {
   score_table_ = new QTableWidget(0, 8);
   score_table_->setObjectName(QStringLiteral("tuningScores"));
   score_table_->setHorizontalHeaderLabels(
-      {QStringLiteral("estimator"), QStringLiteral("RMSE pos. [\u00b0]"),
-       QStringLiteral("RMSE vel. [\u00b0/s]"), QStringLiteral("RMSE acc. [\u00b0/s\u00b2]"),
-       QStringLiteral("lag vel. [ms]"), QStringLiteral("lag acc. [ms]"),
-       QStringLiteral("NIS mean [95 % bounds]"), QStringLiteral("whiteness")});
+      {QStringLiteral("estimator"), QStringLiteral("RMSE pos.\n[\u00b0]"),
+       QStringLiteral("RMSE vel.\n[\u00b0/s]"), QStringLiteral("RMSE acc.\n[\u00b0/s\u00b2]"),
+       QStringLiteral("lag vel.\n[ms]"), QStringLiteral("lag acc.\n[ms]"),
+       QStringLiteral("NIS mean\n[95 % bounds]"), QStringLiteral("whiteness")});
   score_table_->horizontalHeaderItem(6)->setToolTip(QStringLiteral(
       "Mean normalised innovation squared over the window and its chi-square 95 % bounds "
       "(dof 6 per sample); red when outside: the noise parameters do not match the data"));
@@ -939,9 +938,10 @@ void TuningPanel::rebuildPlotSeries() {
 
     QChart* chart = charts_[std::size_t(p)];
     chart->setTitle(titles[std::size_t(p)]);
+    // The unit only: the chart title names the quantity, and "acceleration [°/s²]" does not
+    // fit the plot's height at the window's minimum size.
     y_axes_[std::size_t(p)]->setTitleText(
-        QStringLiteral("%1 [%2]").arg(QString::fromUtf8(kSignalName[std::size_t(p)]),
-                                      QString::fromUtf8(kSignalUnit[std::size_t(p)])));
+        QStringLiteral("[%1]").arg(QString::fromUtf8(kSignalUnit[std::size_t(p)])));
     chart->removeAllSeries();
     auto& qs = series_[std::size_t(p)];
     qs.clear();

@@ -60,7 +60,9 @@ class LivePlotsModel {
   std::size_t pointCount(int plot) const;
   std::uint64_t rebuilds() const { return feed_.rebuilds(); }
 
-  static const char* yTitle(int plot);  // "joint angle [°]", ...
+  // The unit only, which fits the plot's height at the window's minimum size (the chart title
+  // names the quantity): "[°]", "[mm]", "[N·m]".
+  static const char* yTitle(int plot);
 
  private:
   void buildSeries();
