@@ -65,15 +65,19 @@ AccuracyPanel::AccuracyPanel(DeviceSession& session, QWidget* parent)
       new QGroupBox(QStringLiteral("Table 1: measurement error statistics"), views_area);
   auto* tv = new QVBoxLayout(table_box);
   table_ = new QTableWidget(7, 7, table_box);
-  table_->setHorizontalHeaderLabels({QStringLiteral("Quantity"), QStringLiteral("Paper X"),
-                                     QStringLiteral("Paper Y"), QStringLiteral("Paper Z"),
-                                     QStringLiteral("Ours X"), QStringLiteral("Ours Y"),
-                                     QStringLiteral("Ours Z")});
+  table_->setHorizontalHeaderLabels({QStringLiteral("Quantity"), QStringLiteral("Paper\nX"),
+                                     QStringLiteral("Paper\nY"), QStringLiteral("Paper\nZ"),
+                                     QStringLiteral("Ours\nX"), QStringLiteral("Ours\nY"),
+                                     QStringLiteral("Ours\nZ")});
   table_->verticalHeader()->setVisible(false);
-  table_->horizontalHeader()->setSectionResizeMode(0, QHeaderView::ResizeToContents);
+  // The figures keep their width and the quantity wraps onto two lines: at the window's
+  // minimum size the stretched figure columns were too narrow for "0.171".
+  table_->horizontalHeader()->setSectionResizeMode(0, QHeaderView::Stretch);
   for (int c = 1; c < 7; ++c) {
-    table_->horizontalHeader()->setSectionResizeMode(c, QHeaderView::Stretch);
+    table_->horizontalHeader()->setSectionResizeMode(c, QHeaderView::ResizeToContents);
   }
+  table_->setWordWrap(true);
+  table_->verticalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
   table_->setEditTriggers(QAbstractItemView::NoEditTriggers);
   table_->setSizeAdjustPolicy(QAbstractScrollArea::AdjustToContents);
   tv->addWidget(table_);

@@ -96,9 +96,14 @@ void GridMapView::paintEvent(QPaintEvent*) {
   QFont bold = font();
   bold.setBold(true);
   p.setFont(bold);
-  p.drawText(QRect(area.left(), area.top(), area.width(), line), Qt::AlignHCenter, title_);
+  // Wrapped onto a second line when the view is narrow rather than cut at both ends.
+  const QRect title_rect = p.fontMetrics().boundingRect(
+      QRect(area.left(), area.top(), area.width(), 2 * line), Qt::AlignHCenter | Qt::TextWordWrap,
+      title_);
+  p.drawText(QRect(area.left(), area.top(), area.width(), title_rect.height()),
+             Qt::AlignHCenter | Qt::TextWordWrap, title_);
   p.setFont(font());
-  area.setTop(area.top() + line + 4);
+  area.setTop(area.top() + title_rect.height() + 4);
   if (image_.empty()) {
     drawCentredText(p, area, empty_text_);
     return;
@@ -137,8 +142,9 @@ void GridMapView::paintEvent(QPaintEvent*) {
     return QPointF(plot.left() + (u - u0) * scale, plot.bottom() - (v - v0) * scale);
   };
   p.fillRect(plot, QColor(0xfa, 0xfb, 0xfc));
-  // Grid and ticks.
-  const double step = niceStep(std::max(u1 - u0, v1 - v0), 6);
+  // Grid and ticks: at most as many as their labels need side by side ("−150" and a gap).
+  const int tick_room = fm.horizontalAdvance(QStringLiteral("\u2212000")) + 10;
+  const double step = niceStep(std::max(u1 - u0, v1 - v0), std::clamp(pw / tick_room, 2, 6));
   p.setPen(QPen(palette::kGrid, 1));
   for (double u = std::ceil(u0 / step) * step; u <= u1; u += step) {
     p.drawLine(toPx(u, v0), toPx(u, v1));
@@ -193,8 +199,11 @@ void GridMapView::paintEvent(QPaintEvent*) {
   p.save();
   p.translate(area.left() + line / 2.0 + 2, plot.center().y());
   p.rotate(-90);
-  p.drawText(QRectF(-plot.height() / 2.0, -line / 2.0, plot.height(), line), Qt::AlignCenter,
-             image_.v_title);
+  // Rotated titles may run past the plot's height, up to the view's edges.
+  const double v_room =
+      2.0 * std::min(plot.center().y() - area.top(), rect().bottom() - 2 - plot.center().y());
+  p.drawText(QRectF(-v_room / 2.0, -line / 2.0, v_room, line), Qt::AlignCenter,
+             fm.elidedText(image_.v_title, Qt::ElideRight, int(v_room)));
   p.restore();
   // Colour bar.
   const QRect bar(plot.right() + 12, plot.top() + line / 2, bar_w, plot.height() - line);
@@ -214,8 +223,10 @@ void GridMapView::paintEvent(QPaintEvent*) {
   p.save();
   p.translate(bar.right() + bar_labels + line / 2.0 + 6, bar.center().y());
   p.rotate(90);
-  p.drawText(QRectF(-bar.height() / 2.0, -line / 2.0, bar.height(), line), Qt::AlignCenter,
-             image_.value_title);
+  const double bar_room =
+      2.0 * std::min(bar.center().y() - area.top(), rect().bottom() - 2 - bar.center().y());
+  p.drawText(QRectF(-bar_room / 2.0, -line / 2.0, bar_room, line), Qt::AlignCenter,
+             fm.elidedText(image_.value_title, Qt::ElideRight, int(bar_room)));
   p.restore();
   // Outline legend.
   if (!outlines_.empty() && !outlines_.front().label.isEmpty()) {

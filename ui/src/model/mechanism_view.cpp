@@ -354,9 +354,15 @@ void MechanismView::paintEvent(QPaintEvent* /*event*/) {
       projection_ == Projection::Front
           ? QStringLiteral("\u2190 y [mm]   (viewed from +z, looking along \u2212z)")
           : QStringLiteral("z [mm] \u2192   (viewed from +y, looking along \u2212y)");
-  painter.drawText(
-      QRectF(plot.left(), plot.bottom() + 5 + fm.height(), plot.width(), fm.height() + 4),
-      Qt::AlignHCenter, h_title);
+  // Centred under the plot but free to use the widget's width; in the regular weight when the
+  // bold one does not fit (a narrow window), elided only as the last resort.
+  const double half = std::min(plot.center().x(), width() - plot.center().x()) - 2.0;
+  if (QFontMetrics(bold).horizontalAdvance(h_title) > 2.0 * half) painter.setFont(font());
+  const QString shown = painter.fontMetrics().elidedText(h_title, Qt::ElideMiddle, int(2.0 * half));
+  painter.drawText(QRectF(plot.center().x() - half, plot.bottom() + 5 + fm.height(), 2.0 * half,
+                          fm.height() + 4),
+                   Qt::AlignHCenter, shown);
+  painter.setFont(bold);
   painter.save();
   painter.translate(12, plot.center().y());
   painter.rotate(-90);
