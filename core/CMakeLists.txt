@@ -12,7 +12,7 @@ target_compile_definitions(hapticon_core PUBLIC
   HAPTICON_DEFAULT_RESOURCE_DIR="${HAPTICON_RESOURCE_DIR}")
 if(HAPTICON_EIGEN_NO_MALLOC_CHECK)
   # Every user of core sees the same Eigen configuration; the engine forbids Eigen allocation
-  # around each cycle (engine.cpp), and eigen_assert aborts on one (assertions on: Debug).
+  # around each cycle (engine_cycle.cpp), and eigen_assert aborts on one (assertions on: Debug).
   target_compile_definitions(hapticon_core PUBLIC EIGEN_RUNTIME_NO_MALLOC
                                                   HAPTICON_EIGEN_NO_MALLOC_CHECK)
 endif()

@@ -1,0 +1,218 @@
+// SPDX-License-Identifier: MIT
+// One engine cycle, the real-time step (docs/architecture.md, "One engine cycle"): read,
+// check, estimate, handle kinematics, control law, check, write, publish. Runs on the worker
+// (or on the caller in stepped mode): no allocation, lock or I/O beyond the device's transfer.
+#include <cmath>
+#include <cstdint>
+
+#include "engine/engine_detail.hpp"
+#include "hapticon/core/engine/engine.hpp"
+#include "hapticon/core/model/kinematics.hpp"
+
+namespace hapticon::core {
+
+using detail::monotonicNow;
+
+namespace {
+
+void fillEstimate(EstimateTelemetry& t, const EstimatorOutput& o, bool active) {
+  t.active = active;
+  t.valid = active && o.valid;
+  t.q = o.q;
+  t.qd = o.qd;
+  t.qdd = o.qdd;
+  t.has_tau_ext = o.has_tau_ext;
+  t.tau_ext = o.tau_ext;
+  t.nis = o.nis;
+  t.has_innovation = o.has_innovation;
+  if (o.has_innovation) {
+    for (int j = 0; j < 6; ++j) {
+      const double var = o.innovation_cov(j, j);
+      t.innovation_norm(j) = var > 0.0 ? o.innovation(j) / std::sqrt(var) : 0.0;
+    }
+  } else {
+    t.innovation_norm.setZero();
+  }
+}
+
+// With HAPTICON_EIGEN_NO_MALLOC_CHECK, Eigen aborts on a heap allocation inside the cycle.
+struct EigenNoMalloc {
+#ifdef HAPTICON_EIGEN_NO_MALLOC_CHECK
+  EigenNoMalloc() {
+    Eigen::internal::set_is_malloc_allowed(false);
+  }
+  ~EigenNoMalloc() {
+    Eigen::internal::set_is_malloc_allowed(true);
+  }
+#endif
+};
+
+}  // namespace
+
+void Engine::trip(FaultInfo f) {
+  f.cycle = cycle_;
+  f.t = sample_.t;
+  active_fault_ = f;
+  force_enabled_ = false;
+  if (device_.state() == DeviceState::Enabled) device_.fault();
+  fault_code_.store(f.code, std::memory_order_release);
+  fault_count_.store(fault_count_.load(std::memory_order_relaxed) + 1, std::memory_order_release);
+  fault_ring_.tryPush(f);
+}
+
+void Engine::computeHandle(const Vec7& q, const Vec7& qd, const Vec7& qdd, bool have_rates) {
+  const Vec6 q6 = q.head<6>();
+  const Vec6 qd6 = have_rates ? Vec6(qd.head<6>()) : Vec6::Zero();
+  // Pose, Jacobian and J_dot q_dot from one delta state (exact bias acceleration).
+  Vec6 jdot_qd;
+  handle_.valid =
+      handleKinematics(model_, q6, qd6, handle_.pose, handle_.J, jdot_qd) == KinStatus::Ok;
+  if (!handle_.valid || !have_rates) {
+    handle_.twist.setZero();
+    handle_accel_.setZero();
+    return;
+  }
+  handle_.twist = handle_.J * qd6;
+  handle_accel_ = handle_.J * qdd.head<6>() + jdot_qd;
+}
+
+void Engine::cycle(double period, double wake_latency, double wake_time) {
+  [[maybe_unused]] const EigenNoMalloc no_malloc{};
+  const double t_start = monotonicNow();
+  ++cycle_;
+  const IoResult read = device_.read(sample_);
+  bool usable = false;
+  const FaultInfo measurement_fault = safety_.checkMeasurement(read, sample_, usable);
+
+  if (usable) {
+    if (!estimators_started_) {
+      primary_->reset(sample_.q);
+      for (auto& e : comparison_) {
+        if (e) e->reset(sample_.q);
+      }
+      estimators_started_ = true;
+    }
+    EstimatorInput in;
+    in.t = sample_.t;
+    in.q_meas = sample_.q;
+    in.tau_m = tau_prev_;
+    primary_->step(in, primary_out_);
+    for (std::size_t i = 0; i < comparison_.size(); ++i) {
+      if (comparison_[i]) comparison_[i]->step(in, comparison_out_[i]);
+    }
+    last_q_ = sample_.q;
+    have_q_ = true;
+  }
+
+  // The state the control law and the checks act on: the primary estimate, else the last
+  // usable measurement at rest.
+  const bool est_valid = primary_out_.valid;
+  const Vec7 q = est_valid ? primary_out_.q : last_q_;
+  const Vec7 qd = est_valid ? primary_out_.qd : Vec7::Zero();
+  const Vec7 qdd = est_valid ? primary_out_.qdd : Vec7::Zero();
+  computeHandle(q, qd, qdd, est_valid);
+
+  ControlInput cin;
+  cin.q = q;
+  cin.qd = qd;
+  cin.handle = handle_;
+  control_law_.compute(cin, control_params_, control_out_);
+
+  DeviceState state = device_.state();
+  Vec7 tau = Vec7::Zero();
+  if (state == DeviceState::Enabled && force_enabled_ && have_q_) tau = control_out_.tau;
+
+  // Safety: the first failing check is this cycle's violation.
+  FaultInfo violation = measurement_fault;
+  if (!violation.tripped() && have_q_) violation = safety_.checkOutput(q, qd, est_valid, tau);
+  violation_ = violation;
+  if (estop_pending_) {
+    estop_pending_ = false;
+    if (state == DeviceState::Enabled) {
+      FaultInfo f;
+      f.code = FaultCode::EStop;
+      f.text = describe(FaultCode::EStop);
+      trip(f);
+    }
+  }
+  if (violation.tripped() && device_.state() == DeviceState::Enabled) trip(violation);
+  state = device_.state();
+
+  if (state == DeviceState::Enabled) {
+    const IoResult w = device_.write(tau);
+    if (!w.ok()) {
+      FaultInfo f;
+      f.code = FaultCode::DeviceError;
+      f.text = w.reason;
+      trip(f);
+      tau.setZero();
+      device_.writeZero();
+      state = device_.state();
+    }
+  } else {
+    tau.setZero();
+    if (state == DeviceState::Fault) device_.writeZero();
+  }
+  tau_prev_ = tau;
+  if (sample_.has_truth) device_.backend().completeTruth(tau, sample_.truth);
+
+  // Telemetry.
+  TelemetrySample& s = telemetry_;
+  s.t = sample_.t;
+  s.cycle = cycle_ - 1;
+  s.q_meas = sample_.q;
+  s.measurement_usable = usable;
+  s.read_status = static_cast<std::uint8_t>(read.status);
+  fillEstimate(s.primary, primary_out_, true);
+  for (std::size_t i = 0; i < comparison_.size(); ++i) {
+    fillEstimate(s.comparison[i], comparison_out_[i], comparison_[i] != nullptr);
+  }
+  s.estimator_epoch = epoch_;
+  s.tau = tau;
+  s.tau_gravity = control_out_.tau_gravity;
+  s.env_wrench = control_out_.wrench;
+  s.wall_contact = control_out_.wall_contact;
+  std::uint8_t mask = 0;
+  for (int i = 0; i < kAllJoints; ++i) {
+    if (control_out_.saturated[static_cast<std::size_t>(i)])
+      mask |= static_cast<std::uint8_t>(1u << i);
+  }
+  s.saturated_mask = mask;
+  s.handle_valid = handle_.valid;
+  s.handle_position = handle_.pose.position;
+  s.handle_rotation = handle_.pose.rotation;
+  s.handle_twist = handle_.twist;
+  s.handle_accel = handle_accel_;
+  s.has_truth = sample_.has_truth;
+  if (sample_.has_truth) {
+    s.true_q = sample_.truth.state.q;
+    s.true_qd = sample_.truth.state.qd;
+    s.true_qdd = sample_.truth.qdd;
+    s.true_tau_ext = sample_.truth.tau_ext;
+    s.true_wrench = sample_.truth.wrench;
+  }
+  s.state = state;
+  s.fault = state == DeviceState::Fault ? active_fault_.code : FaultCode::None;
+  s.force_enabled = force_enabled_;
+  s.period = period;
+  s.wake_latency = wake_latency;
+  const bool realtime = running() && !options_.free_run;
+  s.compute = monotonicNow() - t_start;
+  s.deadline_missed = realtime && (s.compute > period_ || wake_latency > period_);
+  hub_->publish(s);
+
+  const double compute = monotonicNow() - (realtime ? wake_time : t_start);
+  compute_hist_.add(compute);
+  if (realtime) {
+    if (cycle_ > 1) jitter_hist_.add(std::abs(period - period_));
+    latency_hist_.add(wake_latency);
+    if (compute > period_ || wake_latency > period_) {
+      missed_.store(missed_.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
+    }
+  }
+  force_flag_.store(force_enabled_, std::memory_order_relaxed);
+  sim_time_.store(sample_.t, std::memory_order_relaxed);
+  cycles_done_.store(cycle_, std::memory_order_release);
+}
+
+}  // namespace hapticon::core

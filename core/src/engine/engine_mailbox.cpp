@@ -1,0 +1,312 @@
+// SPDX-License-Identifier: MIT
+// The engine's mailbox: commands posted on a control thread (validated there, then pushed on
+// the lock-free command ring), applied on the worker before the next cycle, and acknowledged
+// back; the fault and ack logs collected on the control side. The estimator commands are
+// posted from engine_estimators.cpp.
+#include <algorithm>
+#include <array>
+#include <exception>
+#include <string>
+
+#include "engine/engine_detail.hpp"
+#include "hapticon/core/engine/engine.hpp"
+
+namespace hapticon::core {
+
+std::string_view toString(CommandType t) {
+  switch (t) {
+    case CommandType::EnableForce:
+      return "enable_force";
+    case CommandType::DisableForce:
+      return "disable_force";
+    case CommandType::EmergencyStop:
+      return "emergency_stop";
+    case CommandType::ResetFault:
+      return "reset_fault";
+    case CommandType::EnableDrives:
+      return "enable_drives";
+    case CommandType::DisableDrives:
+      return "disable_drives";
+    case CommandType::SetEstimatorParameter:
+      return "set_estimator_parameter";
+    case CommandType::SetPrimaryEstimator:
+      return "set_primary_estimator";
+    case CommandType::SetComparisonEstimator:
+      return "set_comparison_estimator";
+    case CommandType::SetControlParams:
+      return "set_control_params";
+    case CommandType::SetSafetyLimits:
+      return "set_safety_limits";
+  }
+  return "unknown";
+}
+
+namespace {
+
+constexpr int kMaxCommandsPerCycle = 16;
+
+void copyText(std::array<char, 128>& dst, const char* src) {
+  std::size_t n = 0;
+  while (src[n] != '\0' && n + 1 < dst.size()) {
+    dst[n] = src[n];
+    ++n;
+  }
+  dst[n] = '\0';
+}
+
+}  // namespace
+
+namespace detail {
+
+CommandTicket refused(std::string why) {
+  CommandTicket t;
+  t.error = std::move(why);
+  return t;
+}
+
+}  // namespace detail
+
+using detail::refused;
+
+// ---------------------------------------------------------------------------------------------
+// Mailbox, worker side.
+
+void Engine::ack(const Command& cmd, bool ok, const char* message, const FaultInfo& cause) {
+  CommandAck a;
+  a.seq = cmd.seq;
+  a.type = cmd.type;
+  a.ok = ok;
+  a.cycle = cycle_;
+  copyText(a.message, message);
+  a.cause = cause;
+  acks_.tryPush(a);
+  last_applied_.store(cmd.seq, std::memory_order_release);
+  commands_applied_.store(commands_applied_.load(std::memory_order_relaxed) + 1,
+                          std::memory_order_relaxed);
+}
+
+void Engine::retire(Estimator* e) {
+  if (e != nullptr && !retired_.tryPush(e)) {
+    // Cannot happen with the control side's bookkeeping (see post()); never leak silently.
+    std::terminate();
+  }
+}
+
+void Engine::applyCommands() {
+  Command cmd;
+  for (int i = 0; i < kMaxCommandsPerCycle && commands_.tryPop(cmd); ++i)
+    applyCommand(cmd);
+}
+
+void Engine::applyCommand(Command& cmd) {
+  const DeviceState state = device_.state();
+  switch (cmd.type) {
+    case CommandType::EnableForce:
+      if (state != DeviceState::Enabled) {
+        ack(cmd, false,
+            state == DeviceState::Fault ? "refused: device in fault (reset it first)"
+                                        : "refused: drives are not enabled");
+        return;
+      }
+      force_enabled_ = true;
+      ack(cmd, true, "ok");
+      return;
+    case CommandType::DisableForce:
+      force_enabled_ = false;
+      ack(cmd, true, "ok");
+      return;
+    case CommandType::EmergencyStop:
+      force_enabled_ = false;
+      if (state == DeviceState::Enabled) {
+        estop_pending_ = true;
+        ack(cmd, true, "ok: emergency stop, torques zero from this cycle");
+      } else {
+        ack(cmd, true, "ok: drives already not producing torque");
+      }
+      return;
+    case CommandType::ResetFault:
+      if (state != DeviceState::Fault) {
+        ack(cmd, false, "refused: device is not in fault");
+        return;
+      }
+      if (violation_.tripped()) {
+        ack(cmd, false, "refused: the cause persists", violation_);
+        return;
+      }
+      if (const IoResult r = device_.reset(); !r.ok()) {
+        ack(cmd, false, r.reason);  // the backend refuses: its cause persists
+        return;
+      }
+      active_fault_ = {};
+      fault_code_.store(FaultCode::None, std::memory_order_release);
+      force_enabled_ = false;
+      ack(cmd, true, "ok: fault cleared, force output off until enabled");
+      return;
+    case CommandType::EnableDrives: {
+      if (state == DeviceState::Enabled) {
+        ack(cmd, true, "ok: already enabled");
+        return;
+      }
+      const IoResult r = device_.enable();
+      ack(cmd, r.ok(), r.ok() ? "ok" : device_.lastError());
+      return;
+    }
+    case CommandType::DisableDrives: {
+      force_enabled_ = false;
+      if (state == DeviceState::Configured) {
+        ack(cmd, true, "ok: already disabled");
+        return;
+      }
+      const IoResult r = device_.disable();
+      if (state == DeviceState::Fault) {
+        active_fault_ = {};
+        fault_code_.store(FaultCode::None, std::memory_order_release);
+      }
+      ack(cmd, r.ok(), r.ok() ? "ok" : r.reason);
+      return;
+    }
+    case CommandType::SetEstimatorParameter: {
+      Estimator* e =
+          cmd.slot < 0 ? primary_.get() : comparison_[static_cast<std::size_t>(cmd.slot)].get();
+      if (e == nullptr) {
+        ack(cmd, false, "refused: estimator slot is empty");
+        return;
+      }
+      try {
+        e->setParameter(std::string_view(cmd.key.data()), cmd.value);
+        ack(cmd, true, "ok");
+      } catch (const std::exception& ex) {
+        ack(cmd, false, ex.what());
+      }
+      return;
+    }
+    case CommandType::SetPrimaryEstimator: {
+      Estimator* incoming = cmd.estimator;
+      cmd.estimator = nullptr;
+      if (estimators_started_ && have_q_) incoming->reset(last_q_);
+      retire(primary_.release());
+      primary_.reset(incoming);
+      primary_out_ = EstimatorOutput{};
+      epoch_ = cmd.seq;
+      ack(cmd, true, "ok");
+      return;
+    }
+    case CommandType::SetComparisonEstimator: {
+      Estimator* incoming = cmd.estimator;
+      cmd.estimator = nullptr;
+      auto& slot = comparison_[static_cast<std::size_t>(cmd.slot)];
+      if (incoming != nullptr && estimators_started_ && have_q_) incoming->reset(last_q_);
+      retire(slot.release());
+      slot.reset(incoming);
+      comparison_out_[static_cast<std::size_t>(cmd.slot)] = EstimatorOutput{};
+      epoch_ = cmd.seq;
+      ack(cmd, true, "ok");
+      return;
+    }
+    case CommandType::SetControlParams:
+      control_params_ = cmd.control;
+      ack(cmd, true, "ok");
+      return;
+    case CommandType::SetSafetyLimits:
+      safety_.setLimits(cmd.safety);
+      ack(cmd, true, "ok");
+      return;
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Control side.
+
+void Engine::collectLocked() {
+  CommandAck a;
+  while (acks_.tryPop(a)) {
+    if (ack_log_.size() == detail::kAckLogSize) ack_log_.erase(ack_log_.begin());
+    ack_log_.push_back(a);
+  }
+  FaultInfo f;
+  while (fault_ring_.tryPop(f))
+    fault_log_.push_back(f);
+  Estimator* e = nullptr;
+  while (retired_.tryPop(e))
+    delete e;
+}
+
+CommandTicket Engine::post(Command& cmd) {
+  // Called with control_mutex_ held. Retired estimators are collected before every post, so
+  // at most the commands in flight (<= CommandRing capacity) can retire one estimator each
+  // before the next collection: the RetireRing (256) never fills.
+  collectLocked();
+  cmd.seq = next_seq_;
+  if (!commands_.tryPush(cmd)) {
+    CommandTicket t;
+    t.error = "the engine's mailbox is full (the worker is not running or is stalled)";
+    return t;
+  }
+  ++next_seq_;
+  CommandTicket t;
+  t.seq = cmd.seq;
+  return t;
+}
+
+CommandTicket Engine::enableForce(bool on) {
+  std::lock_guard lock(control_mutex_);
+  Command c;
+  c.type = on ? CommandType::EnableForce : CommandType::DisableForce;
+  return post(c);
+}
+
+CommandTicket Engine::emergencyStop() {
+  std::lock_guard lock(control_mutex_);
+  Command c;
+  c.type = CommandType::EmergencyStop;
+  return post(c);
+}
+
+CommandTicket Engine::resetFault() {
+  std::lock_guard lock(control_mutex_);
+  Command c;
+  c.type = CommandType::ResetFault;
+  return post(c);
+}
+
+CommandTicket Engine::enableDrives(bool on) {
+  std::lock_guard lock(control_mutex_);
+  Command c;
+  c.type = on ? CommandType::EnableDrives : CommandType::DisableDrives;
+  return post(c);
+}
+
+CommandTicket Engine::setControlParams(const ControlParams& params) {
+  if (const char* why = validate(params)) return refused(std::string("control parameters: ") + why);
+  std::lock_guard lock(control_mutex_);
+  Command c;
+  c.type = CommandType::SetControlParams;
+  c.control = params;
+  return post(c);
+}
+
+CommandTicket Engine::setSafetyLimits(const SafetyLimits& limits) {
+  if (const char* why = validate(limits)) return refused(std::string("safety limits: ") + why);
+  std::lock_guard lock(control_mutex_);
+  Command c;
+  c.type = CommandType::SetSafetyLimits;
+  c.safety = limits;
+  return post(c);
+}
+
+std::optional<CommandAck> Engine::commandResult(std::uint64_t seq) {
+  std::lock_guard lock(control_mutex_);
+  collectLocked();
+  for (auto it = ack_log_.rbegin(); it != ack_log_.rend(); ++it) {
+    if (it->seq == seq) return *it;
+  }
+  return std::nullopt;
+}
+
+std::vector<FaultInfo> Engine::faults() {
+  std::lock_guard lock(control_mutex_);
+  collectLocked();
+  return fault_log_;
+}
+
+}  // namespace hapticon::core
