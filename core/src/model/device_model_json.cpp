@@ -1,0 +1,126 @@
+// SPDX-License-Identifier: MIT
+// Writing a DeviceModel as a device description file (docs/device-description.md), such that
+// reading it back gives the same model to the bit.
+
+#include <cmath>
+#include <cstdlib>
+#include <sstream>
+
+#include "hapticon/core/model/device_model.hpp"
+#include "model/device_model_detail.hpp"
+
+namespace hapticon::core {
+
+namespace {
+
+using detail::Json;
+using detail::kInf;
+
+// Degrees for the file such that reading them back gives exactly `rad`; a short decimal when one
+// does (so 90 deg is written as 90.0, not 89.99999999999999).
+double degreesForFile(double rad) {
+  const double deg = radToDeg(rad);
+  for (int digits = 6; digits <= 17; ++digits) {
+    std::ostringstream s;
+    s.precision(digits);
+    s << deg;
+    const double candidate = std::strtod(s.str().c_str(), nullptr);
+    if (core::degToRad(candidate) == rad) return candidate;
+  }
+  double up = deg;
+  double down = deg;
+  for (int k = 0; k < 8; ++k) {
+    up = std::nextafter(up, kInf);
+    if (core::degToRad(up) == rad) return up;
+    down = std::nextafter(down, -kInf);
+    if (core::degToRad(down) == rad) return down;
+  }
+  return deg;
+}
+
+Json toJson(const Vec3& v) {
+  return Json::array({v(0), v(1), v(2)});
+}
+Json toJson(const Vec7& v) {
+  Json a = Json::array();
+  for (int i = 0; i < 7; ++i)
+    a.push_back(v(i));
+  return a;
+}
+template <std::size_t N>
+Json toJson(const std::array<double, N>& v) {
+  Json a = Json::array();
+  for (double x : v)
+    a.push_back(x);
+  return a;
+}
+template <typename Vector>
+Json degreesToJson(const Vector& rad) {
+  Json a = Json::array();
+  for (auto x : rad)
+    a.push_back(degreesForFile(x));
+  return a;
+}
+Json toJson(const Mat3& m) {
+  Json a = Json::array();
+  for (int i = 0; i < 3; ++i)
+    a.push_back(Json::array({m(i, 0), m(i, 1), m(i, 2)}));
+  return a;
+}
+
+}  // namespace
+
+std::string deviceModelToJson(const DeviceModel& model) {
+  Json doc;
+  doc["format_version"] = kDeviceFormatVersion;
+  doc["name"] = model.name;
+  if (!model.description.empty()) doc["description"] = model.description;
+
+  doc["delta"] = {{"base_radius", model.delta.base_radius},
+                  {"platform_radius", model.delta.platform_radius},
+                  {"upper_arm", model.delta.upper_arm},
+                  {"forearm", model.delta.forearm},
+                  {"arm_azimuth_deg", degreesToJson(model.delta.arm_azimuth)}};
+  doc["wrist"] = {{"t5", toJson(model.wrist.t5)},
+                  {"t6", toJson(model.wrist.t6)},
+                  {"th", toJson(model.wrist.th)}};
+
+  Json bodies = Json::object();
+  for (std::size_t i = 0; i < 3; ++i) {
+    const WristBody& b = model.inertia.wrist[i];
+    bodies[detail::kWristBodyNames[i]] = {
+        {"mass", b.mass}, {"com", toJson(b.com)}, {"inertia", toJson(b.inertia)}};
+  }
+  doc["inertia"] = {{"motor_inertia", model.inertia.motor_inertia},
+                    {"upper_arm_mass", model.inertia.upper_arm_mass},
+                    {"forearm_mass", model.inertia.forearm_mass},
+                    {"platform_mass", model.inertia.platform_mass},
+                    {"wrist_bodies", bodies},
+                    {"gripper_inertia", model.inertia.gripper_inertia}};
+  doc["gravity"] = toJson(model.gravity.g);
+  doc["joint_limits"] = {{"lower_deg", degreesToJson(model.limits.lower)},
+                         {"upper_deg", degreesToJson(model.limits.upper)}};
+  doc["encoders"] = {{"accuracy_arcsec", model.encoders.accuracy_arcsec},
+                     {"bits_per_turn", model.encoders.bits_per_turn},
+                     {"noise_std", model.encoders.noise_std}};
+  doc["motors"] = {{"torque_limit", toJson(model.motors.torque_limit)}};
+  doc["springs"] = {{"enabled", model.springs.enabled},
+                    {"stiffness", toJson(model.springs.stiffness)},
+                    {"rest_angle_deg", degreesToJson(model.springs.rest_angle)}};
+  doc["friction"] = {{"viscous", toJson(model.friction.viscous)},
+                     {"coulomb", toJson(model.friction.coulomb)}};
+  doc["force_sensor"] = {{"present", model.has_force_sensor}};
+  if (model.can.json.empty()) {
+    doc["can"] = nullptr;
+  } else {
+    try {
+      doc["can"] = Json::parse(model.can.json);
+    } catch (const nlohmann::json::exception& e) {
+      throw DeviceModelError(model.source.empty() ? model.name : model.source, "/can",
+                             std::string("expected the CAN mapping as JSON text: ") + e.what());
+    }
+  }
+  return doc.dump(2) + "\n";
+}
+
+}  // namespace hapticon::core
