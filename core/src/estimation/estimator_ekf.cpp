@@ -10,8 +10,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "estimation/estimator_detail.hpp"
-#include "hapticon/core/model/dynamics.hpp"
+#include "estimation/model_based_estimator.hpp"
 #include "hapticon/core/estimation/nmkf_model.hpp"
 
 namespace hapticon::core::detail {
@@ -45,56 +44,26 @@ std::vector<ParameterInfo> ekfSchema(const DeviceNoise& n) {
   };
 }
 
-class Ekf final : public EstimatorBase {
+class Ekf final : public ModelBasedEstimator {
  public:
   Ekf(const DeviceModel& model, double rate_hz)
-      : EstimatorBase("ekf", rate_hz, ekfSchema(deviceNoise(model))), model_(model) {}
+      : ModelBasedEstimator("ekf", rate_hz, ekfSchema(deviceNoise(model)), model) {}
 
  protected:
-  void applyParameters() override {
-    r_ = value(kSigmaQ) * value(kSigmaQ);
-    const double rw = value(kTauExtRw), wn = value(kTorqueNoise);
-    tau_psd_.setConstant(rw * rw);
-    w_psd_.setConstant(wn * wn);
-    coriolis_ = value(kCoriolis) > 0.5;
-    h_ = value(kFdStep);
-    gripper_.configure(dt(), std::pow(value(kGripperJerk), 2), r_, 0.0, 0.0);
-  }
-
-  void resetState(const Vec7& q0) override {
-    x_.setZero();
-    x_.head<6>() = q0.head<6>();
-    p_.setZero();
-    p_.diagonal().head<6>().setConstant(r_);
-    p_.diagonal().segment<6>(6).setConstant(1.0);
-    const double p0 = value(kTauExtP0);
-    p_.diagonal().tail<6>().setConstant(p0 * p0);
-    gripper_.reset(q0(6));
-    have_model_ = false;
-  }
+  void applyFilterParameters() override { h_ = value(kFdStep); }
 
   // a = B^-1(q) (tau_m + tau_s - G - C qd + tau) at (q, qd); B^-1 into binv when asked.
   bool acceleration(const Vec6& q, const Vec6& qd, const Vec6& tau_m, const Vec6& tau, Vec6& a,
                     Mat6* binv) {
-    if (computeDynamics(model_, q, coriolis_ ? qd : Vec6::Zero().eval(), ws_) != KinStatus::Ok) {
-      return false;
-    }
-    ws_.llt.compute(ws_.terms.B);
-    if (ws_.llt.info() != Eigen::Success) return false;
-    const Vec6 rhs = tau_m + ws_.terms.spring - ws_.terms.G -
-                     (coriolis_ ? ws_.terms.Cqd : Vec6::Zero().eval()) + tau;
+    if (!evaluateDynamics(q, qd)) return false;
+    const Vec6 rhs = knownTorque(tau_m) + tau;
     a = ws_.llt.solve(rhs);
     if (binv != nullptr) *binv = ws_.llt.solve(Mat6::Identity());
     return a.allFinite();
   }
 
   void doStep(const EstimatorInput& in, EstimatorOutput& out) override {
-    const Vec6 y = in.q_meas.head<6>();
-    Vec6 nu;
-    Mat6 s;
-    const double nis = nmkfCorrect(y, r_, x_, p_, nu, s);
-    bool ok = nis >= 0.0;
-
+    Update update = correct(in);
     const Vec6 q = x_.head<6>(), qd = x_.segment<6>(6), tau = x_.tail<6>();
     const Vec6 tau_m = in.tau_m.head<6>();
     Vec6 a;
@@ -118,31 +87,19 @@ class Ekf final : public EstimatorBase {
         a_ = a;
         have_model_ = true;
       } else {
-        ok = false;
+        update.valid = false;
       }
     } else {
-      ok = false;
+      update.valid = false;
     }
     if (!have_model_) {
       out.valid = false;
       return;
     }
-    // (!ok: the last good linearisation and acceleration are kept, the output marked invalid.)
+    // (!update.valid: the last good linearisation and acceleration are kept, the output marked
+    // invalid.)
 
-    gripper_.step(in.q_meas(6));
-    out.q.head<6>() = q;
-    out.qd.head<6>() = qd;
-    out.qdd.head<6>() = a_;
-    out.q(6) = gripper_.q();
-    out.qd(6) = gripper_.qd();
-    out.qdd(6) = gripper_.qdd();
-    out.tau_ext = tau;
-    out.has_tau_ext = true;
-    out.innovation = nu;
-    out.innovation_cov = s;
-    out.has_innovation = true;
-    out.nis = nis;
-    out.valid = ok;
+    emit(in, a_, update, out);
 
     // Predict: x- = f(x+) with f the same step as nmkf's (q + T qd + T²/2 a, qd + T a, tau),
     // F = df/dx at x+ (the EKF's linearisation), P- = F P F^T + Qd.
@@ -161,28 +118,14 @@ class Ekf final : public EstimatorBase {
     p_.noalias() = fp_ * f_.transpose();
     p_ += qd_;
     p_ = 0.5 * (p_ + p_.transpose()).eval();
-    if (!x_.allFinite() || !p_.allFinite()) {  // diverged: restart from the measurement
-      resetState(in.q_meas);
-      out.q.head<6>() = y;
-      out.qd.head<6>().setZero();
-      out.qdd.head<6>().setZero();
-      out.tau_ext.setZero();
-      out.valid = false;
-    }
+    if (diverged()) restart(in, out);  // diverged: restart from the measurement
   }
 
  private:
-  DeviceModel model_;
-  double r_ = 1e-10, h_ = 1e-6;
-  Vec6 w_psd_ = Vec6::Zero(), tau_psd_ = Vec6::Zero();
-  bool coriolis_ = true;
-  Vec18 x_ = Vec18::Zero();
-  Mat18 p_ = Mat18::Identity(), qd_ = Mat18::Zero(), f_ = Mat18::Identity(), fp_ = Mat18::Zero();
-  Mat6 binv_ = Mat6::Identity(), a_q_ = Mat6::Zero(), a_qd_ = Mat6::Zero();
+  double h_ = 1e-6;
+  Mat18 f_ = Mat18::Identity(), fp_ = Mat18::Zero();
+  Mat6 a_q_ = Mat6::Zero(), a_qd_ = Mat6::Zero();
   Vec6 a_ = Vec6::Zero();
-  bool have_model_ = false;
-  DynamicsWorkspace ws_;
-  TripleIntegratorKf gripper_;
 };
 
 }  // namespace

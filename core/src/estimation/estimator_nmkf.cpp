@@ -6,8 +6,7 @@
 #include <cmath>
 #include <string>
 
-#include "estimation/estimator_detail.hpp"
-#include "hapticon/core/model/dynamics.hpp"
+#include "estimation/model_based_estimator.hpp"
 #include "hapticon/core/estimation/nmkf_model.hpp"
 
 namespace hapticon::core {
@@ -129,60 +128,24 @@ std::vector<ParameterInfo> nmkfSchema(const DeviceNoise& n) {
   return s;
 }
 
-class Nmkf final : public EstimatorBase {
+class Nmkf final : public ModelBasedEstimator {
  public:
   Nmkf(const DeviceModel& model, double rate_hz)
-      : EstimatorBase("nmkf", rate_hz, nmkfSchema(deviceNoise(model))), model_(model) {}
+      : ModelBasedEstimator("nmkf", rate_hz, nmkfSchema(deviceNoise(model)), model) {}
 
  protected:
-  void applyParameters() override {
-    r_ = value(kSigmaQ) * value(kSigmaQ);
-    const double rw = value(kTauExtRw), wn = value(kTorqueNoise);
-    for (int j = 0; j < kModelJoints; ++j) {
-      const double rw_j = rw * value(kTauExtRwJ1 + std::size_t(j));
-      tau_psd_(j) = rw_j * rw_j;
-    }
-    w_psd_.setConstant(wn * wn);
-    filtered_ = value(kFilteredPositions) > 0.5;
-    coriolis_ = value(kCoriolis) > 0.5;
-    gripper_.configure(dt(), std::pow(value(kGripperJerk), 2), r_, 0.0, 0.0);
-  }
-
-  void resetState(const Vec7& q0) override {
-    x_.setZero();
-    x_.head<6>() = q0.head<6>();
-    p_.setZero();
-    p_.diagonal().head<6>().setConstant(r_);
-    p_.diagonal().segment<6>(6).setConstant(1.0);  // 1 rad/s
-    const double p0 = value(kTauExtP0);
-    p_.diagonal().tail<6>().setConstant(p0 * p0);
-    gripper_.reset(q0(6));
-    have_model_ = false;
-  }
+  void applyFilterParameters() override { filtered_ = value(kFilteredPositions) > 0.5; }
 
   void doStep(const EstimatorInput& in, EstimatorOutput& out) override {
-    const Vec6 y = in.q_meas.head<6>();
-    Vec6 nu;
-    Mat6 s;
-    const double nis = nmkfCorrect(y, r_, x_, p_, nu, s);
-    bool ok = nis >= 0.0;
-
-    const Vec6 q_model = filtered_ ? Vec6(x_.head<6>()) : y;
+    Update update = correct(in);
+    const Vec6 q_model = filtered_ ? Vec6(x_.head<6>()) : Vec6(in.q_meas.head<6>());
     const Vec6 qd_hat = x_.segment<6>(6);
-    const KinStatus st =
-        computeDynamics(model_, q_model, coriolis_ ? qd_hat : Vec6::Zero().eval(), ws_);
-    if (st == KinStatus::Ok) {
-      ws_.llt.compute(ws_.terms.B);
-      if (ws_.llt.info() == Eigen::Success) {
-        binv_ = ws_.llt.solve(Mat6::Identity());
-        u_rest_ = in.tau_m.head<6>() + ws_.terms.spring - ws_.terms.G -
-                  (coriolis_ ? ws_.terms.Cqd : Vec6::Zero().eval());
-        have_model_ = true;
-      } else {
-        ok = false;
-      }
+    if (evaluateDynamics(q_model, qd_hat)) {
+      binv_ = ws_.llt.solve(Mat6::Identity());
+      u_rest_ = knownTorque(in.tau_m.head<6>());
+      have_model_ = true;
     } else {
-      ok = false;
+      update.valid = false;
     }
     if (!have_model_) {  // no valid configuration seen yet: hold the state, report invalid
       out.valid = false;
@@ -190,21 +153,7 @@ class Nmkf final : public EstimatorBase {
     }
     // Eq. (6): qdd = B^-1 (tau_m + tau_s + tau_ext - G - C qd).
     const Vec6 qdd = binv_ * (u_rest_ + x_.tail<6>());
-
-    gripper_.step(in.q_meas(6));
-    out.q.head<6>() = x_.head<6>();
-    out.qd.head<6>() = qd_hat;
-    out.qdd.head<6>() = qdd;
-    out.q(6) = gripper_.q();
-    out.qd(6) = gripper_.qd();
-    out.qdd(6) = gripper_.qdd();
-    out.tau_ext = x_.tail<6>();
-    out.has_tau_ext = true;
-    out.innovation = nu;
-    out.innovation_cov = s;
-    out.has_innovation = true;
-    out.nis = nis;
-    out.valid = ok;
+    emit(in, qdd, update, out);
 
     // Predict to the next sample, tau_m held over the step (zero-order hold):
     // X- = Phi X+ + Gamma u, whose velocity increment is exactly T qdd.
@@ -215,33 +164,16 @@ class Nmkf final : public EstimatorBase {
     nmkfPredictCovariance(binv_, t, qd_, p_);
     // A diverged filter (e.g. a constant tau_ext that cannot follow the load, and C(q, qd) qd
     // growing with the runaway velocity) restarts from the measurement instead of emitting NaN.
-    if (!x_.allFinite() || !p_.allFinite() || !qdd.allFinite()) {
-      resetState(in.q_meas);
-      out.q.head<6>() = in.q_meas.head<6>();
-      out.qd.head<6>().setZero();
-      out.qdd.head<6>().setZero();
-      out.tau_ext.setZero();
-      out.valid = false;
+    if (diverged() || !qdd.allFinite()) {
+      restart(in, out);
       ++divergences_;
     }
   }
 
  private:
-  DeviceModel model_;  // a copy: the estimator does not depend on the caller's lifetime
-  double r_ = 1e-10;
-  Vec6 w_psd_ = Vec6::Zero();
-  Vec6 tau_psd_ = Vec6::Zero();
   bool filtered_ = false;
-  bool coriolis_ = true;
-  Vec18 x_ = Vec18::Zero();
-  Mat18 p_ = Mat18::Identity();
-  Mat18 qd_ = Mat18::Zero();
-  Mat6 binv_ = Mat6::Identity();
   Vec6 u_rest_ = Vec6::Zero();
-  bool have_model_ = false;
   long divergences_ = 0;  // restarts after a non-finite state
-  DynamicsWorkspace ws_;
-  TripleIntegratorKf gripper_;
 };
 
 }  // namespace
