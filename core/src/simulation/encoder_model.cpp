@@ -37,6 +37,7 @@ struct JointError {
 
 struct EncoderModel::Impl {
   double lsb = 0.0;  // [rad]
+  Vec7 zero_offset = Vec7::Zero();  // the unit's encoder zeros [rad]
   double noise_std = 0.0;
   bool quantise = true;
   bool accuracy = true;
@@ -51,6 +52,7 @@ EncoderModel::EncoderModel(const DeviceModel& model, std::uint64_t seed)
   const int bits = std::clamp(model.encoders.bits_per_turn, 1, 62);
   im.lsb = 2.0 * kPi / std::ldexp(1.0, bits);
   im.noise_std = model.encoders.noise_std;
+  im.zero_offset = model.encoders.zero_offset;
   im.noise_rng.seed(detail::mixSeed(seed, detail::kStreamEncoderNoise));
   const double bound = std::abs(model.encoders.accuracy_arcsec) * kArcsec;
 
@@ -93,7 +95,7 @@ Vec7 EncoderModel::measure(const Vec7& q) {
   Impl& im = *impl_;
   Vec7 y;
   for (int i = 0; i < kAllJoints; ++i) {
-    double x = q(i);
+    double x = q(i) + im.zero_offset(i);
     if (im.accuracy) x += im.error[static_cast<std::size_t>(i)](q(i));
     if (im.quantise) x = std::nearbyint(x / im.lsb) * im.lsb;
     if (im.noise_std > 0.0) x += im.noise_std * im.normal(im.noise_rng);

@@ -87,6 +87,9 @@ struct Encoders {
   double accuracy_arcsec = 150.0;  // bounded accuracy error, ± [arcsec]
   int bits_per_turn = 19;          // resolution
   double noise_std = 0.0;          // additive Gaussian noise [rad]
+  // Each joint's reading is its true angle plus this offset (where the encoder's zero was
+  // mounted); the engine subtracts it from every reading [rad] (file: zero_offset_deg).
+  Vec7 zero_offset = Vec7::Zero();
 };
 
 struct Motors {
@@ -112,6 +115,12 @@ struct CanMapping {
   std::string json;  // empty = none
 };
 
+// Provenance of a calibrated description ("calibration" section: time, steps, poses, residuals,
+// standard deviations, the nominal file), kept as raw JSON text; empty: not calibrated.
+struct CalibrationInfo {
+  std::string json;
+};
+
 struct DeviceModel {
   std::string name;
   std::string description;  // free text, optional in the file
@@ -126,6 +135,7 @@ struct DeviceModel {
   Springs springs;
   Friction friction;
   CanMapping can;
+  CalibrationInfo calibration;
   bool has_force_sensor = false;
 
   // Unit vector u_i = (cos phi_i, sin phi_i, 0) of arm i, i in {0, 1, 2}; base frame.
