@@ -141,6 +141,7 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
   registerEstimateCommands(app, ctx);
   registerAnalysisCommands(app, ctx);
   registerRunCommands(app, ctx);
+  registerCalibrateCommands(app, ctx);
   registerCanCommands(app, ctx);
 
   try {
@@ -181,6 +182,10 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
   } catch (const CliError& e) {
     err << "hapticon-cli: " << oneLine(e.what()) << '\n';
     return 2;
+  } catch (const CliResultFailure& e) {
+    out << buffered.str();
+    err << "hapticon-cli: " << e.what() << '\n';
+    return 1;
   } catch (const core::DeviceModelError& e) {
     err << "hapticon-cli: " << (ctx.device_path.empty() ? "" : "--device: ") << oneLine(e.what())
         << '\n';

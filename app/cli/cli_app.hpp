@@ -28,6 +28,13 @@ class CliError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// The command ran and printed its report, but the result failed (e.g. a calibration that failed
+// its quality checks): exit status 1, the report kept on stdout, the reason on stderr.
+class CliResultFailure : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 class CliContext {
  public:
   CliContext(std::ostream& out_stream, std::ostream& err_stream)
@@ -84,7 +91,8 @@ void registerKinematicsCommands(CLI::App& app, CliContext& ctx);  // fk, ik, jac
 void registerSimulateCommands(CLI::App& app, CliContext& ctx);    // simulate
 void registerEstimateCommands(CLI::App& app, CliContext& ctx);    // estimate, benchmark, autotune
 void registerAnalysisCommands(CLI::App& app, CliContext& ctx);    // workspace, accuracy, springs
-void registerRunCommands(CLI::App& app, CliContext& ctx);         // run (the real-time engine)
+void registerRunCommands(CLI::App& app, CliContext& ctx);
+void registerCalibrateCommands(CLI::App& app, CliContext& ctx);         // run (the real-time engine)
 void registerCanCommands(CLI::App& app, CliContext& ctx);         // busload, can-interfaces
 
 // Runs the command line; returns the exit status.

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "backend_options.hpp"
 #include "cli_app.hpp"
 #include "hapticon/core/engine/device_io.hpp"
 #include "hapticon/core/engine/engine.hpp"
@@ -40,10 +41,7 @@ struct RunOptions {
   bool no_realtime = false;
   int priority = 80;
   double spin_us = 0.0;
-  std::string can;             // canopen: endpoints, one per bus
-  bool can_lockstep = false;   // canopen: time by SYNC count, long TPDO wait
-  double tpdo_wait_ms = -1.0;  // canopen: TPDO wait budget (< 0: the backend's default)
-  std::string can_mapping;     // canopen: mapping file (default: description's, else reference)
+  BackendOptions dev;  // --plant-device and the canopen options
 };
 
 // The soft joint spring of --enable-force. Joints 1-6: 1 N*m/rad, 0.02 N*m*s/rad (damping rate
@@ -104,33 +102,14 @@ void runEngine(CliContext& ctx, const RunOptions& o) {
   if (cycles < 1) throw CliError("--duration: shorter than one period at --rate");
 
   const core::DeviceModel& model = ctx.model();
-  device::registerBuiltinBackends();
-  core::DeviceBackendConfig cfg;
-  cfg.rate_hz = o.rate_hz;
-  cfg.seed = o.seed;
-  if (o.backend == "sim") {
-    cfg.options["scenario"] = o.scenario;
-    // The scenario's own controller holds the simulated device unless the engine drives it.
-    cfg.options["scenario_controller"] = o.enable_force ? "0" : "1";
-  }
-  std::string can_mapping = o.can_mapping;
-  if (o.backend == "canopen") {
-    if (!o.can.empty()) cfg.options["can"] = o.can;
-    if (o.can_lockstep) cfg.options["lockstep"] = "1";
-    if (o.tpdo_wait_ms > 0.0) cfg.options["tpdo_wait_ms"] = std::to_string(o.tpdo_wait_ms);
-    if (can_mapping.empty() && model.can.json.empty()) {
-      can_mapping = (std::filesystem::path(core::referenceDevicePath()).parent_path() /
-                     "reference-canopen.json")
-                        .string();
-    }
-    if (!can_mapping.empty()) cfg.options["mapping"] = can_mapping;
-  }
-  std::unique_ptr<core::DeviceIo> dev;
-  try {
-    dev = core::makeDeviceBackend(o.backend, model, cfg);
-  } catch (const std::invalid_argument& e) {
-    throw CliError(std::string("run --device: ") + e.what());
-  }
+  BackendOptions bo = o.dev;
+  bo.backend = o.backend;
+  bo.scenario = o.scenario;
+  // The scenario's own controller holds the simulated device unless the engine drives it.
+  Backend backend = makeBackendOrFail(model, o.rate_hz, o.seed, bo, !o.enable_force,
+                                      "run --device");
+  std::unique_ptr<core::DeviceIo> dev = std::move(backend.device);
+  const std::string can_mapping = backend.can_mapping;
 
   const std::string primary_name =
       o.estimator.empty() ? core::estimatorNames().front() : o.estimator;
@@ -356,18 +335,7 @@ void registerRunCommands(CLI::App& app, CliContext& ctx) {
   sub->add_option("--spin-us", o->spin_us,
                   "Sleep until this many µs before each deadline, then spin to it (0: sleep "
                   "only; at most half a period)");
-  sub->add_option("--can", o->can,
-                  "canopen: CAN endpoints, one per bus of the mapping, comma-separated "
-                  "(can0, vcan0, unix:PATH)");
-  sub->add_option("--can-mapping", o->can_mapping,
-                  "canopen: CAN mapping file (default: the description's \"can\" section, else "
-                  "reference-canopen.json)");
-  sub->add_flag("--can-lockstep", o->can_lockstep,
-                "canopen: time by SYNC count and a long TPDO wait (with hapticon-devsim "
-                "--lockstep: immune to the emulator's scheduling)");
-  sub->add_option("--tpdo-wait-ms", o->tpdo_wait_ms,
-                  "canopen: wait for the drives' TPDOs after each SYNC [ms] (default 0.6 period; "
-                  "lock-step 300)");
+  addBackendOptions(sub, o->dev);
   sub->callback([&ctx, o] { ctx.action = [&ctx, o] { runEngine(ctx, *o); }; });
 }
 

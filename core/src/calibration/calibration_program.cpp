@@ -425,14 +425,16 @@ ProgramState CalibrationProgram::step(const ProgramInput& in, Vec7& tau) {
     case Kind::Hold: {
       ref_ = s.target;
       tau = pid(in, ref_, Vec7::Zero());
-      // Joints 1-6 only: the gripper carries no gravity load, and its friction makes it creep.
-      const bool still = (in.qd.head<6>().cwiseAbs().maxCoeff() < kStillSpeed) &&
-                         ((in.q - s.target).head<6>().cwiseAbs().maxCoeff() < kStillError);
+      // Still: joints 1-6 (the gripper carries no gravity load, and its friction makes it creep)
+      // moved less than kStillSpeed on average since the window began, judged on the measured
+      // angles (an estimate's rate noise at rest would hide stillness) and near the target.
       if (!recording_) {
-        if (still) {
-          if (still_since_ < 0.0) still_since_ = in.t;
-        } else {
-          still_since_ = -1.0;
+        const bool near = (in.q - s.target).head<6>().cwiseAbs().maxCoeff() < kStillError;
+        const double moved = (in.q - still_q_).head<6>().cwiseAbs().maxCoeff();
+        const double allowed = kStillSpeed * std::max(in.t - still_since_, 0.0) + 2e-5;
+        if (!near || still_since_ < 0.0 || moved > allowed) {
+          still_since_ = near ? in.t : -1.0;
+          still_q_ = in.q;
         }
         const bool settled = still_since_ >= 0.0 && in.t - still_since_ >= kStillFor &&
                              ts >= kMinSettle;

@@ -110,8 +110,14 @@ Engine::~Engine() {
   collectLocked();
   // Commands never applied still own their estimators.
   Command cmd;
-  while (commands_.tryPop(cmd))
+  while (commands_.tryPop(cmd)) {
     delete cmd.estimator;
+    delete cmd.program;
+  }
+  delete program_;
+  TorqueProgram* p = nullptr;
+  while (programs_done_.tryPop(p))
+    delete p;
 }
 
 void Engine::connect() {

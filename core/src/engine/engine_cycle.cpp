@@ -54,6 +54,7 @@ void Engine::trip(FaultInfo f) {
   f.t = sample_.t;
   active_fault_ = f;
   force_enabled_ = false;
+  if (program_ != nullptr) endProgram(f.text);
   if (device_.state() == DeviceState::Enabled) device_.fault();
   fault_code_.store(f.code, std::memory_order_release);
   fault_count_.store(fault_count_.load(std::memory_order_relaxed) + 1, std::memory_order_release);
@@ -81,6 +82,8 @@ void Engine::cycle(double period, double wake_latency, double wake_time) {
   const double t_start = monotonicNow();
   ++cycle_;
   const IoResult read = device_.read(sample_);
+  // The description's encoder zeros come off every reading before anything else sees it.
+  if (read.ok()) sample_.q -= model_.encoders.zero_offset;
   bool usable = false;
   const FaultInfo measurement_fault = safety_.checkMeasurement(read, sample_, usable);
 
@@ -121,6 +124,16 @@ void Engine::cycle(double period, double wake_latency, double wake_time) {
   DeviceState state = device_.state();
   Vec7 tau = Vec7::Zero();
   if (state == DeviceState::Enabled && force_enabled_ && have_q_) tau = control_out_.tau;
+  if (program_ != nullptr && state == DeviceState::Enabled && force_enabled_ && have_q_) {
+    ProgramInput pin;
+    pin.t = sample_.t;
+    pin.dt = period_;
+    pin.q = last_q_;
+    pin.qd = qd;
+    pin.qd_valid = est_valid;
+    const ProgramState ps = program_->step(pin, tau);
+    if (ps == ProgramState::Done || ps == ProgramState::Aborted) endProgram(nullptr);
+  }
 
   // Safety: the first failing check is this cycle's violation.
   FaultInfo violation = measurement_fault;
@@ -194,6 +207,7 @@ void Engine::cycle(double period, double wake_latency, double wake_time) {
   s.state = state;
   s.fault = state == DeviceState::Fault ? active_fault_.code : FaultCode::None;
   s.force_enabled = force_enabled_;
+  s.program_active = program_ != nullptr;
   s.period = period;
   s.wake_latency = wake_latency;
   const bool realtime = running() && !options_.free_run;

@@ -37,6 +37,10 @@ std::string_view toString(CommandType t) {
       return "set_control_params";
     case CommandType::SetSafetyLimits:
       return "set_safety_limits";
+    case CommandType::StartProgram:
+      return "start_program";
+    case CommandType::AbortProgram:
+      return "abort_program";
   }
   return "unknown";
 }
@@ -113,10 +117,12 @@ void Engine::applyCommand(Command& cmd) {
       return;
     case CommandType::DisableForce:
       force_enabled_ = false;
+      if (program_ != nullptr) endProgram("force output was disabled");
       ack(cmd, true, "ok");
       return;
     case CommandType::EmergencyStop:
       force_enabled_ = false;
+      if (program_ != nullptr) endProgram("emergency stop");
       if (state == DeviceState::Enabled) {
         estop_pending_ = true;
         ack(cmd, true, "ok: emergency stop, torques zero from this cycle");
@@ -211,7 +217,40 @@ void Engine::applyCommand(Command& cmd) {
       safety_.setLimits(cmd.safety);
       ack(cmd, true, "ok");
       return;
+    case CommandType::StartProgram: {
+      TorqueProgram* incoming = cmd.program;
+      cmd.program = nullptr;
+      const char* why = nullptr;
+      if (program_ != nullptr) {
+        why = "refused: a program is already running";
+      } else if (state != DeviceState::Enabled || !force_enabled_) {
+        why = "refused: force output is off (enable force first)";
+      }
+      if (why != nullptr) {
+        incoming->abort(why);
+        if (!programs_done_.tryPush(incoming)) std::terminate();  // one in flight at a time
+        ack(cmd, false, why);
+        return;
+      }
+      program_ = incoming;
+      ack(cmd, true, "ok");
+      return;
+    }
+    case CommandType::AbortProgram:
+      if (program_ == nullptr) {
+        ack(cmd, false, "refused: no program is running");
+        return;
+      }
+      endProgram("aborted by the operator");
+      ack(cmd, true, "ok: program aborted, torque back to the control law");
+      return;
   }
+}
+
+void Engine::endProgram(const char* abort_reason) {
+  if (abort_reason != nullptr) program_->abort(abort_reason);
+  if (!programs_done_.tryPush(program_)) std::terminate();  // control side never lets it fill
+  program_ = nullptr;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -292,6 +331,31 @@ CommandTicket Engine::setSafetyLimits(const SafetyLimits& limits) {
   c.type = CommandType::SetSafetyLimits;
   c.safety = limits;
   return post(c);
+}
+
+CommandTicket Engine::startProgram(std::unique_ptr<TorqueProgram> program) {
+  if (!program) return refused("startProgram: no program");
+  std::lock_guard lock(control_mutex_);
+  Command c;
+  c.type = CommandType::StartProgram;
+  c.program = program.get();
+  CommandTicket t = post(c);
+  if (t.posted()) program.release();  // the worker owns it now
+  return t;
+}
+
+CommandTicket Engine::abortProgram() {
+  std::lock_guard lock(control_mutex_);
+  Command c;
+  c.type = CommandType::AbortProgram;
+  return post(c);
+}
+
+std::unique_ptr<TorqueProgram> Engine::takeFinishedProgram() {
+  std::lock_guard lock(control_mutex_);
+  TorqueProgram* p = nullptr;
+  if (!programs_done_.tryPop(p)) return nullptr;
+  return std::unique_ptr<TorqueProgram>(p);
 }
 
 std::optional<CommandAck> Engine::commandResult(std::uint64_t seq) {

@@ -103,6 +103,8 @@ std::string deviceModelToJson(const DeviceModel& model) {
   doc["encoders"] = {{"accuracy_arcsec", model.encoders.accuracy_arcsec},
                      {"bits_per_turn", model.encoders.bits_per_turn},
                      {"noise_std", model.encoders.noise_std}};
+  if (!model.encoders.zero_offset.isZero(0.0))
+    doc["encoders"]["zero_offset_deg"] = degreesToJson(model.encoders.zero_offset);
   doc["motors"] = {{"torque_limit", toJson(model.motors.torque_limit)}};
   doc["springs"] = {{"enabled", model.springs.enabled},
                     {"stiffness", toJson(model.springs.stiffness)},
@@ -118,6 +120,15 @@ std::string deviceModelToJson(const DeviceModel& model) {
     } catch (const nlohmann::json::exception& e) {
       throw DeviceModelError(model.source.empty() ? model.name : model.source, "/can",
                              std::string("expected the CAN mapping as JSON text: ") + e.what());
+    }
+  }
+  if (!model.calibration.json.empty()) {
+    try {
+      doc["calibration"] = Json::parse(model.calibration.json);
+    } catch (const nlohmann::json::exception& e) {
+      throw DeviceModelError(model.source.empty() ? model.name : model.source, "/calibration",
+                             std::string("expected the calibration section as JSON text: ") +
+                                 e.what());
     }
   }
   return doc.dump(2) + "\n";

@@ -72,7 +72,8 @@ void checkInertia(const Reader& reader, const std::string& pointer, const Mat3& 
 
 const std::vector<std::string> kTopKeys{
     "format_version", "name",     "description", "delta",   "wrist",    "inertia",      "gravity",
-    "joint_limits",   "encoders", "motors",      "springs", "friction", "force_sensor", "can"};
+    "joint_limits",   "encoders", "motors",      "springs", "friction", "force_sensor", "can",
+    "calibration"};
 
 DeviceModel readModel(const Json& doc, const std::string& origin) {
   const Reader reader(origin);
@@ -181,10 +182,14 @@ DeviceModel readModel(const Json& doc, const std::string& origin) {
 
   {
     const ObjectReader e =
-        top.object("encoders", {"accuracy_arcsec", "bits_per_turn", "noise_std"});
+        top.object("encoders", {"accuracy_arcsec", "bits_per_turn", "noise_std", "zero_offset_deg"});
     m.encoders.accuracy_arcsec = e.number("accuracy_arcsec", nonNegative("arcsec", 3600.0));
     m.encoders.bits_per_turn = static_cast<int>(e.integer("bits_per_turn", 8, 32));
     m.encoders.noise_std = e.number("noise_std", nonNegative("rad", kPi));
+    // Optional: where each encoder's zero sits (reading = true angle + offset); default 0.
+    if (e.has("zero_offset_deg"))
+      m.encoders.zero_offset =
+          toVec(toRadians(e.numbers<7>("zero_offset_deg", range(-180.0, 180.0, "deg"))));
   }
 
   {
@@ -216,6 +221,15 @@ DeviceModel readModel(const Json& doc, const std::string& origin) {
       m.can.json = can.dump();
     } else if (!can.is_null()) {
       reader.failExpected("/can", "an object (the CAN mapping) or null", describe(can));
+    }
+  }
+  if (top.has("calibration")) {
+    const Json& cal = top.raw("calibration");
+    if (cal.is_object()) {
+      m.calibration.json = cal.dump();
+    } else if (!cal.is_null()) {
+      reader.failExpected("/calibration", "an object (the calibration's provenance) or null",
+                          describe(cal));
     }
   }
   return m;

@@ -14,7 +14,10 @@ using core::IoStatus;
 using core::Vec7;
 
 SimDevice::SimDevice(const core::DeviceModel& model, SimDeviceOptions options)
-    : model_(&model), options_(std::move(options)), dt_(0.0) {
+    : model_(&model),
+      options_(std::move(options)),
+      plant_model_(options_.plant_model ? options_.plant_model.get() : &model),
+      dt_(0.0) {
   if (!(std::isfinite(options_.rate_hz) && options_.rate_hz > 0.0)) {
     throw std::invalid_argument("sim device: rate " + std::to_string(options_.rate_hz) +
                                 " Hz is not a positive number");
@@ -25,8 +28,8 @@ SimDevice::SimDevice(const core::DeviceModel& model, SimDeviceOptions options)
   }
   dt_ = 1.0 / options_.rate_hz;
   scenario_ = core::makeScenario(options_.scenario, options_.seed);  // throws for unknown names
-  plant_ = std::make_unique<core::PlantSimulator>(*model_, plantOptions(*scenario_));
-  encoder_ = std::make_unique<core::EncoderModel>(*model_, options_.seed);
+  plant_ = std::make_unique<core::PlantSimulator>(*plant_model_, plantOptions(*scenario_));
+  encoder_ = std::make_unique<core::EncoderModel>(*plant_model_, options_.seed);
   last_.valid.fill(true);
 }
 
@@ -45,10 +48,10 @@ IoResult SimDevice::configure() {
   // A fresh scenario and encoder each time, so every connection replays the same seeded run.
   scenario_ = core::makeScenario(options_.scenario, options_.seed);
   scenario_->setControlPeriod(dt_);
-  plant_ = std::make_unique<core::PlantSimulator>(*model_, plantOptions(*scenario_));
-  encoder_ = std::make_unique<core::EncoderModel>(*model_, options_.seed);
+  plant_ = std::make_unique<core::PlantSimulator>(*plant_model_, plantOptions(*scenario_));
+  encoder_ = std::make_unique<core::EncoderModel>(*plant_model_, options_.seed);
   scenario_->configureEncoder(*encoder_);
-  plant_->reset(scenario_->initialState(*model_));
+  plant_->reset(scenario_->initialState(*plant_model_));
   written_.setZero();
   applied_.setZero();
   holder_.setZero();
@@ -181,6 +184,9 @@ void registerSimBackend() {
             }
             p.substeps = n;
             o.plant = p;
+          } else if (key == "plant_device") {
+            // Throws core::DeviceModelError naming the file, field and what was expected.
+            o.plant_model = std::make_shared<const core::DeviceModel>(core::loadDeviceModel(value));
           } else if (key == "scenario_controller") {
             if (value != "0" && value != "1") {
               throw std::invalid_argument("sim device: option scenario_controller='" + value +
@@ -189,7 +195,7 @@ void registerSimBackend() {
             o.scenario_controller = value == "1";
           } else {
             throw std::invalid_argument("sim device: unknown option '" + key +
-                                        "' (known: scenario, scenario_controller, substeps)");
+                                        "' (known: plant_device, scenario, scenario_controller, substeps)");
           }
         }
         return std::make_unique<SimDevice>(model, o);

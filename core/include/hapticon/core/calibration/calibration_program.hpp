@@ -43,8 +43,8 @@ std::string toString(const CalibrationSteps& s);
 struct CalibrationSettings {
   CalibrationSteps steps;
   std::uint64_t seed = 1;
-  int gravity_poses = 24;               // 20..60
-  int check_poses = 5;                  // 3..20
+  int gravity_poses = 20;               // 20..60
+  int check_poses = 4;                  // 3..20
   double speed_cap = 2.0;               // peak joint speed of moves [rad/s] (the gripper too)
   double seek_speed = 0.15;             // speed into a stop [rad/s]
   double push_fraction = 0.2;           // highest push into a stop, x motors.torque_limit
@@ -175,6 +175,7 @@ class CalibrationProgram final : public TorqueProgram {
   double hold_speed_max_ = 0.0;
   int hold_n_ = 0;
   double still_since_ = -1.0;
+  Vec7 still_q_ = Vec7::Zero();
   bool recording_ = false;
   double record_t0_ = 0.0;
   int decim_ = 0;

@@ -51,6 +51,7 @@
 #include "hapticon/core/util/spsc_ring.hpp"
 #include "hapticon/core/engine/telemetry.hpp"
 #include "hapticon/core/engine/timing_histogram.hpp"
+#include "hapticon/core/engine/torque_program.hpp"
 
 namespace hapticon::core {
 
@@ -84,6 +85,8 @@ enum class CommandType : std::uint8_t {
   SetComparisonEstimator,
   SetControlParams,
   SetSafetyLimits,
+  StartProgram,
+  AbortProgram,
 };
 std::string_view toString(CommandType t);
 
@@ -178,6 +181,15 @@ class Engine {
                                        std::unique_ptr<Estimator> estimator);  // null: clear
   CommandTicket setControlParams(const ControlParams& params);
   CommandTicket setSafetyLimits(const SafetyLimits& limits);
+  // A program that drives the device in place of the control law (torque_program.hpp) while
+  // force output is on; refused (and handed back at once, Aborted) when force is off or another
+  // program runs. Disabling force, the e-stop and every fault abort it. The engine hands every
+  // program back, finished or aborted, through takeFinishedProgram().
+  CommandTicket startProgram(std::unique_ptr<TorqueProgram> program);
+  CommandTicket abortProgram();
+  // The next program the engine has handed back (null when none). The caller may keep a raw
+  // pointer to a program it started to read its progress() while the engine runs it.
+  std::unique_ptr<TorqueProgram> takeFinishedProgram();
 
   // The ack of a posted command once applied; nullopt while pending. Acks are kept for the last
   // 256 commands.
@@ -214,6 +226,7 @@ class Engine {
     double value = 0.0;
     std::array<char, 48> key{};
     Estimator* estimator = nullptr;  // ownership passes to the worker with the command
+    TorqueProgram* program = nullptr;  // likewise
     ControlParams control;
     SafetyLimits safety;
   };
@@ -221,6 +234,7 @@ class Engine {
   using AckRing = SpscRing<CommandAck, 64>;
   using RetireRing = SpscRing<Estimator*, 256>;
   using FaultRing = SpscRing<FaultInfo, 64>;
+  using ProgramRing = SpscRing<TorqueProgram*, 8>;
 
   // Control side (under control_mutex_).
   CommandTicket post(Command& cmd);
@@ -237,6 +251,7 @@ class Engine {
   void trip(FaultInfo f);
   void computeHandle(const Vec7& q, const Vec7& qd, const Vec7& qdd, bool have_rates);
   void retire(Estimator* e);
+  void endProgram(const char* abort_reason);  // nullptr: it finished by itself
 
   DeviceModel model_;
   EngineOptions options_;
@@ -263,6 +278,7 @@ class Engine {
   bool estimators_started_ = false;
   bool force_enabled_ = false;
   bool estop_pending_ = false;
+  TorqueProgram* program_ = nullptr;  // worker-owned while running
   FaultInfo violation_;  // the first check failing in the last cycle (None: all clear)
   FaultInfo active_fault_;
   std::uint64_t cycle_ = 0;
@@ -273,6 +289,7 @@ class Engine {
   AckRing acks_;
   RetireRing retired_;
   FaultRing fault_ring_;
+  ProgramRing programs_done_;
   std::atomic<std::uint64_t> last_applied_{0};
   std::atomic<std::uint64_t> commands_applied_{0};
   std::atomic<std::uint64_t> cycles_done_{0};

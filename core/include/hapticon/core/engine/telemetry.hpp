@@ -94,6 +94,7 @@ struct TelemetrySample {
   DeviceState state = DeviceState::Disconnected;
   FaultCode fault = FaultCode::None;  // active fault (None unless state == Fault)
   bool force_enabled = false;
+  bool program_active = false;  // a TorqueProgram (e.g. the calibration) drives the device
 };
 
 using TelemetryRing = SpscRing<TelemetrySample, kTelemetryRingCapacity>;

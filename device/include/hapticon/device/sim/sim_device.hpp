@@ -40,6 +40,10 @@ struct SimDeviceOptions {
   // drives would. The ground truth's tau_ext then includes it (joints 1-6), so the recorded
   // truth still satisfies B q_ddot + C q_dot + G = tau + tau_ext.
   bool scenario_controller = false;
+  // The unit the plant and its encoders follow (an "as-built" description: its offsets, masses,
+  // gravity, springs, friction); unset: the engine's description. The engine, the estimators and
+  // the scenario controller never see it.
+  std::shared_ptr<const core::DeviceModel> plant_model;
 };
 
 enum class SimFault : std::uint8_t { None, NaN, Inf, Jump, Missing, Stale, InvalidJoint };
@@ -75,8 +79,9 @@ class SimDevice final : public core::DeviceIo {
  private:
   core::PlantOptions plantOptions(const core::Scenario& scenario) const;
 
-  const core::DeviceModel* model_;
+  const core::DeviceModel* model_;        // the description the engine runs
   SimDeviceOptions options_;
+  const core::DeviceModel* plant_model_;  // the unit simulated (options_.plant_model or model_)
   double dt_;
   std::unique_ptr<core::Scenario> scenario_;
   std::unique_ptr<core::PlantSimulator> plant_;
