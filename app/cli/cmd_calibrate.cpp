@@ -16,6 +16,9 @@
 #include "hapticon/core/engine/engine.hpp"
 #include "hapticon/core/estimation/estimator.hpp"
 #include "hapticon/core/simulation/as_built.hpp"
+#include "hapticon/core/model/dynamics.hpp"
+#include "hapticon/core/model/kinematics.hpp"
+#include <random>
 
 namespace hapticon::cli {
 namespace {
@@ -262,6 +265,107 @@ void asBuilt(CliContext& ctx, const AsBuiltOptions& o) {
                           unit.inertia.wrist[2].mass}}}}});
 }
 
+struct ErrorOptions {
+  std::string truth;
+  std::string nominal;
+  int poses = 200;
+  std::uint64_t seed = 1;
+  double drift_s = 0.5;
+};
+
+struct StaticError {
+  core::Vec6 rms = core::Vec6::Zero();
+  core::Vec6 max = core::Vec6::Zero();
+  double rms_norm = 0.0;  // sqrt(mean |e|^2) over poses [N*m]
+};
+
+StaticError staticError(const core::DeviceModel& m, const core::DeviceModel& truth,
+                        const std::vector<core::Vec6>& poses) {
+  StaticError e;
+  auto load = [](const core::DeviceModel& d, const core::Vec6& q) {
+    core::Vec6 G = core::Vec6::Zero();
+    if (core::computeGravity(d, q, G) != core::KinStatus::Ok) G.setZero();
+    return core::Vec6(G - core::springTorques(d, q));
+  };
+  for (const core::Vec6& q : poses) {
+    const core::Vec6 d = load(m, q) - load(truth, q);
+    e.rms += d.cwiseAbs2();
+    e.max = e.max.cwiseMax(d.cwiseAbs());
+    e.rms_norm += d.squaredNorm();
+  }
+  const double n = static_cast<double>(std::max<std::size_t>(1, poses.size()));
+  e.rms = (e.rms / n).cwiseSqrt();
+  e.rms_norm = std::sqrt(e.rms_norm / n);
+  return e;
+}
+
+// Hands off, force on, gravity compensation only: how fast the true handle drifts [mm/s].
+double handleDrift(const core::DeviceModel& m, const std::string& truth_path, double seconds) {
+  BackendOptions bo;
+  bo.plant_device = truth_path;
+  Backend b = makeBackendOrFail(m, 1000.0, 1, bo, false, "calibration-error");
+  core::Engine engine(m, std::move(b.device), core::makeEstimator(core::estimatorNames().front(), m, 1000.0));
+  engine.connect();
+  auto sub = engine.subscribe();
+  const auto t = engine.enableForce(true);
+  engine.runCycles(1);
+  if (!t.posted() || !engine.commandResult(t.seq) || !engine.commandResult(t.seq)->ok)
+    throw std::runtime_error("calibration-error: force output could not be enabled");
+  core::TelemetrySample s, first, last;
+  bool have = false;
+  const auto cycles = static_cast<std::uint64_t>(seconds * 1000.0);
+  for (std::uint64_t k = 0; k < cycles; k += 100) {
+    engine.runCycles(100);
+    while (sub->pop(s)) {
+      if (!have) first = s;
+      have = true;
+      last = s;
+    }
+  }
+  if (!have) return 0.0;
+  core::HandlePose p0, p1;
+  core::handleForward(m, first.true_q.head<6>(), p0);
+  core::handleForward(m, last.true_q.head<6>(), p1);
+  const double dt = last.t - first.t;
+  return dt > 0.0 ? (p1.position - p0.position).norm() / dt * 1e3 : 0.0;
+}
+
+void calibrationError(CliContext& ctx, const ErrorOptions& o) {
+  if (o.truth.empty()) throw CliError("calibration-error: --truth UNIT.json is required");
+  const core::DeviceModel& m = ctx.model();
+  const core::DeviceModel truth = core::loadDeviceModel(o.truth);
+  std::mt19937_64 rng(o.seed);
+  std::vector<core::Vec6> poses;
+  while (static_cast<int>(poses.size()) < o.poses) {
+    core::Vec6 q;
+    for (int i = 0; i < 6; ++i) {
+      const double margin = core::degToRad(i < 3 ? 10.0 : 15.0);
+      std::uniform_real_distribution<double> u(truth.limits.lower(i) + margin,
+                                               truth.limits.upper(i) - margin);
+      q(i) = u(rng);
+    }
+    core::Vec3 p;
+    if (core::deltaForward(truth, q.head<3>(), p) == core::KinStatus::Ok) poses.push_back(q);
+  }
+  const StaticError e = staticError(m, truth, poses);
+  const core::Vec7 off = (m.encoders.zero_offset - truth.encoders.zero_offset) * (180.0 / core::kPi * 3600.0);
+  json doc;
+  doc["encoder_offset_error_arcsec"] = toJson(off);
+  doc["static_residual_nm"] = {{"rms", toJson(e.rms)}, {"max", toJson(e.max)}, {"rms_norm", e.rms_norm}};
+  doc["tilt_error_deg"] = core::radToDeg(std::acos(std::clamp(
+      m.gravity.g.normalized().dot(truth.gravity.g.normalized()), -1.0, 1.0)));
+  doc["poses"] = o.poses;
+  doc["handle_drift_mm_s"] = handleDrift(m, o.truth, o.drift_s);
+  if (!o.nominal.empty()) {
+    const core::DeviceModel nominal = core::loadDeviceModel(o.nominal);
+    const StaticError en = staticError(nominal, truth, poses);
+    doc["nominal_static_residual_nm"] = {{"rms", toJson(en.rms)}, {"rms_norm", en.rms_norm}};
+    doc["static_residual_ratio"] = en.rms_norm > 0.0 ? e.rms_norm / en.rms_norm : 0.0;
+    doc["nominal_handle_drift_mm_s"] = handleDrift(nominal, o.truth, o.drift_s);
+  }
+  ctx.print(doc);
+}
+
 void addCommon(CLI::App* sub, CalibrateOptions& o) {
   sub->add_option("--backend", o.dev.backend, "Device backend: sim, canopen");
   addBackendOptions(sub, o.dev);
@@ -300,6 +404,21 @@ void registerCalibrateCommands(CLI::App& app, CliContext& ctx) {
       "against the description's model and where the stops read. Exit status 1 when it fails.");
   addCommon(chk, *c);
   chk->callback([&ctx, c] { ctx.action = [&ctx, c] { calibrationCheck(ctx, *c); }; });
+
+  auto e = std::make_shared<ErrorOptions>();
+  CLI::App* er = app.add_subcommand(
+      "calibration-error",
+      "How far a description (global --device) is from a simulated unit's truth (--truth, e.g. "
+      "an as-built unit): the encoder offset errors [arcsec], the static load G - tau_s against "
+      "the truth's over random poses [N*m] (and its ratio to --nominal's), the tilt error, and "
+      "the handle's drift with force on (gravity compensation only) and hands off [mm/s]. For "
+      "the figures of docs/calibration.md.");
+  er->add_option("--truth", e->truth, "The unit's true description")->required();
+  er->add_option("--nominal", e->nominal, "The nominal description, for the ratio");
+  er->add_option("--poses", e->poses, "Random poses");
+  er->add_option("--seed", e->seed, "Seed of the poses");
+  er->add_option("--drift-seconds", e->drift_s, "Length of the drift run [s]");
+  er->callback([&ctx, e] { ctx.action = [&ctx, e] { calibrationError(ctx, *e); }; });
 
   auto a = std::make_shared<AsBuiltOptions>();
   CLI::App* ab = app.add_subcommand(

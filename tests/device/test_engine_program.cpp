@@ -1,0 +1,191 @@
+// SPDX-License-Identifier: MIT
+// The engine running a TorqueProgram in place of its control law (engine/torque_program.hpp),
+// and the description's encoder zeros taken off every reading, with the simulated device.
+
+#include <gtest/gtest.h>
+
+#include <memory>
+
+#include "hapticon/core/engine/engine.hpp"
+#include "hapticon/device/sim/sim_device.hpp"
+
+namespace hapticon::device {
+namespace {
+
+using core::DeviceState;
+using core::Engine;
+using core::ProgramInput;
+using core::ProgramState;
+using core::TelemetrySample;
+using core::Vec7;
+
+// Commands a fixed torque for `cycles` cycles, then finishes; counts its calls.
+class ConstantProgram final : public core::TorqueProgram {
+ public:
+  ConstantProgram(Vec7 tau, int cycles) : tau_(tau), cycles_(cycles) {}
+  ProgramState step(const ProgramInput& in, Vec7& tau) override {
+    last_q = in.q;
+    ++calls;
+    setState(ProgramState::Running);
+    tau = tau_;
+    if (calls >= cycles_) {
+      setState(ProgramState::Done);
+      return ProgramState::Done;
+    }
+    return ProgramState::Running;
+  }
+  void abort(const char* reason) override {
+    setAbortReason(reason);
+    setState(ProgramState::Aborted);
+  }
+  int calls = 0;
+  Vec7 last_q = Vec7::Zero();
+
+ private:
+  Vec7 tau_;
+  int cycles_;
+};
+
+struct EngineProgram : ::testing::Test {
+  core::DeviceModel model;
+  std::unique_ptr<Engine> engine;
+  std::unique_ptr<core::TelemetrySubscription> sub;
+
+  void make(std::shared_ptr<const core::DeviceModel> plant = nullptr) {
+    SimDeviceOptions so;
+    so.seed = 5;
+    so.plant_model = std::move(plant);
+    auto d = std::make_unique<SimDevice>(model, so);
+    engine = std::make_unique<Engine>(model, std::move(d),
+                                      core::makeEstimator("nmkf", model, 1000.0));
+    engine->connect();
+    sub = engine->subscribe();
+  }
+  bool ack(const core::CommandTicket& t) {
+    EXPECT_TRUE(t.posted()) << t.error;
+    engine->runCycles(1);
+    const auto a = engine->commandResult(t.seq);
+    return a && a->ok;
+  }
+  TelemetrySample last() {
+    TelemetrySample s, out;
+    while (sub->pop(s))
+      out = s;
+    return out;
+  }
+};
+
+const Vec7 kTau = (Vec7() << 0.05, -0.04, 0.03, 0.01, -0.01, 0.02, 0.005).finished();
+
+TEST_F(EngineProgram, IsRefusedAndHandedBackWhileForceIsOff) {
+  make();
+  auto p = std::make_unique<ConstantProgram>(kTau, 100);
+  ConstantProgram* raw = p.get();
+  EXPECT_FALSE(ack(engine->startProgram(std::move(p))));
+  auto back = engine->takeFinishedProgram();
+  ASSERT_EQ(back.get(), raw);
+  EXPECT_EQ(raw->state(), ProgramState::Aborted);
+  EXPECT_NE(std::string(raw->abortReason()).find("force output is off"), std::string::npos);
+  EXPECT_EQ(raw->calls, 0);
+}
+
+TEST_F(EngineProgram, DrivesTheMotorsInPlaceOfTheControlLawThenHandsBack) {
+  make();
+  ASSERT_TRUE(ack(engine->enableForce(true)));
+  auto p = std::make_unique<ConstantProgram>(kTau, 50);
+  ConstantProgram* raw = p.get();
+  ASSERT_TRUE(ack(engine->startProgram(std::move(p))));
+  engine->runCycles(10);
+  TelemetrySample s = last();
+  EXPECT_TRUE(s.program_active);
+  EXPECT_EQ(s.tau, kTau);  // the program's torque, not gravity compensation
+  EXPECT_EQ(engine->takeFinishedProgram(), nullptr);
+  engine->runCycles(60);
+  auto back = engine->takeFinishedProgram();
+  ASSERT_EQ(back.get(), raw);
+  EXPECT_EQ(raw->state(), ProgramState::Done);
+  EXPECT_EQ(raw->calls, 50);
+  s = last();
+  EXPECT_FALSE(s.program_active);
+  EXPECT_NE(s.tau, kTau);  // the control law again
+  EXPECT_EQ(s.tau, s.tau_gravity);
+}
+
+TEST_F(EngineProgram, EmergencyStopAbortsWithZeroTorqueInTheSameCycle) {
+  make();
+  ASSERT_TRUE(ack(engine->enableForce(true)));
+  auto p = std::make_unique<ConstantProgram>(kTau, 100000);
+  ConstantProgram* raw = p.get();
+  ASSERT_TRUE(ack(engine->startProgram(std::move(p))));
+  engine->runCycles(5);
+  last();
+  ASSERT_TRUE(ack(engine->emergencyStop()));
+  const TelemetrySample s = last();
+  EXPECT_EQ(s.state, DeviceState::Fault);
+  EXPECT_EQ(s.tau, Vec7::Zero());
+  auto back = engine->takeFinishedProgram();
+  ASSERT_EQ(back.get(), raw);
+  EXPECT_EQ(raw->state(), ProgramState::Aborted);
+  EXPECT_STREQ(raw->abortReason(), "emergency stop");
+}
+
+TEST_F(EngineProgram, AFaultAbortsItWithTheFaultsReason) {
+  make();
+  ASSERT_TRUE(ack(engine->enableForce(true)));
+  // Beyond the torque limit of joint 1: the safety check trips in the program's first cycle.
+  Vec7 big = kTau;
+  big(0) = 10.0 * model.motors.torque_limit(0);
+  auto p = std::make_unique<ConstantProgram>(big, 1000);
+  ConstantProgram* raw = p.get();
+  ASSERT_TRUE(ack(engine->startProgram(std::move(p))));
+  engine->runCycles(2);
+  const TelemetrySample s = last();
+  EXPECT_EQ(s.state, DeviceState::Fault);
+  EXPECT_EQ(s.tau, Vec7::Zero());
+  auto back = engine->takeFinishedProgram();
+  ASSERT_EQ(back.get(), raw);
+  EXPECT_EQ(raw->state(), ProgramState::Aborted);
+  EXPECT_FALSE(std::string(raw->abortReason()).empty());
+}
+
+TEST_F(EngineProgram, OperatorAbortAndForceOffHandItBack) {
+  make();
+  ASSERT_TRUE(ack(engine->enableForce(true)));
+  auto p = std::make_unique<ConstantProgram>(kTau, 100000);
+  ASSERT_TRUE(ack(engine->startProgram(std::move(p))));
+  engine->runCycles(3);
+  ASSERT_TRUE(ack(engine->abortProgram()));
+  auto back = engine->takeFinishedProgram();
+  ASSERT_NE(back, nullptr);
+  EXPECT_STREQ(back->abortReason(), "aborted by the operator");
+  EXPECT_FALSE(ack(engine->abortProgram()));  // nothing runs now
+
+  ASSERT_TRUE(ack(engine->startProgram(std::make_unique<ConstantProgram>(kTau, 100000))));
+  ASSERT_TRUE(ack(engine->enableForce(false)));
+  back = engine->takeFinishedProgram();
+  ASSERT_NE(back, nullptr);
+  EXPECT_STREQ(back->abortReason(), "force output was disabled");
+}
+
+TEST_F(EngineProgram, TheDescriptionsEncoderZerosComeOffEveryReading) {
+  // The unit's encoders read true + offset; a description that knows the offsets measures the
+  // true angles, one that does not measures the offsets.
+  auto unit = std::make_shared<core::DeviceModel>(model);
+  for (int i = 0; i < 7; ++i)
+    unit->encoders.zero_offset(i) = core::degToRad(0.5 * (i + 1));
+  unit->encoders.accuracy_arcsec = 0.0;
+  make(unit);
+  engine->runCycles(20);
+  TelemetrySample s = last();
+  EXPECT_LT(((s.q_meas - s.true_q) - unit->encoders.zero_offset).cwiseAbs().maxCoeff(), 2e-5);
+
+  model.encoders.zero_offset = unit->encoders.zero_offset;
+  make(unit);
+  engine->runCycles(20);
+  s = last();
+  EXPECT_LT((s.q_meas - s.true_q).cwiseAbs().maxCoeff(), 2e-5);  // the 19-bit quantisation
+  EXPECT_LT((s.primary.q - s.true_q).head<6>().cwiseAbs().maxCoeff(), 1e-3);
+}
+
+}  // namespace
+}  // namespace hapticon::device
