@@ -14,7 +14,9 @@ endif()
 
 file(GLOB app_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/*.cpp)
 if(app_tests)
-  hapticon_test(hapticon_cli_tests SOURCES ${app_tests} DEPS hapticon::cli)
+  hapticon_test(hapticon_cli_tests
+                SOURCES ${app_tests} ${CMAKE_CURRENT_SOURCE_DIR}/support/cli_run.cpp
+                DEPS hapticon::cli)
   add_dependencies(hapticon_cli_tests hapticon-cli)  # tests run the real executable too
   target_include_directories(hapticon_cli_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 endif()

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "cli_app.hpp"
+#include "cli_run.hpp"
 #include "hapticon/core/model/dynamics.hpp"
 #include "hapticon/core/model/kinematics.hpp"
 
@@ -21,25 +22,12 @@ namespace {
 
 using nlohmann::json;
 
-struct Run {
-  int code = -1;
-  std::string out, err;
-};
-
-Run cli(const std::vector<std::string>& args) {
-  std::vector<const char*> argv{"hapticon-cli"};
-  for (const std::string& a : args)
-    argv.push_back(a.c_str());
-  std::ostringstream out, err;
-  Run r;
-  r.code = runCli(int(argv.size()), argv.data(), out, err);
-  r.out = out.str();
-  r.err = err.str();
-  return r;
-}
+// runCli() in this process (tests/support/cli_run.hpp).
+using Result = test::CliResult;
+const auto run = test::runCliInProcess;
 
 json ok(const std::vector<std::string>& args) {
-  const Run r = cli(args);
+  const Result r = run(args);
   EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(r.err, "");
   if (r.code != 0) return json::object();
@@ -47,7 +35,7 @@ json ok(const std::vector<std::string>& args) {
 }
 
 void expectBadInput(const std::vector<std::string>& args, const std::string& mention) {
-  const Run r = cli(args);
+  const Result r = run(args);
   std::string cmd;
   for (const std::string& a : args)
     cmd += a + ' ';

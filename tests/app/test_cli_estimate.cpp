@@ -10,11 +10,11 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include "cli_app.hpp"
+#include "cli_run.hpp"
 #include "hapticon/core/estimation/estimator.hpp"
 #include "hapticon/core/recording/recording_csv.hpp"
 
@@ -23,22 +23,9 @@ namespace {
 
 using nlohmann::json;
 
-struct Result {
-  int code = -1;
-  std::string out, err;
-};
-
-Result run(const std::vector<std::string>& args) {
-  std::vector<const char*> argv{"hapticon-cli"};
-  for (const std::string& a : args)
-    argv.push_back(a.c_str());
-  std::ostringstream out, err;
-  Result r;
-  r.code = runCli(int(argv.size()), argv.data(), out, err);
-  r.out = out.str();
-  r.err = err.str();
-  return r;
-}
+// runCli() in this process (tests/support/cli_run.hpp).
+using Result = test::CliResult;
+const auto run = test::runCliInProcess;
 
 std::string tempPath(const std::string& name) {
   return (std::filesystem::path(HAPTICON_TEST_BINARY_DIR) / ("cli_est_" + name)).string();

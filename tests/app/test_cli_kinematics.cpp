@@ -5,7 +5,6 @@
 // energies), not against values copied from the code.
 
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <Eigen/Dense>
@@ -17,11 +16,11 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <random>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include "cli_app.hpp"
+#include "cli_run.hpp"
 #include "hapticon/core/model/dynamics.hpp"
 #include "hapticon/core/model/kinematics.hpp"
 #include "matrix_compare.hpp"
@@ -36,24 +35,9 @@ using core::Vec6;
 using nlohmann::json;
 using test::matricesNear;
 
-struct Result {
-  int code = -1;
-  std::string out;
-  std::string err;
-};
-
-Result run(const std::vector<std::string>& args) {
-  std::vector<const char*> argv{"hapticon-cli"};
-  for (const std::string& a : args)
-    argv.push_back(a.c_str());
-  std::ostringstream out;
-  std::ostringstream err;
-  Result r;
-  r.code = runCli(static_cast<int>(argv.size()), argv.data(), out, err);
-  r.out = out.str();
-  r.err = err.str();
-  return r;
-}
+// runCli() in this process (tests/support/cli_run.hpp).
+using Result = test::CliResult;
+const auto run = test::runCliInProcess;
 
 // Runs a command that must succeed: exit 0, nothing on stderr, one JSON document on stdout.
 json runOk(const std::vector<std::string>& args) {
@@ -624,41 +608,15 @@ TEST(CliHelp, DescribesCommandsOptionsAndExitStatus) {
 // ---------------------------------------------------------------------------------------------
 // The real executable, end to end.
 
-struct Process {
-  int status = -1;
-  std::string out;
-  std::string err;
-};
-
-Process runBinary(const std::string& arguments) {
-  const std::string err_path =
-      ::testing::TempDir() + "hapticon_cli_" + std::to_string(::getpid()) + "_stderr.txt";
-  const std::string command =
-      "'" HAPTICON_TEST_BINARY_DIR "/app/hapticon-cli' " + arguments + " 2>'" + err_path + "'";
-  Process p;
-  FILE* pipe = ::popen(command.c_str(), "r");
-  if (pipe == nullptr) return p;
-  char buf[4096];
-  std::size_t n = 0;
-  while ((n = std::fread(buf, 1, sizeof buf, pipe)) > 0)
-    p.out.append(buf, n);
-  const int raw = ::pclose(pipe);
-  p.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  std::ifstream err(err_path);
-  p.err.assign(std::istreambuf_iterator<char>(err), std::istreambuf_iterator<char>());
-  std::filesystem::remove(err_path);
-  return p;
-}
-
 TEST(CliExecutable, StatusAndStreamsEndToEnd) {
-  const Process ok = runBinary("fk --q=0,0,0,0,0,0");
-  EXPECT_EQ(ok.status, 0) << ok.err;
+  const Result ok = test::runCliExecutable({"fk", "--q=0,0,0,0,0,0"});
+  EXPECT_EQ(ok.code, 0) << ok.err;
   EXPECT_EQ(ok.err, "");
   const json doc = json::parse(ok.out);
   EXPECT_TRUE(matricesNear(vec(doc.at("handle")), Vec3(0, 0.042, 0.248218), 1e-6));
 
-  const Process bad = runBinary("ik --platform=0,0");
-  EXPECT_EQ(bad.status, 2);
+  const Result bad = test::runCliExecutable({"ik", "--platform=0,0"});
+  EXPECT_EQ(bad.code, 2);
   EXPECT_EQ(bad.out, "");
   EXPECT_EQ(std::count(bad.err.begin(), bad.err.end(), '\n'), 1) << bad.err;
   EXPECT_NE(bad.err.find("--platform"), std::string::npos) << bad.err;

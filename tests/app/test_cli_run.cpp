@@ -5,19 +5,17 @@
 // asserted.
 
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include "cli_app.hpp"
+#include "cli_run.hpp"
 #include "hapticon/core/model/device_model.hpp"
 
 namespace hapticon::cli {
@@ -25,24 +23,9 @@ namespace {
 
 using nlohmann::json;
 
-struct Result {
-  int code = -1;
-  std::string out;
-  std::string err;
-};
-
-Result run(std::vector<std::string> args) {
-  args.insert(args.begin(), "hapticon-cli");
-  std::vector<const char*> argv;
-  for (const std::string& a : args)
-    argv.push_back(a.c_str());
-  std::ostringstream out, err;
-  Result r;
-  r.code = runCli(static_cast<int>(argv.size()), argv.data(), out, err);
-  r.out = out.str();
-  r.err = err.str();
-  return r;
-}
+// runCli() in this process (tests/support/cli_run.hpp).
+using Result = test::CliResult;
+const auto run = test::runCliInProcess;
 
 void expectPercentiles(const json& j) {
   ASSERT_TRUE(j.is_object());
@@ -91,20 +74,10 @@ TEST(CliRun, FreeRunInProcessAndExecutableAgree) {
                                       "--scenario", "static",   "--seed",     "4"};
   const Result in_process = run(args);
   ASSERT_EQ(in_process.code, 0) << in_process.err;
-  std::string command = "'" HAPTICON_TEST_BINARY_DIR "/app/hapticon-cli'";
-  for (const std::string& a : args)
-    command += " " + a;
-  std::string out;
-  FILE* pipe = ::popen(command.c_str(), "r");
-  ASSERT_NE(pipe, nullptr);
-  char buf[4096];
-  std::size_t n = 0;
-  while ((n = std::fread(buf, 1, sizeof buf, pipe)) > 0)
-    out.append(buf, n);
-  const int status = ::pclose(pipe);
-  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << out;
+  const Result executable = test::runCliExecutable(args);
+  ASSERT_EQ(executable.code, 0) << executable.out << executable.err;
   const json a = json::parse(in_process.out);
-  const json b = json::parse(out);
+  const json b = json::parse(executable.out);
   for (const char* key : {"cycles", "faults", "final_state", "sim_time_s", "force_enabled"})
     EXPECT_EQ(a[key], b[key]) << key;
 }

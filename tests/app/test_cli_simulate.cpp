@@ -9,35 +9,20 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "cli_app.hpp"
+#include "cli_run.hpp"
 #include "hapticon/core/recording/recording_csv.hpp"
 
 namespace hapticon::cli {
 namespace {
 
-struct Result {
-  int code = -1;
-  std::string out;
-  std::string err;
-};
-
-Result run(const std::vector<std::string>& args) {
-  std::vector<const char*> argv{"hapticon-cli"};
-  for (const std::string& a : args)
-    argv.push_back(a.c_str());
-  std::ostringstream out;
-  std::ostringstream err;
-  Result r;
-  r.code = runCli(static_cast<int>(argv.size()), argv.data(), out, err);
-  r.out = out.str();
-  r.err = err.str();
-  return r;
-}
+// runCli() in this process (tests/support/cli_run.hpp).
+using Result = test::CliResult;
+const auto run = test::runCliInProcess;
 
 std::string tempCsv(const std::string& name) {
   return (std::filesystem::temp_directory_path() / ("hapticon_cli_sim_" + name + ".csv")).string();
