@@ -5,8 +5,11 @@
 #include <charconv>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <sstream>
+
+#include "hapticon/core/recording/recording_csv.hpp"
 
 namespace hapticon::cli {
 
@@ -60,6 +63,22 @@ void writeJson(std::ostream& os, const nlohmann::json& j, int indent) {
 void CliContext::print(const nlohmann::json& doc) const {
   writeJson(out, doc, 0);
   out << '\n';
+}
+
+void writeCsvOrFail(const std::string& path, const std::function<void(std::ostream&)>& write) {
+  std::ofstream f(path);
+  if (!f) throw CliError("--out: cannot open '" + path + "' for writing");
+  f.precision(10);
+  write(f);
+  if (!f) throw CliError("--out: writing '" + path + "' failed");
+}
+
+void writeCsvOrFail(const std::function<void()>& write) {
+  try {
+    write();
+  } catch (const core::RecordingCsvError& e) {
+    throw CliError("--out: " + std::string(e.what()));
+  }
 }
 
 namespace {

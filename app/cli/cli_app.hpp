@@ -17,8 +17,8 @@
 #include <string>
 #include <vector>
 
-#include "hapticon/core/model/device_model.hpp"
 #include "hapticon/core/estimation/estimator_presets.hpp"
+#include "hapticon/core/model/device_model.hpp"
 
 namespace hapticon::cli {
 
@@ -60,6 +60,14 @@ core::EstimatorPreset presetOrFail(const std::string& spec, const core::DeviceMo
                                    double rate);
 // Applies the preset's entry for the estimator (none: unchanged); CliError on a bad value.
 void applyPresetOrFail(core::Estimator& e, const core::EstimatorPreset& p);
+
+// Writes the CSV file of --out; a failure is a CliError (exit status 2) starting "--out: ".
+// write(stream): the file at `path` is opened here, with 10 significant digits ("--out: cannot
+// open 'PATH' for writing"), and checked once `write` is done ("--out: writing 'PATH' failed").
+// write(): it writes `path` through a core::CsvWriter of its own, whose RecordingCsvError becomes
+// "--out: " and the error's text.
+void writeCsvOrFail(const std::string& path, const std::function<void(std::ostream&)>& write);
+void writeCsvOrFail(const std::function<void()>& write);
 
 // JSON helpers for Eigen values: vectors as arrays, matrices as arrays of rows.
 template <typename Derived>

@@ -31,13 +31,6 @@ json mm(const core::Vec3& v) {
   return toJson(core::Vec3(v * kMm));
 }
 
-std::ofstream openOut(const std::string& path) {
-  std::ofstream f(path);
-  if (!f) throw CliError("--out: cannot open '" + path + "' for writing");
-  f.precision(10);
-  return f;
-}
-
 // Runs a core analysis, turning its std::invalid_argument into a CliError (exit 2).
 template <typename F>
 auto guarded(F&& f) {
@@ -182,18 +175,18 @@ void runWorkspaceCommand(CliContext& ctx, WorkspaceOptions o) {
     doc["orientation"]["cells_detail"] = cells;
   }
   if (!o.out.empty()) {
-    std::ofstream f = openOut(o.out);
-    f << "q1,q2,q3,q4,q5,q6,px,py,pz,hx,hy,hz,cond\n";
-    for (const core::WorkspaceSample& w : r.kept) {
-      for (int i = 0; i < 6; ++i)
-        f << w.q[i] << ',';
-      for (int i = 0; i < 3; ++i)
-        f << w.platform[i] << ',';
-      for (int i = 0; i < 3; ++i)
-        f << w.handle[i] << ',';
-      f << w.cond << '\n';
-    }
-    if (!f) throw CliError("--out: writing '" + o.out + "' failed");
+    writeCsvOrFail(o.out, [&r](std::ostream& f) {
+      f << "q1,q2,q3,q4,q5,q6,px,py,pz,hx,hy,hz,cond\n";
+      for (const core::WorkspaceSample& w : r.kept) {
+        for (int i = 0; i < 6; ++i)
+          f << w.q[i] << ',';
+        for (int i = 0; i < 3; ++i)
+          f << w.platform[i] << ',';
+        for (int i = 0; i < 3; ++i)
+          f << w.handle[i] << ',';
+        f << w.cond << '\n';
+      }
+    });
     doc["out"] = o.out;
   }
   ctx.print(doc);
@@ -342,18 +335,18 @@ void runAccuracyCommand(CliContext& ctx, AccuracyOptions o) {
     doc["histograms"] = hists;
   }
   if (!o.out.empty()) {
-    std::ofstream f = openOut(o.out);
-    f << "q1,q2,q3,q4,q5,q6,px,py,pz,hx,hy,hz,epx,epy,epz,ehx,ehy,ehz,eo\n";
-    for (const core::AccuracySample& a : r.kept) {
-      for (int i = 0; i < 6; ++i)
-        f << a.q[i] << ',';
-      for (const core::Vec3* v : {&a.platform, &a.handle, &a.platform_error, &a.handle_error}) {
-        for (int i = 0; i < 3; ++i)
-          f << (*v)[i] << ',';
+    writeCsvOrFail(o.out, [&r](std::ostream& f) {
+      f << "q1,q2,q3,q4,q5,q6,px,py,pz,hx,hy,hz,epx,epy,epz,ehx,ehy,ehz,eo\n";
+      for (const core::AccuracySample& a : r.kept) {
+        for (int i = 0; i < 6; ++i)
+          f << a.q[i] << ',';
+        for (const core::Vec3* v : {&a.platform, &a.handle, &a.platform_error, &a.handle_error}) {
+          for (int i = 0; i < 3; ++i)
+            f << (*v)[i] << ',';
+        }
+        f << a.orientation_error << '\n';
       }
-      f << a.orientation_error << '\n';
-    }
-    if (!f) throw CliError("--out: writing '" + o.out + "' failed");
+    });
     doc["out"] = o.out;
   }
   ctx.print(doc);
@@ -456,18 +449,18 @@ void runSpringsCommand(CliContext& ctx, SpringOptions o) {
       {"seconds", r.seconds},
   };
   if (!o.out.empty()) {
-    std::ofstream f = openOut(o.out);
-    f << "q1,q2,q3,q4,q5,q6,px,py,pz,g1,g2,g3,r1,r2,r3\n";
-    for (const core::SpringSample& k : r.kept) {
-      for (int i = 0; i < 6; ++i)
-        f << k.q[i] << ',';
-      for (const core::Vec3* v : {&k.platform, &k.gravity}) {
-        for (int i = 0; i < 3; ++i)
-          f << (*v)[i] << ',';
+    writeCsvOrFail(o.out, [&r](std::ostream& f) {
+      f << "q1,q2,q3,q4,q5,q6,px,py,pz,g1,g2,g3,r1,r2,r3\n";
+      for (const core::SpringSample& k : r.kept) {
+        for (int i = 0; i < 6; ++i)
+          f << k.q[i] << ',';
+        for (const core::Vec3* v : {&k.platform, &k.gravity}) {
+          for (int i = 0; i < 3; ++i)
+            f << (*v)[i] << ',';
+        }
+        f << k.residual[0] << ',' << k.residual[1] << ',' << k.residual[2] << '\n';
       }
-      f << k.residual[0] << ',' << k.residual[1] << ',' << k.residual[2] << '\n';
-    }
-    if (!f) throw CliError("--out: writing '" + o.out + "' failed");
+    });
     doc["out"] = o.out;
   }
   if (!o.write_device.empty()) {

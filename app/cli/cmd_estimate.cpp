@@ -228,7 +228,7 @@ void registerEstimate(CLI::App& app, CliContext& ctx) {
         for (const std::string& c : core::jointColumnNames(p, 6))
           cols.push_back(c);
       }
-      try {
+      writeCsvOrFail([&] {
         core::CsvWriter w(a->out, cols);
         for (std::size_t k = 0; k < out.size(); ++k) {
           w.add(s.in[k].t);
@@ -238,9 +238,7 @@ void registerEstimate(CLI::App& app, CliContext& ctx) {
           w.endRow();
         }
         w.close();
-      } catch (const core::RecordingCsvError& ex) {
-        throw CliError(std::string("--out: ") + ex.what());
-      }
+      });
       nlohmann::json doc;
       doc["estimator"] = a->estimator;
       doc["input"] = a->input;

@@ -152,16 +152,14 @@ void runSimulate(CliContext& ctx, const SimulateOptions& o) {
 
   const auto started = std::chrono::steady_clock::now();
   core::SimulationResult result;
-  try {
+  writeCsvOrFail([&] {
     core::CsvWriter writer(o.out, core::simulationCsvColumns(), std::size_t(4) << 20);
     BackgroundRowWriter rows(writer);
     result = core::runSimulation(model, settings,
                                  [&rows](const core::SimulationRow& row) { rows.push(row); });
     rows.finish();
     writer.close();
-  } catch (const core::RecordingCsvError& e) {
-    throw CliError("--out: " + std::string(e.what()));
-  }
+  });
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   if (result.status != core::KinStatus::Ok) {
