@@ -113,9 +113,7 @@ void AccuracyPanel::buildSettings() {
   samples_ = run.samples;
   seed_ = run.seed;
   threads_ = run.threads;
-  cond_ = new QDoubleSpinBox(settings);
-  cond_->setRange(1.01, 1e6);
-  cond_->setValue(s.cond_max);
+  cond_ = AnalysisPanelFrame::addCondField(form, s.cond_max);
   arcsec_ = new QDoubleSpinBox(settings);
   arcsec_->setRange(0.1, 36000.0);
   arcsec_->setDecimals(1);
@@ -124,7 +122,6 @@ void AccuracyPanel::buildSettings() {
   mode_ = new QComboBox(settings);
   mode_->addItem(QStringLiteral("uniform in \u00b1e"));
   mode_->addItem(QStringLiteral("worst of 64 corners"));
-  form->addRow(QStringLiteral("Max cond(J_d)"), cond_);
   form->addRow(QStringLiteral("Encoder error \u00b1"), arcsec_);
   form->addRow(QStringLiteral("Error model"), mode_);
   frame_->addSettings(settings);

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "hapticon/ui/analysis/analysis_panel_frame.hpp"
 
+#include <QDoubleSpinBox>
 #include <QFileDialog>
 #include <QFormLayout>
 #include <QGridLayout>
@@ -101,6 +102,15 @@ AnalysisPanelFrame::RunFields AnalysisPanelFrame::addRunFields(
   form->addRow(QStringLiteral("Seed"), f.seed);
   form->addRow(QStringLiteral("Threads"), f.threads);
   return f;
+}
+
+QDoubleSpinBox* AnalysisPanelFrame::addCondField(QFormLayout* form, double cond_max) {
+  auto* cond = new QDoubleSpinBox(form->parentWidget());
+  cond->setRange(1.01, 1e6);
+  cond->setDecimals(2);
+  cond->setValue(cond_max);
+  form->addRow(QStringLiteral("Max cond(J_d)"), cond);
+  return cond;
 }
 
 QString AnalysisPanelFrame::saveViewsPng(const QString& path,

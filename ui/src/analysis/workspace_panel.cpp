@@ -207,16 +207,12 @@ void WorkspacePanel::buildSettings() {
   samples_ = run.samples;
   seed_ = run.seed;
   threads_ = run.threads;
-  cond_ = new QDoubleSpinBox(settings);
-  cond_->setRange(1.01, 1e6);
-  cond_->setDecimals(2);
-  cond_->setValue(s.cond_max);
+  cond_ = AnalysisPanelFrame::addCondField(form, s.cond_max);
   voxel_ = new QDoubleSpinBox(settings);
   voxel_->setRange(0.5, 50.0);
   voxel_->setDecimals(1);
   voxel_->setSuffix(QStringLiteral(" mm"));
   voxel_->setValue(s.voxel * 1000.0);
-  form->addRow(QStringLiteral("Max cond(J_d)"), cond_);
   form->addRow(QStringLiteral("Voxel edge"), voxel_);
   frame_->addSettings(settings);
 

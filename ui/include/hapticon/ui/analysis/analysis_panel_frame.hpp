@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <functional>
 
+class QDoubleSpinBox;
 class QGridLayout;
 class QGroupBox;
 class QLabel;
@@ -57,6 +58,10 @@ class AnalysisPanelFrame : public QWidget {
   static RunFields addRunFields(QFormLayout* form, const QString& samples_label, int samples_min,
                                 int samples_step, std::uint64_t samples, std::uint64_t seed,
                                 unsigned threads);
+
+  // The "Max cond(J_d)" row appended to `form`: the largest condition number of J_d kept
+  // (1.01 to 1e6, two decimals), starting at `cond_max`.
+  static QDoubleSpinBox* addCondField(QFormLayout* form, double cond_max);
 
   AnalysisRunBar* runBar() const { return run_bar_; }
   QWidget* column() const { return column_; }
