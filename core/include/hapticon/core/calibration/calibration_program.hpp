@@ -44,7 +44,7 @@ struct CalibrationSettings {
   CalibrationSteps steps;
   std::uint64_t seed = 1;
   int gravity_poses = 20;               // 20..60
-  int check_poses = 4;                  // 3..20
+  int check_poses = 3;                  // 3..20
   double speed_cap = 2.0;               // peak joint speed of moves [rad/s] (the gripper too)
   double seek_speed = 0.15;             // speed into a stop [rad/s]
   double push_fraction = 0.2;           // highest push into a stop, x motors.torque_limit
