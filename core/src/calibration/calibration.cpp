@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include "hapticon/core/model/dynamics.hpp"
@@ -538,7 +539,26 @@ CalibrationResult identifyCalibration(const DeviceModel& nominal, const Calibrat
 
 CheckResult evaluateCheck(const DeviceModel& model, const CalibrationProgram& program) {
   CheckResult res;
-  const std::vector<PoseRow> rows = poseRows(program, Vec7::Zero(), true);
+  // Each pose's two approaches averaged: the static friction each one leaves in the holding
+  // torque (of opposite signs) cancels.
+  std::vector<PoseRow> rows;
+  {
+    const std::vector<PoseRow> all = poseRows(program, Vec7::Zero(), true);
+    std::map<int, std::pair<PoseRow, int>> by_pose;
+    for (const PoseRow& r : all) {
+      auto [it, fresh] = by_pose.try_emplace(r.pose, r, 1);
+      if (!fresh) {
+        it->second.first.q += r.q;
+        it->second.first.tau += r.tau;
+        ++it->second.second;
+      }
+    }
+    for (auto& [pose, acc] : by_pose) {
+      acc.first.q /= acc.second;
+      acc.first.tau /= acc.second;
+      rows.push_back(acc.first);
+    }
+  }
   res.poses = static_cast<int>(rows.size());
   if (rows.empty()) {
     res.failures.push_back("check: no check pose settled");
