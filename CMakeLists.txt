@@ -26,6 +26,21 @@ find_package(Threads REQUIRED)
 # Where the reference device description lives, for tools run from the build tree.
 set(HAPTICON_RESOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/resources)
 
+# hapticon::version: generated/hapticon/version.hpp (kVersion, kGitCommit, kVersionLine). It is
+# written at configure time and re-checked on every build, so a new commit or a change to a
+# tracked file shows in --version without reconfiguring.
+set(hapticon_version_header ${CMAKE_CURRENT_BINARY_DIR}/generated/hapticon/version.hpp)
+set(hapticon_version_command ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}
+    -DOUTPUT=${hapticon_version_header} -DVERSION=${PROJECT_VERSION}
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/HapticonVersion.cmake)
+execute_process(COMMAND ${hapticon_version_command} COMMAND_ERROR_IS_FATAL ANY)
+add_custom_target(hapticon_version_header COMMAND ${hapticon_version_command}
+                  BYPRODUCTS ${hapticon_version_header} VERBATIM)
+add_library(hapticon_version INTERFACE)
+add_library(hapticon::version ALIAS hapticon_version)
+target_include_directories(hapticon_version INTERFACE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+add_dependencies(hapticon_version hapticon_version_header)
+
 add_subdirectory(core)
 add_subdirectory(device)
 if(HAPTICON_BUILD_UI)

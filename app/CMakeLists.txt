@@ -9,6 +9,7 @@ add_library(hapticon::cli ALIAS hapticon_cli_lib)
 target_include_directories(hapticon_cli_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cli)
 target_link_libraries(hapticon_cli_lib PUBLIC hapticon::core hapticon::device CLI11::CLI11
                                               nlohmann_json::nlohmann_json)
+target_link_libraries(hapticon_cli_lib PRIVATE hapticon::version)
 hapticon_target_defaults(hapticon_cli_lib)
 
 add_executable(hapticon-cli cli/main.cpp)
@@ -18,7 +19,7 @@ install(TARGETS hapticon-cli RUNTIME DESTINATION bin)
 
 # The CANopen drive emulator (library code in device/).
 add_executable(hapticon-devsim devsim/main.cpp)
-target_link_libraries(hapticon-devsim PRIVATE hapticon::device CLI11::CLI11)
+target_link_libraries(hapticon-devsim PRIVATE hapticon::device hapticon::version CLI11::CLI11)
 hapticon_target_defaults(hapticon-devsim)
 install(TARGETS hapticon-devsim RUNTIME DESTINATION bin)
 

@@ -11,6 +11,6 @@ if(TARGET Qt6::DataVisualization)
   target_link_libraries(hapticon_ui PUBLIC Qt6::DataVisualization)
   target_compile_definitions(hapticon_ui PUBLIC HAPTICON_HAVE_DATAVIS=1)
 endif()
-target_compile_definitions(hapticon_ui PRIVATE HAPTICON_UI_VERSION="${PROJECT_VERSION}")
+target_link_libraries(hapticon_ui PRIVATE hapticon::version)
 # Private headers of a folder (src/<folder>/*_detail.hpp) are included as "<folder>/x.hpp".
 target_include_directories(hapticon_ui PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "hapticon/core/recording/recording_csv.hpp"
+#include "hapticon/version.hpp"
 
 namespace hapticon::cli {
 
@@ -152,6 +153,8 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
       "Output: JSON on stdout, SI units (m, rad, s, kg, N*m).\n"
       "Exit status: 0 success; 2 bad input (one line on stderr, nothing on stdout); 1 internal "
       "error.");
+  app.set_version_flag("--version", std::string("hapticon-cli ") + kVersionLine,
+                       "Print the version and the git commit built, then exit");
   app.require_subcommand(1);
   app.fallthrough();  // global options such as --device may also follow the subcommand
 
@@ -169,6 +172,9 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
     return 0;
   } catch (const CLI::CallForAllHelp&) {
     out << app.help("", CLI::AppFormatMode::All);
+    return 0;
+  } catch (const CLI::CallForVersion& e) {
+    out << e.what() << '\n';
     return 0;
   } catch (const CLI::ParseError& e) {
     // An unknown word where the subcommand belongs: say so rather than "subcommand required".

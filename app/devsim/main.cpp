@@ -21,6 +21,7 @@
 #include "hapticon/device/canopen/can_mapping.hpp"
 #include "hapticon/device/canopen/canopen_device.hpp"
 #include "hapticon/device/canopen/drive_emulator.hpp"
+#include "hapticon/version.hpp"
 
 namespace {
 
@@ -102,6 +103,8 @@ int main(int argc, char** argv) {
   app.add_option("--exit-after", exit_after, "Exit (close every channel) after SECONDS");
   app.add_flag("--lockstep", lockstep,
                "Heartbeats by SYNC count instead of the wall clock (for a master in lock-step)");
+  app.set_version_flag("--version", std::string("hapticon-devsim ") + kVersionLine,
+                       "Print the version and the git commit built, then exit");
   CLI11_PARSE(app, argc, argv);
 
   try {

@@ -22,6 +22,7 @@
 #include "hapticon/ui/shell/style.hpp"
 #include "hapticon/ui/tuning/tuning_panel.hpp"
 #include "hapticon/ui/analysis/workspace_panel.hpp"
+#include "hapticon/version.hpp"
 
 namespace hapticon::ui {
 
@@ -107,7 +108,7 @@ ParsedOptions parseConsoleOptions(const QStringList& arguments) {
   }
   if (parser.isSet(version_option)) {
     parsed.action = ParsedOptions::Action::Version;
-    parsed.message = QStringLiteral("hapticon ") + QStringLiteral(HAPTICON_UI_VERSION);
+    parsed.message = QStringLiteral("hapticon ") + QLatin1String(kVersionLine);
     return parsed;
   }
   ConsoleOptions& o = parsed.options;
@@ -209,7 +210,7 @@ int runConsole(QApplication& app, const QStringList& arguments) {
       break;
   }
   const ConsoleOptions& o = parsed.options;
-  QApplication::setApplicationVersion(QStringLiteral(HAPTICON_UI_VERSION));
+  QApplication::setApplicationVersion(QLatin1String(kVersion));
   const std::string device_path =
       o.device.isEmpty() ? core::referenceDevicePath() : o.device.toStdString();
   LoadResult loaded = loadDeviceDescription(device_path);
