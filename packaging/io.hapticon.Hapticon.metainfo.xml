@@ -2,7 +2,7 @@
 <component type="desktop-application">
   <id>io.hapticon.Hapticon</id>
   <metadata_license>CC0-1.0</metadata_license>
-  <project_license>LicenseRef-proprietary</project_license>
+  <project_license>MIT</project_license>
   <name>Hapticon</name>
   <summary>Operator console for 7-DoF delta haptic devices</summary>
   <description>

@@ -18,6 +18,9 @@ packages=(
   qt6-qpa-plugins
   # rendered text on a minimal machine, and a display for tests of 3D views
   fonts-dejavu-core fontconfig xvfb xauth libgl1-mesa-dri libglx-mesa0
+  # the Debian package: man pages from --help, and the checks of the package, the desktop entry
+  # and the AppStream metadata
+  help2man lintian desktop-file-utils appstream
 )
 
 missing=()
