@@ -70,6 +70,18 @@ if(HAPTICON_BUILD_TESTS)
              COMMAND ${APPSTREAMCLI} validate --no-net
                      ${CMAKE_CURRENT_SOURCE_DIR}/${hapticon_app_id}.metainfo.xml)
   endif()
+  # The package end to end: built with CPack from this build tree, unpacked with dpkg -x and run
+  # from the staging root (packaging/test_deb_install.sh); lintian, when installed, must pass.
+  find_program(DPKG dpkg)
+  find_program(DPKG_SHLIBDEPS dpkg-shlibdeps)
+  if(DPKG AND DPKG_SHLIBDEPS)
+    find_program(LINTIAN lintian)
+    add_test(NAME packaging.deb_install
+             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_deb_install.sh ${CMAKE_BINARY_DIR}
+                     ${CMAKE_CPACK_COMMAND} ${PROJECT_VERSION}
+                     $<IF:$<BOOL:${HAPTICON_BUILD_UI}>,ON,OFF> $<$<BOOL:${LINTIAN}>:${LINTIAN}>)
+    set_tests_properties(packaging.deb_install PROPERTIES TIMEOUT 180)
+  endif()
 endif()
 
 set(CPACK_GENERATOR DEB)
