@@ -7,6 +7,8 @@
 // --emcy JOINT:CODE@SECONDS, --bus-off BUS@SECONDS, --leave-enabled JOINT@SECONDS,
 // --corrupt-length JOINT@SECONDS, --exit-after SECONDS (the emulator "dies").
 // Times count from the first master connection; joints are 1-based (q1..q7).
+// --plant-device FILE: the plant and its encoders follow the as-built unit FILE (the drives
+// report its readings, offsets included); the mapping and the drives' objects come from --device.
 #include <CLI/CLI.hpp>
 #include <atomic>
 #include <chrono>
@@ -14,6 +16,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <memory>
+#include <stdexcept>
 #include <thread>
 
 #include "hapticon/core/model/device_model.hpp"
@@ -76,7 +80,7 @@ Timed parseTimed(const std::string& text, const std::string& option, bool with_c
 int main(int argc, char** argv) {
   using namespace hapticon;
   CLI::App app{"hapticon-devsim: CANopen drive emulator backed by the plant simulator"};
-  std::string listen, can, device_file, scenario = "operator", mapping_file;
+  std::string listen, can, device_file, scenario = "operator", mapping_file, plant_file;
   double rate = 1000.0, drop = 0.0, delay_ms = 0.0, exit_after = -1.0;
   bool lockstep = false;
   std::uint64_t seed = 1;
@@ -86,6 +90,10 @@ int main(int argc, char** argv) {
   app.add_option("--device", device_file,
                  "Device description with a \"can\" section (default: reference-canopen.json)");
   app.add_option("--can-mapping", mapping_file, "CAN mapping file (overrides the description's)");
+  app.add_option("--plant-device", plant_file,
+                 "The unit the plant and its encoders follow (an as-built description: offsets, "
+                 "masses, gravity, springs, friction; default: --device). The drives report its "
+                 "readings, offsets included");
   app.add_option("--scenario", scenario, "Plant scenario (static, operator, paper)")
       ->capture_default_str();
   app.add_option("--seed", seed, "Seed of the plant, encoder and frame drops")
@@ -141,6 +149,14 @@ int main(int argc, char** argv) {
     eo.lockstep = lockstep;
     eo.drop_fraction = drop;
     eo.delay_s = 1e-3 * delay_ms;
+    if (!plant_file.empty()) {
+      try {
+        eo.plant_model =
+            std::make_shared<const core::DeviceModel>(core::loadDeviceModel(plant_file));
+      } catch (const core::DeviceModelError& e) {
+        throw std::invalid_argument(std::string("--plant-device: ") + e.what());
+      }
+    }
     device::DriveEmulator emu(model, mapping, eo);
     std::signal(SIGINT, onSignal);
     std::signal(SIGTERM, onSignal);

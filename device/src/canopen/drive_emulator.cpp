@@ -43,6 +43,7 @@ DriveEmulator::DriveEmulator(const core::DeviceModel& model, CanopenMapping mapp
     so.plant = po;
   }
   so.scenario_controller = options_.scenario_controller;
+  so.plant_model = options_.plant_model;
   sim_ = std::make_unique<SimDevice>(model, so);
   q_meas_.assign(core::kAllJoints, 0.0);
   for (std::size_t b = 0; b < mapping_.buses.size(); ++b) {

@@ -27,6 +27,8 @@ void DriveEmulator::stepPlant() {
   sim_->write(tau);
   core::DeviceSample sample;
   sim_->read(sample);
+  // sample.q is the encoders' reading of the unit simulated (the true angle plus the unit's zero
+  // offset and accuracy error), so the counts carry the unit's offsets, as a real drive's do.
   for (auto& b : buses_) {
     for (Node& n : b->nodes) {
       n.position = n.drive.toIncrements(sample.q(n.drive.joint));

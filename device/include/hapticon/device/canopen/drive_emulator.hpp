@@ -2,7 +2,8 @@
 #pragma once
 // DriveEmulator: the device's servo drives as CANopen (CiA 301 + CiA 402) slaves, one per joint,
 // on one channel per bus, backed by the plant simulator (through SimDevice: the same plant,
-// scenario and encoder model as the in-process simulated device, on the same seed). Per node:
+// scenario and encoder model as the in-process simulated device, on the same seed; optionally
+// of an as-built unit, EmulatorOptions::plant_model). Per node:
 // an object dictionary for the objects the master uses (0x1000, 0x1001, 0x1006, 0x1017,
 // 0x1400-0x1403, 0x1600-0x1603, 0x1800-0x1803, 0x1A00-0x1A03, 0x6040, 0x6041, 0x6060, 0x6061,
 // 0x6064, 0x606C, 0x6071, 0x6072, 0x6076, 0x6077, 0x608F, 0x60C2), NMT with boot-up, a heartbeat
@@ -50,6 +51,11 @@ struct EmulatorOptions {
   double delay_s = 0.0;              // delay before answering a SYNC [s] (wall clock)
   int plant_substeps = 0;            // RK4 sub-steps per control step (0: the scenario's own)
   bool scenario_controller = false;  // SimDeviceOptions::scenario_controller
+  // The unit the plant and its encoders follow (SimDeviceOptions::plant_model: an as-built
+  // description, offsets included); unset: the description the emulator was built with. The
+  // drives report the unit's readings (true angle + its encoder zero offsets) in increments,
+  // through the mapping's scaling; the master and the engine never see the unit.
+  std::shared_ptr<const core::DeviceModel> plant_model;
 };
 
 // What one emulated drive shows (tests, the devsim's status line).
