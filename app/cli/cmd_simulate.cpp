@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <exception>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <utility>
@@ -33,6 +34,7 @@ struct SimulateOptions {
   double rate = 1000.0;
   int substeps = 0;
   bool substeps_given = false;  // else core::substepsForRate(rate): RK4 at 10 kHz
+  std::string plant_device;     // the as-built unit the plant and encoders follow (empty: --device)
   std::string out;
 };
 
@@ -149,13 +151,22 @@ void runSimulate(CliContext& ctx, const SimulateOptions& o) {
     throw CliError(option + what);
   }
   const core::DeviceModel& model = ctx.model();
+  std::optional<core::DeviceModel> unit;
+  if (!o.plant_device.empty()) {
+    try {
+      unit = core::loadDeviceModel(o.plant_device);
+    } catch (const core::DeviceModelError& e) {
+      throw CliError("--plant-device: " + std::string(e.what()));
+    }
+  }
+  const core::DeviceModel& plant = unit ? *unit : model;
 
   const auto started = std::chrono::steady_clock::now();
   core::SimulationResult result;
   writeCsvOrFail([&] {
     core::CsvWriter writer(o.out, core::simulationCsvColumns(), std::size_t(4) << 20);
     BackgroundRowWriter rows(writer);
-    result = core::runSimulation(model, settings,
+    result = core::runSimulation(model, plant, settings,
                                  [&rows](const core::SimulationRow& row) { rows.push(row); });
     rows.finish();
     writer.close();
@@ -182,18 +193,20 @@ void runSimulate(CliContext& ctx, const SimulateOptions& o) {
                       {"within_limits", in}});
   }
   const double simulated = static_cast<double>(result.rows) / o.rate;
-  ctx.print({{"scenario", o.scenario},
-             {"seed", o.seed},
-             {"duration_s", o.duration},
-             {"rate_hz", o.rate},
-             {"substeps", settings.substeps},
-             {"rows", result.rows},
-             {"columns", core::simulationCsvColumns().size()},
-             {"file", o.out},
-             {"wall_time_s", wall},
-             {"speed_up", wall > 0.0 ? simulated / wall : 0.0},
-             {"within_limits", within},
-             {"joint_ranges", ranges}});
+  nlohmann::json doc = {{"scenario", o.scenario},
+                        {"seed", o.seed},
+                        {"duration_s", o.duration},
+                        {"rate_hz", o.rate},
+                        {"substeps", settings.substeps},
+                        {"rows", result.rows},
+                        {"columns", core::simulationCsvColumns().size()},
+                        {"file", o.out},
+                        {"wall_time_s", wall},
+                        {"speed_up", wall > 0.0 ? simulated / wall : 0.0},
+                        {"within_limits", within},
+                        {"joint_ranges", ranges}};
+  if (!o.plant_device.empty()) doc["plant_device"] = o.plant_device;
+  ctx.print(doc);
 }
 
 }  // namespace
@@ -213,6 +226,10 @@ void registerSimulateCommands(CLI::App& app, CliContext& ctx) {
       "--substeps", opts->substeps,
       "RK4 sub-steps per control step (default: RK4 at 10 kHz, ceil(10000/rate): 10 at 1 kHz, 3 "
       "at 4 kHz)");
+  cmd->add_option("--plant-device", opts->plant_device,
+                  "The unit the plant and its encoders follow (an as-built description: offsets, "
+                  "masses, gravity, springs, friction); the scenario's controller knows only "
+                  "--device, whose encoder offsets come off the readings (qm)");
   cmd->add_option("--out", opts->out, "CSV file to write")->required();
   cmd->footer(
       "Rows at t = k/rate, k = 0..N-1, N = round(duration*rate). Each row: the encoder reading "

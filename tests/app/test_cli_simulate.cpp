@@ -15,6 +15,7 @@
 
 #include "cli_app.hpp"
 #include "cli_run.hpp"
+#include "hapticon/core/model/device_model.hpp"
 #include "hapticon/core/recording/recording_csv.hpp"
 
 namespace hapticon::cli {
@@ -149,6 +150,57 @@ TEST(CliSimulate, BadInputExitsWithStatus2) {
   EXPECT_FALSE(std::filesystem::exists(path));
   expectBadInput({"simulate", "--duration", "0.01", "--out", "/nonexistent-dir/x.csv"},
                  "--out: /nonexistent-dir/x.csv: cannot open for writing");
+}
+
+// --plant-device: the plant and its encoders are the as-built unit's, so its encoder zero offsets
+// show up in the measured columns (qm - q = the unit's offsets within the encoders' accuracy);
+// without it the readings carry no offsets (the reference has none).
+TEST(CliSimulate, PlantDeviceOffsetsShowInTheMeasuredColumnsOnly) {
+  constexpr double kArcsec = 3.14159265358979323846 / (180.0 * 3600.0);
+  const std::string unit_path = tempCsv("unit") + ".json";
+  const Result made = run({"as-built", "--seed", "4", "--out", unit_path});
+  ASSERT_EQ(made.code, 0) << made.err;
+  const core::DeviceModel unit = core::loadDeviceModel(unit_path);
+  const core::DeviceModel nominal = core::loadDeviceModel(core::referenceDevicePath());
+  ASSERT_TRUE(nominal.encoders.zero_offset.isZero(0.0));
+  // Accuracy bound plus half an LSB.
+  const double bound = nominal.encoders.accuracy_arcsec * kArcsec +
+                       3.14159265358979323846 / std::ldexp(1.0, nominal.encoders.bits_per_turn);
+  // Every offset is large enough to tell apart from the encoders' own error.
+  ASSERT_GT(unit.encoders.zero_offset.cwiseAbs().minCoeff(), 3.0 * bound) << "pick another seed";
+
+  const std::string with = tempCsv("with_unit"), without = tempCsv("without_unit");
+  const Result a = run({"simulate", "--scenario", "static", "--duration", "0.2", "--seed", "2",
+                        "--plant-device", unit_path, "--out", with});
+  ASSERT_EQ(a.code, 0) << a.err;
+  EXPECT_EQ(nlohmann::json::parse(a.out)["plant_device"], unit_path);
+  const Result b = run(
+      {"simulate", "--scenario", "static", "--duration", "0.2", "--seed", "2", "--out", without});
+  ASSERT_EQ(b.code, 0) << b.err;
+  EXPECT_FALSE(nlohmann::json::parse(b.out).contains("plant_device"));
+
+  const core::Recording rw = core::Recording::read(with, core::simulationCsvColumns());
+  const core::Recording ro = core::Recording::read(without, core::simulationCsvColumns());
+  ASSERT_EQ(rw.rows(), 200u);
+  ASSERT_EQ(ro.rows(), 200u);
+  double worst_with = 0.0, worst_without = 0.0;
+  for (std::size_t k = 0; k < rw.rows(); ++k) {
+    const core::Vec7 seen = rw.joints7(k, "qm") - rw.joints7(k, "q");
+    worst_with = std::max(worst_with, (seen - unit.encoders.zero_offset).cwiseAbs().maxCoeff());
+    worst_without =
+        std::max(worst_without, (ro.joints7(k, "qm") - ro.joints7(k, "q")).cwiseAbs().maxCoeff());
+  }
+  EXPECT_LE(worst_with, bound) << "qm - q - unit offset up to " << worst_with / kArcsec
+                               << " arcsec";
+  EXPECT_LE(worst_without, bound) << "qm - q up to " << worst_without / kArcsec << " arcsec";
+
+  const std::string out = tempCsv("bad_unit");
+  expectBadInput(
+      {"simulate", "--duration", "0.01", "--plant-device", unit_path + ".missing", "--out", out},
+      "--plant-device: ");
+  std::filesystem::remove(unit_path);
+  std::filesystem::remove(with);
+  std::filesystem::remove(without);
 }
 
 }  // namespace

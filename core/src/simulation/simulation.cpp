@@ -45,6 +45,11 @@ void checkSimulationSettings(const SimulationSettings& settings) {
 
 SimulationResult runSimulation(const DeviceModel& model, const SimulationSettings& settings,
                                const SimulationSink& sink) {
+  return runSimulation(model, model, settings, sink);
+}
+
+SimulationResult runSimulation(const DeviceModel& model, const DeviceModel& plant,
+                               const SimulationSettings& settings, const SimulationSink& sink) {
   checkSimulationSettings(settings);
   const double steps = std::round(settings.duration_s * settings.rate_hz);
   std::unique_ptr<Scenario> scenario = makeScenario(settings.scenario, settings.seed);
@@ -53,11 +58,12 @@ SimulationResult runSimulation(const DeviceModel& model, const SimulationSetting
   const double T = 1.0 / settings.rate_hz;
   PlantOptions options = scenario->plantOptions();
   options.substeps = settings.substeps;
-  PlantSimulator sim(model, options);
-  EncoderModel encoder(model, settings.seed);
+  PlantSimulator sim(plant, options);
+  EncoderModel encoder(plant, settings.seed);
   scenario->configureEncoder(encoder);
   scenario->setControlPeriod(T);
-  sim.reset(scenario->initialState(model));
+  sim.reset(scenario->initialState(plant));
+  const Vec7 known_offset = model.encoders.zero_offset;
 
   SimulationResult result;
   result.q_min = sim.state().q;
@@ -70,7 +76,7 @@ SimulationResult runSimulation(const DeviceModel& model, const SimulationSetting
     s.t = static_cast<double>(k) * T;
     sim.reset(s);
     row.t = s.t;
-    row.qm = encoder.measure(s.q);
+    row.qm = encoder.measure(s.q) - known_offset;
     row.tau = scenario->controllerTorque(model, row.t, row.qm);
     const PlantTruth truth = sim.truth(row.tau, scenario.get());
     if (sim.status() != KinStatus::Ok) break;

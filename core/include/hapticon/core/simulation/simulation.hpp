@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
 #pragma once
 // Offline simulation of a named scenario (`hapticon-cli simulate`): the scenario's controller
-// closes the loop on the encoder readings, the plant simulator integrates the truth.
+// closes the loop on the encoder readings, the plant simulator integrates the truth (of the
+// description, or of an as-built unit the controller does not know).
 //
 // Rows: one per control step k = 0 .. N-1 at t_k = k/rate, N = round(duration·rate) (so t = 0
 // is the first row and the last is at duration - 1/rate). Row k holds the measurement taken at
@@ -44,8 +45,16 @@ using SimulationSink = std::function<void(const SimulationRow&)>;
 void checkSimulationSettings(const SimulationSettings& settings);
 
 // Throws std::invalid_argument naming the bad setting (unknown scenario, rate, duration,
-// sub-steps) before simulating anything.
+// sub-steps) before simulating anything. The plant and its encoders follow `model`.
 SimulationResult runSimulation(const DeviceModel& model, const SimulationSettings& settings,
                                const SimulationSink& sink);
+
+// The same with the plant and its encoders following `plant` (an as-built unit: its encoder
+// zero offsets, masses, gravity, springs, friction) while the scenario's controller knows only
+// `model`. As on the engine, `model`'s encoder zero offsets come off every reading: row.qm is
+// the unit's reading (true angle + the unit's offsets + accuracy error and noise) minus `model`'s
+// offsets, and the controller works on it. The truth columns are the unit's.
+SimulationResult runSimulation(const DeviceModel& model, const DeviceModel& plant,
+                               const SimulationSettings& settings, const SimulationSink& sink);
 
 }  // namespace hapticon::core
