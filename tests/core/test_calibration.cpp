@@ -4,9 +4,6 @@
 
 #include <gtest/gtest.h>
 
-#include <cstdio>
-#include <cstdlib>
-#include <map>
 #include <random>
 
 #include "hapticon/core/calibration/calibration.hpp"
@@ -26,7 +23,8 @@ Vec6 randomPose(std::mt19937_64& rng) {
   return (Vec6() << d(rng), d(rng), d(rng), w(rng), w(rng), w(rng)).finished();
 }
 
-Vec6 staticLoad(const DeviceModel& m, const Vec6& q) {
+// The static load from the dynamics, the reference the regressor is checked against.
+Vec6 dynamicsLoad(const DeviceModel& m, const Vec6& q) {
   Vec6 G;
   EXPECT_EQ(computeGravity(m, q, G), KinStatus::Ok);
   return G - springTorques(m, q);
@@ -49,7 +47,7 @@ TEST(GravityModel, RegressorReproducesTheDynamicsGravityAndSprings) {
       Vec3 p;
       if (deltaForward(m, q.head<3>(), p) != KinStatus::Ok) continue;
       ASSERT_EQ(gravityRegressor(m, m.gravity.g, q, Y), KinStatus::Ok);
-      const Vec6 expected = staticLoad(m, q);
+      const Vec6 expected = dynamicsLoad(m, q);
       EXPECT_LT((Y * pi - expected).cwiseAbs().maxCoeff(), 1e-12) << "pose " << k;
     }
   }
@@ -88,7 +86,7 @@ TEST(GravityModel, AppliedParametersReproduceTheUnit) {
     const Vec6 q = randomPose(rng);
     Vec3 p;
     if (deltaForward(unit, q.head<3>(), p) != KinStatus::Ok) continue;
-    EXPECT_LT((staticLoad(applied, q) - staticLoad(unit, q)).cwiseAbs().maxCoeff(), 1e-12);
+    EXPECT_LT((dynamicsLoad(applied, q) - dynamicsLoad(unit, q)).cwiseAbs().maxCoeff(), 1e-12);
   }
   // A mass model that needs a negative platform mass is refused with the reason.
   GravityVec pi = gravityParameters(unit);
@@ -149,7 +147,7 @@ double residualRms(const DeviceModel& model, const DeviceModel& unit, std::uint6
     const Vec6 q = randomPose(rng);
     Vec3 p;
     if (deltaForward(unit, q.head<3>(), p) != KinStatus::Ok) continue;
-    s += (staticLoad(model, q) - staticLoad(unit, q)).squaredNorm();
+    s += (dynamicsLoad(model, q) - dynamicsLoad(unit, q)).squaredNorm();
     ++n;
   }
   return std::sqrt(s / n);
@@ -158,7 +156,6 @@ double residualRms(const DeviceModel& model, const DeviceModel& unit, std::uint6
 TEST(Calibration, FindsTheZerosGravityAndFrictionOfAnAsBuiltUnit) {
   const DeviceModel nominal;
   DeviceModel unit = makeAsBuiltUnit(nominal, 1);
-  if (std::getenv("HAPTICON_CAL_NOFRICTION")) { unit.friction.viscous.setZero(); unit.friction.coulomb.setZero(); }
   unit.encoders.accuracy_arcsec = 0.0;  // the method's own error (the accuracy error: below)
   CalibrationSettings settings;
   settings.seed = 4;
@@ -167,48 +164,6 @@ TEST(Calibration, FindsTheZerosGravityAndFrictionOfAnAsBuiltUnit) {
   ASSERT_EQ(prog.state(), ProgramState::Done) << prog.abortReason();
   EXPECT_LT(prog.duration(), 90.0);
   const CalibrationResult r = identifyCalibration(nominal, prog);
-  if (std::getenv("HAPTICON_CAL_DEBUG")) {
-    const auto& st = prog.segmentStarts();
-    std::map<std::string, double> per;
-    for (std::size_t k = 0; k + 1 < st.size(); ++k)
-      per[std::string(prog.segments()[k].phase) + "/" +
-          std::to_string(static_cast<int>(prog.segments()[k].kind))] += st[k + 1] - st[k];
-    for (const auto& [k, v] : per)
-      std::printf("%s %.2f s\n", k.c_str(), v);
-    for (const Vec7& qs : {unit.limits.lower, unit.limits.upper}) {
-      const Vec6 e = staticLoad(r.calibrated, qs.head<6>()) - staticLoad(unit, qs.head<6>());
-      const Vec6 e0 = staticLoad(nominal, qs.head<6>()) - staticLoad(unit, qs.head<6>());
-      std::printf("stop pose G err cal [mNm] %.2f %.2f %.2f %.2f %.2f %.2f nominal %.1f %.1f %.1f\n",
-                  e(0) * 1e3, e(1) * 1e3, e(2) * 1e3, e(3) * 1e3, e(4) * 1e3, e(5) * 1e3,
-                  e0(0) * 1e3, e0(1) * 1e3, e0(2) * 1e3);
-    }
-    std::printf("gravity fit rms %.2f %.2f %.2f %.2f holdout %.2f %.2f %.2f torque %.1f %.1f %.1f cond %.1f rank %d\n",
-                r.gravity.residual_rms(0) * 1e3, r.gravity.residual_rms(1) * 1e3,
-                r.gravity.residual_rms(2) * 1e3, r.gravity.residual_rms(3) * 1e3,
-                r.gravity.holdout_rms(0) * 1e3, r.gravity.holdout_rms(1) * 1e3,
-                r.gravity.holdout_rms(2) * 1e3, r.gravity.torque_rms(0) * 1e3,
-                r.gravity.torque_rms(1) * 1e3, r.gravity.torque_rms(2) * 1e3,
-                r.gravity.condition_number, r.gravity.rank);
-    {
-      const Vec7 push_cap = nominal.motors.torque_limit * settings.push_fraction;
-      for (int k = 0; k < prog.stopSampleCount(); k += 7) {
-        const StopSample& sm = prog.stopSamples()[k];
-        const Vec7 qt = sm.q - unit.encoders.zero_offset;  // true angle (no accuracy error)
-        Vec7 q7 = qt;
-        Vec6 Gu = staticLoad(unit, qt.head<6>());
-        const double load = Gu(0);
-        const double f = sm.side < 0 ? load - sm.tau(0) : sm.tau(0) - load;
-        const double pen = sm.side < 0 ? unit.limits.lower(0) - qt(0) : qt(0) - unit.limits.upper(0);
-        std::printf("side %d f %.4f cap %.2f pen*50 %.4f diff %.4f\n", sm.side, f, push_cap(0), pen * 50, pen * 50 - f);
-        (void)q7;
-      }
-    }
-    for (int j = 0; j < 7; ++j)
-      std::printf("joint %d: err %.1f\" klo %.1f khi %.1f range %.1f\" n %d\n", j + 1,
-                  (r.offsets.offset(j) - unit.encoders.zero_offset(j)) / kArcsec,
-                  r.offsets.stiffness_lower(j), r.offsets.stiffness_upper(j),
-                  r.offsets.range_error(j) / kArcsec, r.offsets.samples[j]);
-  }
   for (const std::string& f : r.failures)
     ADD_FAILURE() << f;
   for (int j = 0; j < kAllJoints; ++j)

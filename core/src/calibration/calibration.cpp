@@ -35,15 +35,6 @@ double arcsec(double rad) {
   return rad * 180.0 / kPi * 3600.0;
 }
 
-Vec7 staticLoad(const DeviceModel& m, const Vec7& q) {
-  Vec6 G = Vec6::Zero();
-  const Vec6 q6 = q.head<6>();
-  if (computeGravity(m, q6, G) != KinStatus::Ok) G.setZero();
-  Vec7 out = Vec7::Zero();
-  out.head<6>() = G - springTorques(m, q6);
-  return out;
-}
-
 // Least-squares line y = a + b x + h r through points whose r = ±1 says on which side of a
 // hysteresis band (friction, damping) they lie; a is the line's value at x = 0 midway through
 // the band. Returns false with fewer than 4 points or no spread in x.

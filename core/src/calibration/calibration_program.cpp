@@ -10,6 +10,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "hapticon/core/calibration/gravity_model.hpp"
 #include "hapticon/core/model/kinematics.hpp"
 
 namespace hapticon::core {
@@ -310,12 +311,7 @@ void CalibrationProgram::plan() {
 }
 
 Vec7 CalibrationProgram::feedForward(const Vec7& q) {
-  Vec6 G = Vec6::Zero();
-  const Vec6 q6 = q.head<6>();
-  if (computeGravity(model_, q6, G) != KinStatus::Ok) G.setZero();
-  Vec7 out = Vec7::Zero();
-  out.head<6>() = G - springTorques(model_, q6);
-  return out;
+  return staticLoad(model_, q);
 }
 
 Vec7 CalibrationProgram::pid(const ProgramInput& in, const Vec7& ref, const Vec7& ref_rate) {

@@ -5,6 +5,8 @@
 
 #include <cmath>
 
+#include "hapticon/core/model/dynamics.hpp"
+
 namespace hapticon::core {
 
 namespace {
@@ -43,6 +45,15 @@ std::string_view gravityParamName(int index) {
 }
 std::string_view gravityParamUnit(int index) {
   return index >= 0 && index < kGravityParams ? kUnits[static_cast<std::size_t>(index)] : "?";
+}
+
+Vec7 staticLoad(const DeviceModel& m, const Vec7& q) {
+  Vec6 G = Vec6::Zero();
+  const Vec6 q6 = q.head<6>();
+  if (computeGravity(m, q6, G) != KinStatus::Ok) G.setZero();
+  Vec7 out = Vec7::Zero();
+  out.head<6>() = G - springTorques(m, q6);
+  return out;
 }
 
 GravityVec gravityParameters(const DeviceModel& m) {

@@ -45,6 +45,10 @@ enum GravityParam : int {
 std::string_view gravityParamName(int index);
 std::string_view gravityParamUnit(int index);
 
+// The static load G(q) − τ_s(q) of a description from its dynamics, for joints 1-7 (the gripper
+// carries none); zero where the configuration is not valid.
+Vec7 staticLoad(const DeviceModel& m, const Vec7& q);
+
 // π of a description (springs: zero when disabled).
 GravityVec gravityParameters(const DeviceModel& m);
 
