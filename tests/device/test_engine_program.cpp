@@ -6,6 +6,8 @@
 
 #include <memory>
 
+#include "alloc_guard.hpp"
+#include "hapticon/core/calibration/calibration_program.hpp"
 #include "hapticon/core/engine/engine.hpp"
 #include "hapticon/device/sim/sim_device.hpp"
 
@@ -185,6 +187,34 @@ TEST_F(EngineProgram, TheDescriptionsEncoderZerosComeOffEveryReading) {
   s = last();
   EXPECT_LT((s.q_meas - s.true_q).cwiseAbs().maxCoeff(), 2e-5);  // the 19-bit quantisation
   EXPECT_LT((s.primary.q - s.true_q).head<6>().cwiseAbs().maxCoeff(), 1e-3);
+}
+
+TEST_F(EngineProgram, TheCalibrationRunsInTheCycleWithoutAllocating) {
+  make();
+  ASSERT_TRUE(ack(engine->enableForce(true)));
+  core::SafetyLimits wide;
+  wide.joint_limit_margin = core::degToRad(7.0);
+  ASSERT_TRUE(ack(engine->setSafetyLimits(wide)));
+  core::CalibrationSettings settings;  // all the steps: every kind of segment runs
+  settings.steps.check = true;
+  auto program = std::make_unique<core::CalibrationProgram>(model, settings, 1000.0);
+  const core::CalibrationProgram* raw = program.get();
+  ASSERT_TRUE(ack(engine->startProgram(std::move(program))));
+  long allocations = 0;
+  std::unique_ptr<core::TorqueProgram> back;
+  for (int k = 0; k < 400 && !back; ++k) {  // at most 400 s of device time
+    {
+      test::AllocationGuard guard;
+      engine->runCycles(1000);
+      allocations += guard.count();
+    }
+    back = engine->takeFinishedProgram();
+  }
+  ASSERT_EQ(back.get(), raw);
+  EXPECT_EQ(raw->state(), ProgramState::Done) << raw->abortReason();
+  EXPECT_GT(raw->poseSampleCount(), 40);
+  EXPECT_GT(raw->stopSampleCount(), 100);
+  EXPECT_EQ(allocations, 0);
 }
 
 }  // namespace
