@@ -508,6 +508,7 @@ CalibrationResult identifyCalibration(const DeviceModel& nominal, const Calibrat
   }
   Json prov;
   prov["steps"] = toString(st);
+  prov["time_utc"] = [] { char b[32]; const std::time_t t = std::time(nullptr); std::tm u{}; gmtime_r(&t, &u); std::strftime(b, sizeof b, "%Y-%m-%dT%H:%M:%SZ", &u); return std::string(b); }();
   prov["seed"] = program.settings().seed;
   prov["duration_s"] = res.duration_s;
   prov["nominal"] = nominal.source.empty() ? nominal.name : nominal.source;
