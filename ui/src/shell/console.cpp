@@ -1,4 +1,5 @@
 // SPDX-License-Identifier: MIT
+#include "hapticon/ui/calibration/calibration_panel.hpp"
 #include "hapticon/ui/shell/console.hpp"
 
 #include <QApplication>
@@ -194,6 +195,7 @@ void addStandardPanels(MainWindow& window, DeviceSession& session) {
   EngineController& controller = addDeviceConsole(window, session);
   addCanMonitor(window, controller);
   addTuningPanel(window, controller);
+  addCalibrationPanel(window, session, controller);
 }
 
 int runConsole(QApplication& app, const QStringList& arguments) {
