@@ -5,11 +5,12 @@
 // against the unit's own offsets, not the identification's output), Save as writes a
 // description that loads and refuses a result that failed its checks, Apply reconnects with the
 // calibrated description and Revert puts the previous one back, Cancel aborts with zero torque,
-// and the calibration status of the applied description.
+// and the Device panel shows the calibration status.
 #include <gtest/gtest.h>
 
 #include <QCheckBox>
 #include <QFile>
+#include <QLabel>
 #include <QPushButton>
 #include <QTableWidget>
 #include <QTemporaryDir>
@@ -25,6 +26,7 @@
 #include "hapticon/ui/calibration/calibration_plots.hpp"
 #include "hapticon/ui/calibration/calibration_report.hpp"
 #include "hapticon/ui/calibration/calibration_runner.hpp"
+#include "hapticon/ui/device/device_panel.hpp"
 #include "hapticon/ui/session/device_session.hpp"
 #include "hapticon/ui/session/engine_controller.hpp"
 #include "qt_app.hpp"
@@ -122,6 +124,7 @@ TEST_F(CalibrationPanelTest, HomingRunFindsTheEncoderZerosOfAnAsBuiltUnit) {
   const core::DeviceModel unit = core::makeAsBuiltUnit(core::DeviceModel{}, 7);
   ASSERT_GT(unit.encoders.zero_offset.cwiseAbs().maxCoeff(), 0.01);  // offsets worth finding
   CalibrationPanel panel(session_, controller_);
+  DevicePanel device(controller_);
   connectUnit(unit);
   homingOnly(panel);
   panel.handsOffBox()->setChecked(true);
@@ -159,6 +162,9 @@ TEST_F(CalibrationPanelTest, HomingRunFindsTheEncoderZerosOfAnAsBuiltUnit) {
   const CalibrationStatus st = calibrationStatus(session_.model());
   EXPECT_TRUE(st.calibrated);
   EXPECT_TRUE(st.summary.startsWith(QStringLiteral("calibrated 20"))) << st.summary.toStdString();
+  const auto* label = device.findChild<QLabel*>(QStringLiteral("deviceCalibration"));
+  ASSERT_NE(label, nullptr);
+  EXPECT_TRUE(label->text().contains(st.summary)) << label->text().toStdString();
   EXPECT_TRUE(panel.revertButton()->isEnabled());
   ASSERT_EQ(panel.revert(), QString());
   EXPECT_TRUE(controller_.engine()->model().encoders.zero_offset.isZero());

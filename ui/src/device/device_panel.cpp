@@ -3,12 +3,15 @@
 
 #include <QCheckBox>
 #include <QComboBox>
+#include <QFileDialog>
+#include <QFileInfo>
 #include <QFormLayout>
 #include <QGridLayout>
 #include <QGroupBox>
 #include <QHBoxLayout>
 #include <QHeaderView>
 #include <QLabel>
+#include <QLineEdit>
 #include <QProgressBar>
 #include <QPushButton>
 #include <QSpinBox>
@@ -23,6 +26,7 @@
 #include <utility>
 
 #include "hapticon/core/simulation/plant_simulator.hpp"
+#include "hapticon/ui/calibration/calibration_report.hpp"
 #include "hapticon/ui/can/can_drive_table.hpp"
 #include "hapticon/ui/can/can_link.hpp"
 #include "hapticon/ui/can/can_settings_form.hpp"
@@ -108,8 +112,38 @@ SimSettingsForm::SimSettingsForm(QWidget* parent) : BackendSettingsForm(parent) 
   form->addRow(QStringLiteral("Scenario:"), scenario_);
   form->addRow(QStringLiteral("Rate:"), rate_);
   form->addRow(QStringLiteral("Seed:"), seed_);
+  plant_ = new QLineEdit;
+  plant_->setObjectName(QStringLiteral("simPlantDevice"));
+  plant_->setPlaceholderText(QStringLiteral("none: the loaded description"));
+  plant_->setClearButtonEnabled(true);
+  plant_->setToolTip(QStringLiteral(
+      "The unit the simulated plant and its encoders follow (an as-built description, e.g. from "
+      "hapticon-cli as-built --seed N --out unit.json); the engine knows only the loaded one"));
+  auto* browse = new QPushButton(QStringLiteral("…"));
+  browse->setObjectName(QStringLiteral("simPlantBrowse"));
+  browse->setToolTip(QStringLiteral("Choose the as-built unit's description"));
+  connect(browse, &QPushButton::clicked, this, &SimSettingsForm::choosePlantDevice);
+  auto* plant_row = new QHBoxLayout;
+  plant_row->addWidget(plant_, 1);
+  plant_row->addWidget(browse);
   form->addRow(QString(), controller_);
+  form->addRow(QStringLiteral("Plant (as-built unit):"), plant_row);
   setScenario(QStringLiteral("operator"));
+}
+
+void SimSettingsForm::setPlantDevice(const QString& path) {
+  plant_->setText(path);
+}
+
+QString SimSettingsForm::plantDevice() const {
+  return plant_->text().trimmed();
+}
+
+void SimSettingsForm::choosePlantDevice() {
+  const QString path = QFileDialog::getOpenFileName(
+      this, QStringLiteral("Plant: as-built unit"), QFileInfo(plantDevice()).absolutePath(),
+      QStringLiteral("Device descriptions (*.json)"));
+  if (!path.isEmpty()) plant_->setText(path);
 }
 
 void SimSettingsForm::setScenario(const QString& name) {
@@ -135,6 +169,7 @@ QString SimSettingsForm::fill(ConnectionSettings& out) const {
   out.backend = backendName().toStdString();
   out.config.rate_hz = rate_->currentData().toDouble();
   out.config.seed = static_cast<std::uint64_t>(seed_->value());
+  if (!plantDevice().isEmpty()) options["plant_device"] = plantDevice().toStdString();
   out.config.options = std::move(options);
   if (!(out.config.rate_hz >= core::kMinEngineRate && out.config.rate_hz <= core::kMaxEngineRate))
     return QStringLiteral("rate out of range");
@@ -203,9 +238,19 @@ DevicePanel::DevicePanel(EngineController& controller, QWidget* parent)
   state->addWidget(message_label_);
   state->addStretch(1);
 
+  // Calibration of the loaded description.
+  auto* cal_box = new QGroupBox(QStringLiteral("Calibration"));
+  auto* cal = new QVBoxLayout(cal_box);
+  calibration_label_ = new QLabel;
+  calibration_label_->setObjectName(QStringLiteral("deviceCalibration"));
+  calibration_label_->setWordWrap(true);
+  calibration_label_->setTextFormat(Qt::RichText);
+  cal->addWidget(calibration_label_);
+
   auto* left = new QVBoxLayout;
   left->addWidget(conn_box);
   left->addWidget(force_box);
+  left->addWidget(cal_box);
   left->addWidget(state_box, 1);
 
   // Joints.
@@ -282,8 +327,11 @@ DevicePanel::DevicePanel(EngineController& controller, QWidget* parent)
   can_form_ = new CanopenSettingsForm(controller_.session().model());
   addBackendForm(can_form_);
   link_ = &canopenLink(controller_);
-  connect(&controller_.session(), &DeviceSession::modelChanged, this,
-          [this] { can_form_->setModel(controller_.session().model()); });
+  connect(&controller_.session(), &DeviceSession::modelChanged, this, [this] {
+    can_form_->setModel(controller_.session().model());
+    refreshCalibration();
+  });
+  refreshCalibration();
   connect(link_, &CanopenLink::statusUpdated, this, &DevicePanel::refreshDrives);
   connect(link_, &CanopenLink::activeChanged, this, &DevicePanel::refreshDrives);
   connect(backend_box_, &QComboBox::currentIndexChanged, this, &DevicePanel::refreshDrives);
@@ -494,6 +542,19 @@ void DevicePanel::refreshReadouts() {
                              .arg(QString::fromLatin1(colours[band])));
     }
   }
+}
+
+void DevicePanel::refreshCalibration() {
+  const CalibrationStatus c = calibrationStatus(controller_.session().model());
+  QString html = QStringLiteral("<b style=\"color:%1\">%2</b>")
+                     .arg(c.calibrated ? QStringLiteral("#1b7a2e") : QStringLiteral("#5a5a5a"),
+                          c.summary.toHtmlEscaped());
+  for (const QString& d : c.details) {
+    const bool failed = c.has_check && !c.check_passed && d.startsWith(QStringLiteral("last check"));
+    html += failed ? QStringLiteral("<br><span style=\"color:#c0171d\">%1</span>").arg(d.toHtmlEscaped())
+                   : QStringLiteral("<br>%1").arg(d.toHtmlEscaped());
+  }
+  calibration_label_->setText(html);
 }
 
 }  // namespace hapticon::ui

@@ -2,6 +2,7 @@
 #pragma once
 // DevicePanel: choose a device backend and its settings, Connect / Disconnect, Enable /
 // Disable force, Reset fault; shows the lifecycle state and the last fault with its reason,
+// whether the loaded description is calibrated (when, and its last check),
 // per-joint readouts (angle [°], torque [N·m], proximity to the nearer joint limit) and the
 // loop timing. All of it reads EngineController's status and newest telemetry; the panel
 // holds no physics.
@@ -26,6 +27,7 @@
 class QCheckBox;
 class QComboBox;
 class QLabel;
+class QLineEdit;
 class QProgressBar;
 class QPushButton;
 class QSpinBox;
@@ -60,8 +62,10 @@ class BackendSettingsForm : public QWidget {
   virtual QString fill(ConnectionSettings& out) const = 0;
 };
 
-// The simulator's form: scenario (core::scenarioNames()), rate 1000/2000/4000 Hz, seed, and
-// whether the scenario's own controller (its holding impedance or rendered floor) also acts.
+// The simulator's form: scenario (core::scenarioNames()), rate 1000/2000/4000 Hz, seed,
+// whether the scenario's own controller (its holding impedance or rendered floor) also acts, and
+// the plant's as-built unit (a description file passed as the backend's `plant_device` option;
+// empty: the plant follows the loaded description).
 class SimSettingsForm : public BackendSettingsForm {
   Q_OBJECT
 
@@ -74,12 +78,16 @@ class SimSettingsForm : public BackendSettingsForm {
   void setScenario(const QString& name);
   void setRate(double hz);
   void setSeed(int seed);
+  void setPlantDevice(const QString& path);
+  QString plantDevice() const;
 
  private:
+  void choosePlantDevice();
   QComboBox* scenario_ = nullptr;
   QComboBox* rate_ = nullptr;
   QSpinBox* seed_ = nullptr;
   QCheckBox* controller_ = nullptr;
+  QLineEdit* plant_ = nullptr;
 };
 
 class CanDriveTableModel;
@@ -117,6 +125,7 @@ class DevicePanel : public QWidget {
   void refreshStatus();
   void refreshReadouts();
   void refreshDrives();
+  void refreshCalibration();
   void showMessage(const QString& text, bool error);
 
   EngineController& controller_;
@@ -136,6 +145,7 @@ class DevicePanel : public QWidget {
   QTableWidget* joints_ = nullptr;
   std::array<QProgressBar*, core::kAllJoints> bars_{};
   QLabel* timing_label_ = nullptr;
+  QLabel* calibration_label_ = nullptr;
   CanopenSettingsForm* can_form_ = nullptr;
   CanopenLink* link_ = nullptr;
   QGroupBox* drives_box_ = nullptr;
