@@ -49,7 +49,8 @@ class CalibrationPanelTest : public ::testing::Test {
     s.backend = "sim";
     s.config.rate_hz = 1000.0;
     s.config.seed = 3;
-    s.config.options = {{"scenario", "static"}, {"scenario_controller", "0"}, {"plant_device", path}};
+    s.config.options = {
+        {"scenario", "static"}, {"scenario_controller", "0"}, {"plant_device", path}};
     s.mode = EngineMode::Stepped;
     s.try_realtime = false;
     ASSERT_EQ(controller_.connectDevice(s), QString());
@@ -139,7 +140,8 @@ TEST_F(CalibrationPanelTest, HomingRunFindsTheEncoderZerosOfAnAsBuiltUnit) {
   EXPECT_FALSE(controller_.engine()->status().force_enabled);
 
   for (int j = 0; j < core::kAllJoints; ++j) {
-    const double shown = identified(*panel.resultTable(), QStringLiteral("q%1 zero offset").arg(j + 1));
+    const double shown =
+        identified(*panel.resultTable(), QStringLiteral("q%1 zero offset").arg(j + 1));
     ASSERT_TRUE(std::isfinite(shown)) << "joint " << j + 1;
     EXPECT_LT(std::abs(shown * 3600.0 - unit.encoders.zero_offset(j) * kRadToArcsec), 200.0)
         << "joint " << j + 1;
@@ -151,7 +153,8 @@ TEST_F(CalibrationPanelTest, HomingRunFindsTheEncoderZerosOfAnAsBuiltUnit) {
   const LoadResult loaded = loadDeviceDescription(out.toStdString());
   ASSERT_TRUE(loaded.ok()) << loaded.error;
   EXPECT_NE(loaded.model->calibration.json.find("time_utc"), std::string::npos);
-  EXPECT_EQ(loaded.model->encoders.zero_offset, panel.runner().result().calibrated.encoders.zero_offset);
+  EXPECT_EQ(loaded.model->encoders.zero_offset,
+            panel.runner().result().calibrated.encoders.zero_offset);
 
   // Apply reconnects with the calibrated description; Revert puts the nominal back.
   EXPECT_FALSE(calibrationStatus(session_.model()).calibrated);
@@ -219,7 +222,8 @@ TEST_F(CalibrationPanelTest, CancelAbortsWithZeroTorqueAndForceOff) {
   ASSERT_TRUE(runToEnd(panel));
   EXPECT_EQ(panel.runner().state(), CalibrationRunner::State::Aborted);
   EXPECT_FALSE(panel.runner().reason().isEmpty());
-  EXPECT_TRUE(panel.message().startsWith(QStringLiteral("Aborted: "))) << panel.message().toStdString();
+  EXPECT_TRUE(panel.message().startsWith(QStringLiteral("Aborted: ")))
+      << panel.message().toStdString();
   controller_.runCycles(10);
   EXPECT_FALSE(controller_.latest().program_active);
   EXPECT_FALSE(controller_.engine()->status().force_enabled);

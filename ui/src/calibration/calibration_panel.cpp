@@ -2,8 +2,8 @@
 #include "hapticon/ui/calibration/calibration_panel.hpp"
 
 #include <QCheckBox>
-#include <QFileDialog>
 #include <QFile>
+#include <QFileDialog>
 #include <QFont>
 #include <QFormLayout>
 #include <QGridLayout>
@@ -184,8 +184,7 @@ CalibrationPanel::CalibrationPanel(DeviceSession& session, EngineController& con
   failures_label_->setStyleSheet(QString::fromLatin1(kRed));
   apply_button_ = new QPushButton(QStringLiteral("Apply"));
   apply_button_->setObjectName(QStringLiteral("calibrationApply"));
-  apply_button_->setToolTip(
-      QStringLiteral("Reconnect the engine with the calibrated description"));
+  apply_button_->setToolTip(QStringLiteral("Reconnect the engine with the calibrated description"));
   revert_button_ = new QPushButton(QStringLiteral("Revert to the previous description"));
   revert_button_->setObjectName(QStringLiteral("calibrationRevert"));
   save_button_ = new QPushButton(QStringLiteral("Save as…"));
@@ -223,8 +222,7 @@ CalibrationPanel::CalibrationPanel(DeviceSession& session, EngineController& con
     refreshPlan();
     refreshControls();
   });
-  connect(&controller_, &EngineController::statusChanged, this,
-          &CalibrationPanel::refreshControls);
+  connect(&controller_, &EngineController::statusChanged, this, &CalibrationPanel::refreshControls);
   refreshPlan();
   showResult();
   refreshControls();
@@ -271,9 +269,8 @@ void CalibrationPanel::refreshControls() {
   const bool mixed = s.steps.check && (s.steps.homing || s.steps.gravity || s.steps.friction);
   const bool any = s.steps.homing || s.steps.gravity || s.steps.friction || s.steps.check;
   start_button_->setEnabled(connected && !busy && hands_off_->isChecked() && any && !mixed);
-  start_button_->setToolTip(!connected ? QStringLiteral("Connect the device first")
-                            : !hands_off_->isChecked()
-                                ? QStringLiteral("Confirm hands off first")
+  start_button_->setToolTip(!connected                 ? QStringLiteral("Connect the device first")
+                            : !hands_off_->isChecked() ? QStringLiteral("Confirm hands off first")
                             : mixed ? QStringLiteral("Run the check alone, after Apply")
                                     : QString());
   cancel_button_->setEnabled(busy && runner_->state() != CalibrationRunner::State::Identifying);
@@ -288,8 +285,9 @@ void CalibrationPanel::refreshControls() {
     const auto sc = o.find("scenario");
     const auto ctl = o.find("scenario_controller");
     if (sc != o.end() && sc->second != "static" && (ctl == o.end() || ctl->second != "0")) {
-      warning = QStringLiteral("The simulator's scenario \"%1\" acts on the handle: connect with "
-                               "the \"static\" scenario for a calibration.")
+      warning = QStringLiteral(
+                    "The simulator's scenario \"%1\" acts on the handle: connect with "
+                    "the \"static\" scenario for a calibration.")
                     .arg(QString::fromStdString(sc->second));
     }
   }
@@ -385,16 +383,16 @@ void CalibrationPanel::showResult() {
   residual_plot_->setVisible(!finished || r.gravity.done || !r.check.done);
   const QStringList check = checkLines(r.check);
   check_label_->setText(check.join(QStringLiteral("\n")));
-  check_label_->setStyleSheet(check.isEmpty()          ? QString()
+  check_label_->setStyleSheet(check.isEmpty()  ? QString()
                               : r.check.passed ? QString::fromLatin1(kGreen)
                                                : QString::fromLatin1(kRed));
   QStringList failures;
   for (const std::string& f : r.failures)
     failures << QString::fromStdString(f);
-  failures_label_->setText(failures.isEmpty()
-                               ? QString()
-                               : QStringLiteral("Quality checks failed (nothing may be saved):\n• ") +
-                                     failures.join(QStringLiteral("\n• ")));
+  failures_label_->setText(
+      failures.isEmpty() ? QString()
+                         : QStringLiteral("Quality checks failed (nothing may be saved):\n• ") +
+                               failures.join(QStringLiteral("\n• ")));
   failures_label_->setVisible(!failures.isEmpty());
   if (finished && r.ok() && !runner_->checkOnly()) {
     check_label_->setText(
@@ -429,8 +427,8 @@ void CalibrationPanel::cancel() {
 }
 
 QString CalibrationPanel::apply() {
-  const bool ok = runner_->state() == CalibrationRunner::State::Finished &&
-                  !runner_->checkOnly() && runner_->result().ok();
+  const bool ok = runner_->state() == CalibrationRunner::State::Finished && !runner_->checkOnly() &&
+                  runner_->result().ok();
   if (!ok) {
     showMessage(QStringLiteral("Apply: no calibration result that passed its checks"), true);
     return message();

@@ -20,10 +20,10 @@ namespace {
 constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 constexpr double kWindow = 30.0;  // [s]
 
-const std::array<QColor, 7> kJointColours = {
-    QColor(0x1f, 0x77, 0xb4), QColor(0xff, 0x7f, 0x0e), QColor(0x2c, 0xa0, 0x2c),
-    QColor(0xd6, 0x27, 0x28), QColor(0x94, 0x67, 0xbd), QColor(0x8c, 0x56, 0x4b),
-    QColor(0x17, 0xbe, 0xcf)};
+const std::array<QColor, 7> kJointColours = {QColor(0x1f, 0x77, 0xb4), QColor(0xff, 0x7f, 0x0e),
+                                             QColor(0x2c, 0xa0, 0x2c), QColor(0xd6, 0x27, 0x28),
+                                             QColor(0x94, 0x67, 0xbd), QColor(0x8c, 0x56, 0x4b),
+                                             QColor(0x17, 0xbe, 0xcf)};
 
 QChart* makeChart(const QString& title, const QString& unit, QValueAxis*& x, QValueAxis*& y) {
   auto* chart = new QChart;
@@ -53,8 +53,8 @@ CalibrationLivePlots::CalibrationLivePlots(EngineController& controller, QWidget
                                          QStringLiteral("Motor torques")};
   const std::array<QString, 2> units = {QStringLiteral("[°]"), QStringLiteral("[N·m]")};
   for (int p = 0; p < 2; ++p) {
-    charts_[std::size_t(p)] =
-        makeChart(titles[std::size_t(p)], units[std::size_t(p)], x_[std::size_t(p)], y_[std::size_t(p)]);
+    charts_[std::size_t(p)] = makeChart(titles[std::size_t(p)], units[std::size_t(p)],
+                                        x_[std::size_t(p)], y_[std::size_t(p)]);
     std::vector<PlotSeries> list;
     for (int j = 0; j < 7; ++j) {
       PlotSeries ps;
@@ -93,7 +93,9 @@ void CalibrationLivePlots::syncColumns() {
       changed = true;
     }
   }
-  if (changed) QMetaObject::invokeMethod(this, [this] { refresh(true); }, Qt::QueuedConnection);
+  if (changed)
+    QMetaObject::invokeMethod(
+        this, [this] { refresh(true); }, Qt::QueuedConnection);
 }
 
 void CalibrationLivePlots::refresh(bool force) {

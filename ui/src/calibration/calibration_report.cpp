@@ -50,28 +50,36 @@ std::vector<CalibrationStepInfo> calibrationSteps(const core::DeviceModel& model
                                                   const core::CalibrationSettings& settings,
                                                   double rate_hz) {
   std::vector<CalibrationStepInfo> out(4);
-  out[0] = {QStringLiteral("homing"), QStringLiteral("Homing"),
+  out[0] = {QStringLiteral("homing"),
+            QStringLiteral("Homing"),
             QStringLiteral("All 7 joints seek their lower stops, push into them with a torque ramp "
                            "up to %1 % of the motor limit, then the same at the upper stops: the "
                            "encoder zeros.")
                 .arg(std::lround(100.0 * settings.push_fraction)),
-            0.0, {}};
-  out[1] = {QStringLiteral("gravity"), QStringLiteral("Gravity"),
+            0.0,
+            {}};
+  out[1] = {QStringLiteral("gravity"),
+            QStringLiteral("Gravity"),
             QStringLiteral("%1 static poses over the workspace, each approached from both sides "
                            "and held still: the gravity and spring parameters and the mounting "
                            "tilt (a fifth held out to validate).")
                 .arg(settings.gravity_poses),
-            0.0, {}};
-  out[2] = {QStringLiteral("friction"), QStringLiteral("Friction"),
+            0.0,
+            {}};
+  out[2] = {QStringLiteral("friction"),
+            QStringLiteral("Friction"),
             QStringLiteral("Constant-speed sweeps along one path, forward and back, at three "
                            "speeds: viscous and Coulomb friction per joint."),
-            0.0, {}};
-  out[3] = {QStringLiteral("check"), QStringLiteral("Check"),
+            0.0,
+            {}};
+  out[3] = {QStringLiteral("check"),
+            QStringLiteral("Check"),
             QStringLiteral("Touches the lower stops and holds %1 new poses: the residual handle "
                            "force and joint torques of the description the engine runs (run it "
                            "alone, after Apply).")
                 .arg(settings.check_poses),
-            0.0, {}};
+            0.0,
+            {}};
   for (int k = 0; k < 4; ++k) {
     auto& s = out[std::size_t(k)];
     s.planned_s = plannedCalibrationTime(model, only(settings, k), rate_hz, &s.error);
@@ -93,10 +101,11 @@ std::vector<CalibrationRow> calibrationRows(const core::DeviceModel& nominal,
   if (r.steps.homing && r.offsets.done) {
     for (int j = 0; j < core::kAllJoints; ++j) {
       const double v = cal.encoders.zero_offset(j) * kRadToDeg;
-      rows.push_back({QStringLiteral("Encoder zeros"), QStringLiteral("q%1 zero offset").arg(j + 1),
-                      num(nominal.encoders.zero_offset(j) * kRadToDeg, 4), num(v, 4),
-                      QStringLiteral("±%1 arcsec").arg(num(r.offsets.offset_std(j) * kRadToArcsec, 1)),
-                      QStringLiteral("deg"), v});
+      rows.push_back(
+          {QStringLiteral("Encoder zeros"), QStringLiteral("q%1 zero offset").arg(j + 1),
+           num(nominal.encoders.zero_offset(j) * kRadToDeg, 4), num(v, 4),
+           QStringLiteral("±%1 arcsec").arg(num(r.offsets.offset_std(j) * kRadToArcsec, 1)),
+           QStringLiteral("deg"), v});
     }
   }
   if (r.steps.gravity && r.gravity.done) {
@@ -112,8 +121,9 @@ std::vector<CalibrationRow> calibrationRows(const core::DeviceModel& nominal,
       QString param = QString::fromUtf8(name.data(), qsizetype(name.size()));
       if (!g.identifiable[std::size_t(k)]) param += QStringLiteral(" (in a combination)");
       rows.push_back({QStringLiteral("Gravity"), param, sig(pi_nom(k)), sig(g.pi(k)),
-                      g.pi_std(k) > 0.0 ? QStringLiteral("±%1").arg(QString::number(g.pi_std(k), 'g', 2))
-                                        : QStringLiteral("—"),
+                      g.pi_std(k) > 0.0
+                          ? QStringLiteral("±%1").arg(QString::number(g.pi_std(k), 'g', 2))
+                          : QStringLiteral("—"),
                       QString::fromUtf8(unit.data(), qsizetype(unit.size())), g.pi(k)});
     }
   }
@@ -141,9 +151,11 @@ QStringList checkLines(const core::CheckResult& c) {
   out << QStringLiteral("residual handle moment: %1 mN·m rms").arg(num(c.moment_rms * 1e3, 2));
   QStringList tau;
   for (int j = 0; j < core::kAllJoints; ++j)
-    tau << QStringLiteral("q%1 %2/%3").arg(j + 1).arg(num(c.torque_rms(j) * 1e3, 1),
-                                                       num(c.torque_tolerance(j) * 1e3, 1));
-  out << QStringLiteral("residual joint torque rms / tolerance [mN·m]: ") + tau.join(QStringLiteral(", "));
+    tau << QStringLiteral("q%1 %2/%3")
+               .arg(j + 1)
+               .arg(num(c.torque_rms(j) * 1e3, 1), num(c.torque_tolerance(j) * 1e3, 1));
+  out << QStringLiteral("residual joint torque rms / tolerance [mN·m]: ") +
+             tau.join(QStringLiteral(", "));
   if (c.stops_checked) {
     double worst = 0.0;
     for (int j = 0; j < core::kAllJoints; ++j)
@@ -187,9 +199,11 @@ CalibrationStatus calibrationStatus(const core::DeviceModel& model) {
   if (!c.isEmpty()) {
     s.has_check = true;
     s.check_passed = c.value(QStringLiteral("passed")).toBool();
-    QString line = s.check_passed ? QStringLiteral("last check: passed") : QStringLiteral("last check: FAILED");
+    QString line = s.check_passed ? QStringLiteral("last check: passed")
+                                  : QStringLiteral("last check: FAILED");
     if (c.contains(QStringLiteral("force_rms_n")))
-      line += QStringLiteral(", residual force %1 N rms").arg(num(c.value(QStringLiteral("force_rms_n")).toDouble(), 3));
+      line += QStringLiteral(", residual force %1 N rms")
+                  .arg(num(c.value(QStringLiteral("force_rms_n")).toDouble(), 3));
     if (c.contains(QStringLiteral("time_utc")))
       line += QStringLiteral(" (%1)").arg(c.value(QStringLiteral("time_utc")).toString());
     s.details << line;
@@ -206,8 +220,7 @@ std::string withCheckRecorded(const std::string& provenance, const core::CheckRe
   check.insert(QStringLiteral("poses"), c.poses);
   check.insert(QStringLiteral("force_rms_n"), c.force_rms);
   check.insert(QStringLiteral("moment_rms_nm"), c.moment_rms);
-  check.insert(QStringLiteral("time_utc"),
-               QDateTime::currentDateTimeUtc().toString(Qt::ISODate));
+  check.insert(QStringLiteral("time_utc"), QDateTime::currentDateTimeUtc().toString(Qt::ISODate));
   o.insert(QStringLiteral("check"), check);
   return QJsonDocument(o).toJson(QJsonDocument::Compact).toStdString();
 }

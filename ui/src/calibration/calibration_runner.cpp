@@ -17,7 +17,8 @@ CalibrationRunner::CalibrationRunner(EngineController& controller, QObject* pare
     : QObject(parent), controller_(controller) {
   timer_.setInterval(50);
   connect(&timer_, &QTimer::timeout, this, &CalibrationRunner::poll);
-  connect(&controller_, &EngineController::engineChanged, this, &CalibrationRunner::onEngineChanged);
+  connect(&controller_, &EngineController::engineChanged, this,
+          &CalibrationRunner::onEngineChanged);
   connect(&watcher_, &QFutureWatcher<core::CalibrationResult>::finished, this, [this] {
     result_ = watcher_.result();
     finished_.reset();
@@ -50,8 +51,9 @@ QString CalibrationRunner::start(const core::CalibrationSettings& settings) {
   if (!st.homing && !st.gravity && !st.friction && !st.check)
     return QStringLiteral("choose at least one step");
   if (st.check && (st.homing || st.gravity || st.friction)) {
-    return QStringLiteral("the check verifies the description the engine runs: run it alone, "
-                          "after Apply");
+    return QStringLiteral(
+        "the check verifies the description the engine runs: run it alone, "
+        "after Apply");
   }
   if (const char* why = core::validate(settings)) return QString::fromUtf8(why);
   try {

@@ -140,9 +140,9 @@ QString SimSettingsForm::plantDevice() const {
 }
 
 void SimSettingsForm::choosePlantDevice() {
-  const QString path = QFileDialog::getOpenFileName(
-      this, QStringLiteral("Plant: as-built unit"), QFileInfo(plantDevice()).absolutePath(),
-      QStringLiteral("Device descriptions (*.json)"));
+  const QString path = QFileDialog::getOpenFileName(this, QStringLiteral("Plant: as-built unit"),
+                                                    QFileInfo(plantDevice()).absolutePath(),
+                                                    QStringLiteral("Device descriptions (*.json)"));
   if (!path.isEmpty()) plant_->setText(path);
 }
 
@@ -550,9 +550,12 @@ void DevicePanel::refreshCalibration() {
                      .arg(c.calibrated ? QStringLiteral("#1b7a2e") : QStringLiteral("#5a5a5a"),
                           c.summary.toHtmlEscaped());
   for (const QString& d : c.details) {
-    const bool failed = c.has_check && !c.check_passed && d.startsWith(QStringLiteral("last check"));
-    html += failed ? QStringLiteral("<br><span style=\"color:#c0171d\">%1</span>").arg(d.toHtmlEscaped())
-                   : QStringLiteral("<br>%1").arg(d.toHtmlEscaped());
+    const bool failed =
+        c.has_check && !c.check_passed && d.startsWith(QStringLiteral("last check"));
+    html +=
+        failed
+            ? QStringLiteral("<br><span style=\"color:#c0171d\">%1</span>").arg(d.toHtmlEscaped())
+            : QStringLiteral("<br>%1").arg(d.toHtmlEscaped());
   }
   calibration_label_->setText(html);
 }

@@ -20,9 +20,9 @@
 namespace hapticon::ui {
 
 struct CalibrationStepInfo {
-  QString id;           // "homing", "gravity", "friction", "check"
-  QString title;        // "Homing"
-  QString description;  // what it will do
+  QString id;              // "homing", "gravity", "friction", "check"
+  QString title;           // "Homing"
+  QString description;     // what it will do
   double planned_s = 0.0;  // planned device time of this step alone [s]; < 0: no plan
   QString error;           // why there is no plan
 };

@@ -58,8 +58,8 @@ class CalibrationRunner : public QObject {
 
   State state() const { return state_; }
   bool busy() const {
-    return state_ == State::Preparing || state_ == State::Running ||
-           state_ == State::Restoring || state_ == State::Identifying;
+    return state_ == State::Preparing || state_ == State::Running || state_ == State::Restoring ||
+           state_ == State::Identifying;
   }
   // Progress in [0, 1] and the phase's name while running.
   double progress() const { return progress_; }
