@@ -87,8 +87,8 @@ void CalibrationLivePlots::syncColumns() {
   bool changed = false;
   for (int p = 0; p < 2; ++p) {
     const int w = int(charts_[std::size_t(p)]->plotArea().width());
-    const int columns = std::max(32, (w + 31) / 32 * 32);
-    if (w > 10 && columns != feed_.columns(p)) {
+    const int columns = HistoryPlotFeed::columnsForWidth(w);
+    if (columns > 0 && columns != feed_.columns(p)) {
       feed_.setColumns(p, columns);
       changed = true;
     }

@@ -20,6 +20,10 @@ void HistoryPlotFeed::setWindow(double seconds) {
     configure(p);
 }
 
+int HistoryPlotFeed::columnsForWidth(int width_px) {
+  return width_px > 10 ? std::max(32, (width_px + 31) / 32 * 32) : 0;
+}
+
 void HistoryPlotFeed::setColumns(int plot, int columns) {
   if (plot < 0 || plot >= plotCount()) return;
   Plot& p = plots_[static_cast<std::size_t>(plot)];

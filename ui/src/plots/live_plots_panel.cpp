@@ -217,10 +217,8 @@ void LivePlotsPanel::rebuildCharts() {
 
 void LivePlotsPanel::syncColumns() {
   for (int p = 0; p < LivePlotsModel::kPlotCount; ++p) {
-    // Columns in steps of 32 px: the plot area moves by a few pixels whenever the y labels
-    // change width, and each column change rebuilds the decimators from the whole window.
     const int w = int(charts_[static_cast<std::size_t>(p)]->plotArea().width());
-    if (w > 10) model_.setColumns(p, std::max(32, (w + 31) / 32 * 32));
+    if (const int c = HistoryPlotFeed::columnsForWidth(w)) model_.setColumns(p, c);
   }
 }
 

@@ -187,10 +187,9 @@ void TuningPlots::rebuildSeries() {
 void TuningPlots::syncColumns() {
   bool changed = false;
   for (int p = 0; p < kPlotCount; ++p) {
-    // Columns in steps of 32 px, as the Live plots do (labels change the plot width a little).
     const int w = int(charts_[std::size_t(p)]->plotArea().width());
-    const int columns = std::max(32, (w + 31) / 32 * 32);
-    if (w > 10 && columns != feed_.columns(p)) {
+    const int columns = HistoryPlotFeed::columnsForWidth(w);
+    if (columns > 0 && columns != feed_.columns(p)) {
       feed_.setColumns(p, columns);
       changed = true;
     }

@@ -40,6 +40,10 @@ class HistoryPlotFeed {
   double window() const { return window_; }
   // Pixel columns of a plot, clamped to 1..10000.
   void setColumns(int plot, int columns);
+  // The columns for a plot area `width_px` wide: the width rounded up to a multiple of 32 px
+  // (the area moves by a few pixels whenever the y labels change width, and each change of
+  // columns rebuilds the decimators from the whole window); 0 while the plot is not laid out.
+  static int columnsForWidth(int width_px);
   int columns(int plot) const { return plots_[static_cast<std::size_t>(plot)].columns; }
   // While paused update() changes nothing; on resume it catches up.
   void setPaused(bool paused) { paused_ = paused; }
