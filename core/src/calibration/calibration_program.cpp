@@ -314,7 +314,8 @@ Vec7 CalibrationProgram::feedForward(const Vec7& q) {
   return staticLoad(model_, q);
 }
 
-Vec7 CalibrationProgram::pid(const ProgramInput& in, const Vec7& ref, const Vec7& ref_rate) {
+Vec7 CalibrationProgram::pid(const ProgramInput& in, const Vec7& ref, const Vec7& ref_rate,
+                             const Vec7& ff) {
   const Vec7 e = ref - in.q;
   integral_ += e * dt_;
   // Anti-windup: the integral alone never asks for more than half the cap.
@@ -322,7 +323,7 @@ Vec7 CalibrationProgram::pid(const ProgramInput& in, const Vec7& ref, const Vec7
     const double lim = 0.5 * tau_cap_(i) / std::max(ki_(i), 1e-12);
     integral_(i) = std::clamp(integral_(i), -lim, lim);
   }
-  return feedForward(in.q) + kp_.cwiseProduct(e) + kd_.cwiseProduct(ref_rate - in.qd) +
+  return ff + kp_.cwiseProduct(e) + kd_.cwiseProduct(ref_rate - in.qd) +
          ki_.cwiseProduct(integral_);
 }
 
@@ -414,13 +415,13 @@ ProgramState CalibrationProgram::step(const ProgramInput& in, Vec7& tau) {
       ref_ = seg_from_ + (s.target - seg_from_) * smoothstep(sn);
       if (sn < 1.0)
         ref_rate = (s.target - seg_from_) * (0.5 * kPi / seg_len_ * std::sin(kPi * sn));
-      tau = pid(in, ref_, ref_rate);
+      tau = pid(in, ref_, ref_rate, feedForward(in.q));
       done = sn >= 1.0;
       break;
     }
     case Kind::Hold: {
       ref_ = s.target;
-      tau = pid(in, ref_, Vec7::Zero());
+      tau = pid(in, ref_, Vec7::Zero(), feedForward(in.q));
       // Still: joints 1-6 (the gripper carries no gravity load, and its friction makes it creep)
       // moved less than kStillSpeed on average since the window began, judged on the measured
       // angles (an estimate's rate noise at rest would hide stillness) and near the target.
@@ -465,7 +466,7 @@ ProgramState CalibrationProgram::step(const ProgramInput& in, Vec7& tau) {
       const double allowance = degToRad(settings_.offset_allowance_deg);
       bool all = true;
       const Vec7 ff = feedForward(in.q);
-      Vec7 out = pid(in, ref_, Vec7::Zero());
+      Vec7 out = pid(in, ref_, Vec7::Zero(), ff);
       for (int i = 0; i < kAllJoints; ++i) {
         const double d = s.target(i);
         if (contact_[static_cast<std::size_t>(i)]) {  // rest lightly against the stop
@@ -536,7 +537,7 @@ ProgramState CalibrationProgram::step(const ProgramInput& in, Vec7& tau) {
       }
       ref_ = seg_from_ + delta * std::min(frac, 1.0);
       ref_rate = delta * rate;
-      tau = pid(in, ref_, ref_rate);
+      tau = pid(in, ref_, ref_rate, feedForward(in.q));
       if (ts >= kSweepAccel + kSweepSkip && ts <= T - kSweepAccel - kSweepSkip) {
         hold_q_sum_ += in.q;
         hold_qd_sum_ += in.qd;

@@ -138,7 +138,8 @@ class CalibrationProgram final : public TorqueProgram {
   void addHold(const Vec7& target, int pose, int approach, bool check, const char* phase);
   void addStops(int side, const char* phase);
   void beginSegment(const ProgramInput& in);
-  Vec7 pid(const ProgramInput& in, const Vec7& ref, const Vec7& ref_rate);
+  // The PID with the feed-forward ff (the static load at in.q, computed once per cycle).
+  Vec7 pid(const ProgramInput& in, const Vec7& ref, const Vec7& ref_rate, const Vec7& ff);
   Vec7 feedForward(const Vec7& q);
   bool finish(const char* reason);  // abort from inside; returns false
   bool guard(const ProgramInput& in);
