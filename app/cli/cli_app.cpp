@@ -161,6 +161,7 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
   registerKinematicsCommands(app, ctx);
   registerSimulateCommands(app, ctx);
   registerEstimateCommands(app, ctx);
+  registerSelfTuneCommands(app, ctx);
   registerAnalysisCommands(app, ctx);
   registerRunCommands(app, ctx);
   registerCalibrateCommands(app, ctx);

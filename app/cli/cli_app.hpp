@@ -98,6 +98,7 @@ nlohmann::json toJson(const Eigen::MatrixBase<Derived>& m) {
 void registerKinematicsCommands(CLI::App& app, CliContext& ctx);  // fk, ik, jacobian, dynamics
 void registerSimulateCommands(CLI::App& app, CliContext& ctx);    // simulate
 void registerEstimateCommands(CLI::App& app, CliContext& ctx);    // estimate, benchmark, autotune
+void registerSelfTuneCommands(CLI::App& app, CliContext& ctx);    // self-tune-report
 void registerAnalysisCommands(CLI::App& app, CliContext& ctx);    // workspace, accuracy, springs
 void registerRunCommands(CLI::App& app, CliContext& ctx);
 void registerCalibrateCommands(CLI::App& app, CliContext& ctx);         // run (the real-time engine)

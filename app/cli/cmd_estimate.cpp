@@ -182,6 +182,16 @@ nlohmann::json reportJson(const core::EvaluationReport& r) {
     j["nis"] = nullptr;
   }
   j["step_ns"] = r.step_ns;
+  if (r.self_tune.supported) {
+    j["self_tune"] = {{"enabled", r.self_tune.enabled},
+                      {"tunes", r.self_tune.tunes},
+                      {"late", r.self_tune.late},
+                      {"skipped", r.self_tune.skipped},
+                      {"last_tune_t", r.self_tune.last_tune_t},
+                      {"search_ns_per_step", r.search_ns_per_step}};
+  } else {
+    j["self_tune"] = nullptr;
+  }
   j["scored_samples"] = r.samples;
   j["invalid_samples"] = r.invalid;
   return j;
@@ -456,6 +466,7 @@ std::vector<std::string> keysOrFail(const std::string& text, const core::Estimat
 nlohmann::json scoresWith(const core::DeviceModel& m, const Samples& s, const std::string& name,
                           const std::map<std::string, double>& values) {
   auto e = makeEstimatorOrFail(name, m, s.rate_hz);
+  if (core::hasParameter(*e, "adapt")) e->setParameter("adapt", 0.0);  // the values as chosen
   for (const auto& [k, v] : values)
     e->setParameter(k, v);
   const core::EvaluationReport r = core::evaluateEstimator(*e, s.in, &s.truth, s.rate_hz, kWarmupS);

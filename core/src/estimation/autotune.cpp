@@ -73,7 +73,7 @@ AutotuneResult autotune(const DeviceModel& model, double rate_hz,
   const std::vector<std::string> keys =
       options.keys.empty() ? defaultAutotuneKeys(options.estimator, options.criterion)
                            : options.keys;
-  auto est = makeEstimator(options.estimator, model, rate_hz);
+  auto est = makeFixedEstimator(options.estimator, model, rate_hz);
   for (const auto& [key, value] : options.start)
     est->setParameter(key, value);
 
@@ -236,7 +236,7 @@ AutotuneResult autotune(const DeviceModel& model, double rate_hz,
       }
     }
     // The scaled keys join the result; their initial values are the start values.
-    auto fresh = makeEstimator(options.estimator, model, rate_hz);
+    auto fresh = makeFixedEstimator(options.estimator, model, rate_hz);
     for (const auto& [key, value] : options.start)
       fresh->setParameter(key, value);
     for (const std::string& key : scale_keys) {

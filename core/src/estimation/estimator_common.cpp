@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "estimation/estimator_detail.hpp"
+#include "estimation/self_tune_detail.hpp"
 
 namespace hapticon::core {
 namespace detail {
@@ -16,6 +17,50 @@ EstimatorBase::EstimatorBase(std::string name, double rate_hz, std::vector<Param
   values_.reserve(schema_.size());
   for (const ParameterInfo& p : schema_)
     values_.push_back(p.default_value);
+  pinned_.assign(schema_.size(), 0);
+  adapt_index_ = schema_.size();
+  for (std::size_t i = 0; i < schema_.size(); ++i) {
+    if (schema_[i].key == "adapt") adapt_index_ = i;
+  }
+}
+
+EstimatorBase::~EstimatorBase() = default;
+
+void EstimatorBase::enableSelfTune(const DeviceModel& model) {
+  if (adapt_index_ < schema_.size()) {
+    tuner_ = std::make_unique<SelfTuner>(name_, model, rate_hz_, schema_);
+  }
+}
+
+bool EstimatorBase::pinned(std::string_view key) const {
+  return pinned_[indexOf(key)] != 0;
+}
+
+void EstimatorBase::releaseParameter(std::string_view key) {
+  pinned_[indexOf(key)] = 0;
+}
+
+SelfTuneStatus EstimatorBase::selfTuneStatus() const {
+  SelfTuneStatus s;
+  s.supported = tuner_ != nullptr;
+  if (!tuner_) return s;
+  s.enabled = values_[adapt_index_] > 0.5;
+  s.held = held_;
+  s.async = tuner_->async();
+  s.tunes = tuner_->tunes();
+  s.late = tuner_->late();
+  s.skipped = tuner_->skipped();
+  s.last_tune_t = tuner_->lastTuneT();
+  s.search_cpu_s = tuner_->searchCpuS();
+  return s;
+}
+
+void EstimatorBase::setAsyncTuning(bool async) {
+  if (tuner_) tuner_->setAsync(async);
+}
+
+bool EstimatorBase::runPendingTune() {
+  return tuner_ && tuner_->run();
 }
 
 std::size_t EstimatorBase::indexOf(std::string_view key) const {
@@ -43,6 +88,7 @@ void EstimatorBase::setParameter(std::string_view key, double value) {
     throw std::invalid_argument(os.str());
   }
   values_[i] = value;
+  if (p.adaptive) pinned_[i] = 1;  // an explicit value wins over the adaptation
   applyParameters();
   if (p.resets_state && started_) resetState(q_last_);
 }
@@ -51,6 +97,7 @@ void EstimatorBase::reset(const Vec7& q0) {
   q_last_ = q0;
   started_ = true;
   resetState(q0);
+  if (tuner_) tuner_->restartWindow();
 }
 
 void EstimatorBase::step(const EstimatorInput& in, EstimatorOutput& out) {
@@ -60,7 +107,12 @@ void EstimatorBase::step(const EstimatorInput& in, EstimatorOutput& out) {
   }
   if (!started_) reset(in.q_meas);
   q_last_ = in.q_meas;
+  if (tuner_) {
+    const bool on = values_[adapt_index_] > 0.5 && !held_;
+    if (tuner_->due(in.t, values_, pinned_, !on)) applyParameters();
+  }
   doStep(in, out);
+  if (tuner_ && values_[adapt_index_] > 0.5 && !held_) tuner_->record(in, values_, pinned_);
 }
 
 DeviceNoise deviceNoise(const DeviceModel& model) {
@@ -95,6 +147,22 @@ ParameterInfo gripperJerkParameter(const DeviceNoise& noise) {
           1.0e7,
           true,
           false};
+}
+
+std::vector<ParameterInfo> withSelfTune(std::vector<ParameterInfo> schema,
+                                        std::initializer_list<std::string_view> adaptive) {
+  for (ParameterInfo& p : schema) {
+    for (std::string_view k : adaptive)
+      p.adaptive = p.adaptive || p.key == k;
+    p.adaptive = p.adaptive || p.key.rfind("tau_ext_rw_j", 0) == 0;
+  }
+  ParameterInfo adapt{"adapt", "0/1",
+                      "1: self-tuning on: the adaptive noise intensities are searched on every "
+                      "window of measurements and follow the motion (an explicit value pins a "
+                      "key); 0: they stay as they are",
+                      1.0, 0.0, 1.0, false, false};
+  schema.push_back(adapt);
+  return schema;
 }
 
 // ---------------------------------------------------------------- TripleIntegratorKf
@@ -209,6 +277,26 @@ double Butterworth2::step(double x) {
 
 }  // namespace detail
 
+std::unique_ptr<Estimator> makeFixedEstimator(std::string_view name, const DeviceModel& model,
+                                              double rate_hz) {
+  std::unique_ptr<Estimator> e = makeEstimator(name, model, rate_hz);
+  if (hasParameter(*e, "adapt")) e->setParameter("adapt", 0.0);
+  return e;
+}
+
+bool hasParameter(const Estimator& e, std::string_view key) {
+  for (const ParameterInfo& p : e.parameters()) {
+    if (p.key == key) return true;
+  }
+  return false;
+}
+
+void Estimator::releaseAll() {
+  for (const ParameterInfo& p : parameters()) {
+    if (p.adaptive) releaseParameter(p.key);
+  }
+}
+
 std::vector<std::string> estimatorNames() {
   return {"nmkf", "ti-kf", "kf-pll", "fd-lpf", "window", "levant", "levant-tanh", "ekf"};
 }
@@ -238,6 +326,7 @@ std::unique_ptr<Estimator> makeEstimator(std::string_view name, const DeviceMode
                                 ")");
   }
   e->initialise();
+  e->enableSelfTune(model);
   return e;
 }
 

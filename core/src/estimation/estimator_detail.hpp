@@ -8,6 +8,7 @@
 // Threads: as Estimator (one owning thread).
 
 #include <array>
+#include <initializer_list>
 #include <cmath>
 #include <memory>
 #include <string>
@@ -20,12 +21,15 @@
 
 namespace hapticon::core::detail {
 
+class SelfTuner;
+
 // Parameter table plus the bookkeeping of setParameter/reset that every estimator shares:
 // validation lives here once; subclasses implement applyParameters() (recompute derived
 // constants, never allocate) and resetState().
 class EstimatorBase : public Estimator {
  public:
   EstimatorBase(std::string name, double rate_hz, std::vector<ParameterInfo> schema);
+  ~EstimatorBase() override;
 
   std::string_view name() const final { return name_; }
   const std::vector<ParameterInfo>& parameters() const final { return schema_; }
@@ -33,6 +37,15 @@ class EstimatorBase : public Estimator {
   void setParameter(std::string_view key, double value) final;
   void reset(const Vec7& q0) final;
   void step(const EstimatorInput& in, EstimatorOutput& out) final;
+
+  bool pinned(std::string_view key) const final;
+  void releaseParameter(std::string_view key) final;
+  void holdAdaptation(bool hold) final { held_ = hold; }
+  SelfTuneStatus selfTuneStatus() const final;
+  void setAsyncTuning(bool async) final;
+  bool runPendingTune() final;
+  // The factory, for an estimator whose schema has `adapt`: creates its self-tuner.
+  void enableSelfTune(const DeviceModel& model);
 
  protected:
   // Value of parameter number i (index in the schema).
@@ -56,6 +69,10 @@ class EstimatorBase : public Estimator {
   double dt_;
   std::vector<ParameterInfo> schema_;
   std::vector<double> values_;
+  std::vector<char> pinned_;  // per schema entry: set explicitly, not adapted
+  std::size_t adapt_index_;   // of `adapt` in the schema, or schema size
+  bool held_ = false;
+  std::unique_ptr<SelfTuner> tuner_;
   bool started_ = false;
   Vec7 q_last_ = Vec7::Zero();
 };
@@ -153,5 +170,9 @@ std::unique_ptr<EstimatorBase> makeLevant(const DeviceModel& model, double rate_
 
 // Parameter shared by the model-based filters for the gripper's triple-integrator filter.
 ParameterInfo gripperJerkParameter(const DeviceNoise& noise);
+// A Kalman filter's schema made self-tuning: the keys in `adaptive` (and every tau_ext_rw_j*)
+// marked adaptive, and `adapt` (0/1, default 1) appended (docs/estimators.md, "Self-tuning").
+std::vector<ParameterInfo> withSelfTune(std::vector<ParameterInfo> schema,
+                                        std::initializer_list<std::string_view> adaptive);
 
 }  // namespace hapticon::core::detail

@@ -47,7 +47,7 @@ std::vector<ParameterInfo> ekfSchema(const DeviceNoise& n) {
 class Ekf final : public ModelBasedEstimator {
  public:
   Ekf(const DeviceModel& model, double rate_hz)
-      : ModelBasedEstimator("ekf", rate_hz, ekfSchema(deviceNoise(model)), model) {}
+      : ModelBasedEstimator("ekf", rate_hz, withSelfTune(ekfSchema(deviceNoise(model)), {"sigma_q", "tau_ext_rw", "torque_noise", "gripper_jerk"}), model) {}
 
  protected:
   void applyFilterParameters() override { h_ = value(kFdStep); }

@@ -31,11 +31,17 @@ EvaluationReport evaluateEstimator(Estimator& estimator, std::span<const Estimat
     clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
     return double(ts.tv_sec) * 1e9 + double(ts.tv_nsec);
   };
+  // A synchronous self-tuning search runs inside the step that closes its window: its time is
+  // the search's (reported apart), not the filter's step cost.
+  const double search0 = estimator.selfTuneStatus().search_cpu_s;
   const double t0 = cpuNs();
   for (std::size_t k = 0; k < n; ++k) {
     estimator.step(in[k], out[k]);
   }
-  r.step_ns = (cpuNs() - t0) / double(n);
+  r.self_tune = estimator.selfTuneStatus();
+  const double search_ns = (r.self_tune.search_cpu_s - search0) * 1e9;
+  r.step_ns = (cpuNs() - t0 - search_ns) / double(n);
+  r.search_ns_per_step = search_ns / double(n);
 
   const std::size_t first =
       std::min(n, std::size_t(std::lround(std::max(0.0, warmup_s) * rate_hz)));

@@ -43,7 +43,7 @@ std::vector<ParameterInfo> tiKfSchema(const DeviceNoise& n) {
 class TiKf final : public EstimatorBase {
  public:
   TiKf(const DeviceModel& model, double rate_hz)
-      : EstimatorBase("ti-kf", rate_hz, tiKfSchema(deviceNoise(model))) {}
+      : EstimatorBase("ti-kf", rate_hz, withSelfTune(tiKfSchema(deviceNoise(model)), {"sigma_q", "jerk_noise", "bias_rw"})) {}
 
  protected:
   void applyParameters() override {
@@ -100,7 +100,7 @@ std::vector<ParameterInfo> kfPllSchema(const DeviceNoise& n) {
 class KfPll final : public EstimatorBase {
  public:
   KfPll(const DeviceModel& model, double rate_hz)
-      : EstimatorBase("kf-pll", rate_hz, kfPllSchema(deviceNoise(model))) {}
+      : EstimatorBase("kf-pll", rate_hz, withSelfTune(kfPllSchema(deviceNoise(model)), {"sigma_q", "accel_noise", "omega_n"})) {}
 
  protected:
   void applyParameters() override {

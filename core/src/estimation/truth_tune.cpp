@@ -39,7 +39,7 @@ TruthTuneResult truthTune(const DeviceModel& model, double rate_hz,
                                 " samples is too few for a warm-up of " +
                                 std::to_string(options.warmup_s) + " s");
   }
-  auto est = makeEstimator(options.estimator, model, rate_hz);
+  auto est = makeFixedEstimator(options.estimator, model, rate_hz);
   for (const auto& [key, value] : options.start)
     est->setParameter(key, value);
   const detail::LogSpace space = detail::logSpace(*est, keys, "truthTune");

@@ -7,6 +7,7 @@
 // steps by the owning thread (the engine applies mailbox changes between cycles); the schema
 // (parameters()) is immutable after construction and may be read from any thread.
 
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -28,6 +29,8 @@ struct ParameterInfo {
   double max_value = 0.0;
   bool log_scale = true;
   bool resets_state = false;  // changing it restarts the filter (e.g. a window length)
+  // The self-tuning may change it (when `adapt` is 1 and the key is not pinned).
+  bool adaptive = false;
 };
 
 // One sample in: time [s], measured joint positions [rad] (7: joint 7 is the gripper), commanded
@@ -54,6 +57,19 @@ struct EstimatorOutput {
   bool valid = false;  // false until the estimator has enough samples, or after a model error
 };
 
+// Self-tuning state of an estimator (docs/estimators.md, "Self-tuning").
+struct SelfTuneStatus {
+  bool supported = false;       // the estimator can tune itself (it has the `adapt` parameter)
+  bool enabled = false;         // `adapt` is 1
+  bool held = false;            // holdAdaptation(true): the values are kept as they are
+  bool async = false;           // setAsyncTuning(true)
+  std::uint32_t tunes = 0;      // results applied since construction
+  std::uint32_t late = 0;       // of which applied after the sample they were due at
+  std::uint32_t skipped = 0;    // windows dropped because the last search was still running
+  double last_tune_t = -1.0;    // sample time [s] at which the last result was applied (-1: none)
+  double search_cpu_s = 0.0;    // thread CPU time spent in the searches [s] (all threads)
+};
+
 class Estimator {
  public:
   virtual ~Estimator() = default;
@@ -75,6 +91,35 @@ class Estimator {
   // One sample: real-time safe, no allocation.
   virtual void step(const EstimatorInput& in, EstimatorOutput& out) = 0;
 
+  // ---- Self-tuning (docs/estimators.md, "Self-tuning"). The Kalman filters (nmkf, ekf, ti-kf,
+  // kf-pll) have a parameter `adapt` (1 by default): every `adapt_window_s` of samples they
+  // search their adaptive parameters (ParameterInfo::adaptive) on that window of measurements
+  // (the auto-tune's multi-step prediction-error criterion, no ground truth) and apply the
+  // result `adapt_delay_s` after the window closed. The others report supported = false and
+  // ignore these calls.
+  //
+  // setParameter() on an adaptive key pins it: the explicit value (an operator's, a preset's)
+  // wins over the adaptation until releaseParameter(key); unknown keys throw
+  // std::invalid_argument. Not real-time: call between steps on the owning thread.
+  virtual bool pinned(std::string_view key) const = 0;
+  virtual void releaseParameter(std::string_view key) = 0;
+  void releaseAll();
+  // Keeps the adapted values as they are without changing `adapt` (the engine while force output
+  // is on). Real-time safe.
+  virtual void holdAdaptation(bool hold) = 0;
+  virtual SelfTuneStatus selfTuneStatus() const = 0;
+  // Where the search runs. Synchronous (the default): on the owning thread, inside the step()
+  // that closes a window, so an offline run is deterministic (its CPU time is counted in
+  // SelfTuneStatus::search_cpu_s, not as step cost). Asynchronous: step() only hands the window
+  // over (no allocation, no lock) and some other thread must call runPendingTune(); the result
+  // is still applied at its due sample when it is ready by then (the same estimates as the
+  // synchronous run), else as soon as it is (counted in `late`). Call before the first step.
+  virtual void setAsyncTuning(bool async) = 0;
+  // Asynchronous mode, from one other thread (the engine's tuning thread): runs the search
+  // posted by step(), if any, and returns whether it ran one. Allocates; not real-time. Safe to
+  // call concurrently with step() on the owning thread, never concurrently with itself.
+  virtual bool runPendingTune() = 0;
+
  protected:
   Estimator() = default;
 };
@@ -86,5 +131,11 @@ std::vector<std::string> estimatorNames();
 // std::invalid_argument naming the unknown estimator and listing the known ones.
 std::unique_ptr<Estimator> makeEstimator(std::string_view name, const DeviceModel& model,
                                          double rate_hz);
+// As makeEstimator, with the self-tuning off (`adapt` = 0 where the estimator has it): the
+// fixed-tuning filter that searches, truth-tune and comparisons evaluate.
+std::unique_ptr<Estimator> makeFixedEstimator(std::string_view name, const DeviceModel& model,
+                                              double rate_hz);
+// Whether `e` has a parameter `key`.
+bool hasParameter(const Estimator& e, std::string_view key);
 
 }  // namespace hapticon::core

@@ -35,6 +35,9 @@ struct EvaluationReport {
   double whiteness_outside =
       0;                    // mean over joints of the share of lags 1..20 outside +-1.96/sqrt N
   double step_ns = 0.0;     // mean thread CPU time of one step (all 7 joints) [ns]
+  // Self-tuning after the run, and its searches' CPU time per sample [ns] (not in step_ns).
+  SelfTuneStatus self_tune;
+  double search_ns_per_step = 0.0;
   std::size_t samples = 0;  // scored samples (after the warm-up)
   std::size_t invalid = 0;  // outputs with valid == false after the warm-up
 };

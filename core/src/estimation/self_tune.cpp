@@ -1,0 +1,195 @@
+// SPDX-License-Identifier: MIT
+// The self-tuning's window, hand-over and search (estimation/self_tune_detail.hpp).
+
+#include <time.h>
+
+#include <algorithm>
+#include <cmath>
+#include <exception>
+#include <limits>
+#include <span>
+
+#include "estimation/self_tune_detail.hpp"
+#include "hapticon/core/estimation/autotune.hpp"
+
+namespace hapticon::core::detail {
+namespace {
+
+std::int64_t threadCpuNs() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return std::int64_t(ts.tv_sec) * 1000000000LL + ts.tv_nsec;
+}
+
+// The searches' budgets (filter runs over one window). The first search starts from the
+// description's defaults, which may be decades off (the paper's 0.1 rad noise), so it spans
+// +-2 decades; later ones follow the motion from the values in force, +-0.5 decade.
+constexpr int kWideGrid = 5, kWideRefine = 16;
+constexpr double kWideDecades = 2.0;
+constexpr int kNarrowGrid = 3, kNarrowRefine = 8;
+constexpr double kNarrowDecades = 0.5;
+constexpr double kSearchWarmupS = 0.5;  // of each window, not scored (the search's filter settles)
+
+// White measurement noise of a window, independent of any filter: per joint 1-6 the third
+// difference d = y[k+3] - 3 y[k+2] + 3 y[k+1] - y[k] has variance 20 sigma² for white noise of
+// std sigma, while smooth motion adds only (jerk) T³ (1e-6 rad at 1 kHz for 1000 rad/s³). The
+// median of |d| (0.6745 of its std for a Gaussian) is robust to the few samples of an impact;
+// the estimate is the median over the joints. Quantisation of slow motion gives mostly d = 0:
+// an estimate of 0, i.e. no white noise beyond the description's floor.
+double whiteNoiseStd(const std::vector<EstimatorInput>& w) {
+  if (w.size() < 16) return 0.0;
+  std::vector<double> d(w.size() - 3), joint;
+  for (int j = 0; j < kModelJoints; ++j) {
+    for (std::size_t k = 0; k + 3 < w.size(); ++k) {
+      d[k] = std::abs(w[k + 3].q_meas(j) - 3.0 * w[k + 2].q_meas(j) + 3.0 * w[k + 1].q_meas(j) -
+                      w[k].q_meas(j));
+    }
+    auto mid = d.begin() + std::ptrdiff_t(d.size() / 2);
+    std::nth_element(d.begin(), mid, d.end());
+    joint.push_back(*mid / (0.6745 * std::sqrt(20.0)));
+  }
+  auto mid = joint.begin() + std::ptrdiff_t(joint.size() / 2);
+  std::nth_element(joint.begin(), mid, joint.end());
+  return *mid;
+}
+
+// A measured white noise well above the noise in force moves sigma_q there before the search:
+// the search keeps sigma_q and chooses the ratios of the other intensities to it, within its
+// grid, so the start must be of the right order (the paper's 0.1 rad against the encoder's
+// 4e-4 rad default is 2.4 decades).
+constexpr double kNoiseJump = 2.0;
+
+}  // namespace
+
+SelfTuner::SelfTuner(std::string estimator, const DeviceModel& model, double rate_hz,
+                     std::vector<ParameterInfo> schema)
+    : estimator_(std::move(estimator)),
+      model_(model),
+      rate_hz_(rate_hz),
+      schema_(std::move(schema)),
+      window_(std::size_t(std::lround(kWindowS * rate_hz))) {
+  for (Job& j : jobs_) {
+    j.samples.resize(window_);
+    j.start.resize(schema_.size());
+    j.pinned.resize(schema_.size());
+    j.result.resize(schema_.size());
+  }
+}
+
+void SelfTuner::record(const EstimatorInput& in, const std::vector<double>& values,
+                       const std::vector<char>& pinned) {
+  Job& fill = jobs_[fill_];
+  fill.samples[fill_count_++] = in;
+  if (fill_count_ < window_) return;
+  fill_count_ = 0;
+  if (state_.load(std::memory_order_acquire) != kIdle) {
+    ++skipped_;  // the last search has not been used yet: this window is dropped
+    return;
+  }
+  std::copy(values.begin(), values.end(), fill.start.begin());
+  std::copy(pinned.begin(), pinned.end(), fill.pinned.begin());
+  fill.wide = posted_ == 0;
+  fill.due_t = in.t + kDelayS;
+  ++posted_;
+  fill_ = 1 - fill_;
+  state_.store(kPosted, std::memory_order_release);
+  if (!async_) run();
+}
+
+bool SelfTuner::due(double t, std::vector<double>& values, const std::vector<char>& pinned,
+                    bool discard) {
+  if (state_.load(std::memory_order_acquire) != kDone) return false;
+  const Job& job = jobs_[1 - fill_];
+  if (discard || !job.ok) {
+    state_.store(kIdle, std::memory_order_release);
+    return false;
+  }
+  const double half_step = 0.5 / rate_hz_;
+  if (t + half_step < job.due_t) return false;
+  if (t > job.due_t + half_step) ++late_;
+  bool changed = false;
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    if (std::isnan(job.result[i]) || pinned[i]) continue;
+    changed = changed || values[i] != job.result[i];
+    values[i] = job.result[i];
+  }
+  ++tunes_;
+  last_tune_t_ = t;
+  state_.store(kIdle, std::memory_order_release);
+  return changed;
+}
+
+bool SelfTuner::run() {
+  int expected = kPosted;
+  if (!state_.compare_exchange_strong(expected, kRunning, std::memory_order_acq_rel)) return false;
+  Job& job = jobs_[1 - fill_];
+  const std::int64_t t0 = threadCpuNs();
+  search(job);
+  search_cpu_ns_.fetch_add(threadCpuNs() - t0, std::memory_order_relaxed);
+  state_.store(kDone, std::memory_order_release);
+  return true;
+}
+
+void SelfTuner::search(Job& job) {
+  std::fill(job.result.begin(), job.result.end(), std::numeric_limits<double>::quiet_NaN());
+  job.ok = false;
+  auto isPinned = [&](const std::string& key) {
+    for (std::size_t i = 0; i < schema_.size(); ++i) {
+      if (schema_[i].key == key) return job.pinned[i] != 0;
+    }
+    return true;  // not a parameter of this estimator: leave it alone
+  };
+  try {
+    AutotuneOptions o;
+    o.estimator = estimator_;
+    for (const std::string& k : defaultAutotuneKeys(estimator_, AutotuneCriterion::PredictionError)) {
+      if (!isPinned(k)) o.keys.push_back(k);
+    }
+    for (std::size_t i = 0; i < schema_.size(); ++i) {
+      if (schema_[i].key != "adapt") o.start[schema_[i].key] = job.start[i];
+    }
+    for (std::size_t i = 0; i < schema_.size(); ++i) {
+      if (schema_[i].key != "sigma_q" || job.pinned[i]) continue;
+      const double white = whiteNoiseStd(job.samples);
+      if (white > kNoiseJump * job.start[i]) {
+        o.start["sigma_q"] = std::clamp(white, schema_[i].min_value, schema_[i].max_value);
+        job.result[i] = o.start["sigma_q"];
+      }
+    }
+    bool scale_free = true;
+    for (const std::string& k : autotuneScaleKeys(estimator_))
+      scale_free = scale_free && !isPinned(k);
+    bool joints_free = true;
+    for (std::size_t i = 0; i < schema_.size(); ++i) {
+      if (schema_[i].key.rfind("tau_ext_rw_j", 0) == 0) joints_free = joints_free && !job.pinned[i];
+    }
+    if (o.keys.empty() && !scale_free) return;  // everything the search could move is pinned
+    o.rescale = scale_free;
+    o.per_joint = joints_free;
+    o.grid_points = job.wide ? kWideGrid : kNarrowGrid;
+    o.grid_decades = job.wide ? kWideDecades : kNarrowDecades;
+    o.max_refine_evaluations = job.wide ? kWideRefine : kNarrowRefine;
+    o.warmup_s = kSearchWarmupS;
+    if (o.keys.empty()) {  // only the scale is free: a zero-width grid on the first key
+      o.keys = defaultAutotuneKeys(estimator_, AutotuneCriterion::PredictionError);
+      o.grid_points = 1;
+      o.max_refine_evaluations = 0;
+    }
+    const AutotuneResult r =
+        autotune(model_, rate_hz_, std::span<const EstimatorInput>(job.samples), o);
+    if (!(r.cost < r.initial_cost) && !job.wide) {
+      job.ok = true;  // nothing better on this window: the values in force (and a new sigma_q)
+      return;
+    }
+    for (std::size_t i = 0; i < schema_.size(); ++i) {
+      const auto it = r.parameters.find(schema_[i].key);
+      if (it == r.parameters.end() || job.pinned[i] || !std::isfinite(it->second)) continue;
+      job.result[i] = std::clamp(it->second, schema_[i].min_value, schema_[i].max_value);
+    }
+    job.ok = true;
+  } catch (const std::exception&) {
+    job.ok = false;  // a window the search cannot use (e.g. too short): values kept
+  }
+}
+
+}  // namespace hapticon::core::detail

@@ -1,0 +1,108 @@
+// SPDX-License-Identifier: MIT
+// The self-tuning against fixed tunings (hapticon/core/estimation/self_tune_evaluation.hpp).
+
+#include "hapticon/core/estimation/self_tune_evaluation.hpp"
+
+#include <cmath>
+#include <stdexcept>
+#include <vector>
+
+#include "hapticon/core/estimation/autotune.hpp"
+
+namespace hapticon::core {
+namespace {
+
+// Mean over joints 1-6 of the RMSE of `pick(output)` against `pick(truth)` over samples
+// [first, n): computed here directly, apart from the scoring code.
+template <typename Pick>
+double rmseFrom(const std::vector<EstimatorOutput>& out, const std::vector<Vec7>& ref,
+                std::size_t first, Pick pick) {
+  Vec6 sq = Vec6::Zero();
+  const std::size_t n = out.size();
+  if (first >= n) return 0.0;
+  for (std::size_t k = first; k < n; ++k)
+    sq += (pick(out[k]) - ref[k]).template head<6>().cwiseAbs2();
+  return (sq / double(n - first)).cwiseSqrt().mean();
+}
+
+SelfTuneScores scores(const std::vector<EstimatorOutput>& out, const EvaluationTruth& truth,
+                      std::size_t first) {
+  SelfTuneScores s;
+  s.q = rmseFrom(out, truth.q, first, [](const EstimatorOutput& o) { return o.q; });
+  s.qd = rmseFrom(out, truth.qd, first, [](const EstimatorOutput& o) { return o.qd; });
+  s.qdd = rmseFrom(out, truth.qdd, first, [](const EstimatorOutput& o) { return o.qdd; });
+  return s;
+}
+
+std::vector<EstimatorOutput> runAll(Estimator& e, std::span<const EstimatorInput> samples) {
+  std::vector<EstimatorOutput> out(samples.size());
+  e.reset(samples.front().q_meas);
+  for (std::size_t k = 0; k < samples.size(); ++k)
+    e.step(samples[k], out[k]);
+  return out;
+}
+
+}  // namespace
+
+SelfTuneEvaluation evaluateSelfTune(const DeviceModel& model, double rate_hz,
+                                    std::span<const EstimatorInput> samples,
+                                    const EvaluationTruth& truth,
+                                    const SelfTuneEvaluationOptions& options) {
+  const std::size_t n = samples.size();
+  if (truth.q.size() != n || truth.qd.size() != n || truth.qdd.size() != n) {
+    throw std::invalid_argument("evaluateSelfTune: truth has " + std::to_string(truth.q.size()) +
+                                " samples, expected one per measurement (" + std::to_string(n) +
+                                ")");
+  }
+  const std::size_t first = std::size_t(std::lround(options.warmup_s * rate_hz));
+  if (n < 2 * first || n < 100) {
+    throw std::invalid_argument("evaluateSelfTune: " + std::to_string(n) +
+                                " samples (expected at least twice the " +
+                                std::to_string(options.warmup_s) + " s warm-up)");
+  }
+  SelfTuneEvaluation r;
+  r.estimator = options.estimator;
+
+  auto adaptive = makeEstimator(options.estimator, model, rate_hz);
+  std::vector<EstimatorOutput> a_out;
+  const EvaluationReport rep =
+      evaluateEstimator(*adaptive, samples, &truth, rate_hz, options.warmup_s, &a_out);
+  r.adaptive = scores(a_out, truth, first);
+  r.status = rep.self_tune;
+  r.step_ns = rep.step_ns;
+  r.search_ns_per_step = rep.search_ns_per_step;
+  r.invalid = rep.invalid;
+
+  auto fixed = makeFixedEstimator(options.estimator, model, rate_hz);
+  r.fixed_default = scores(runAll(*fixed, samples), truth, first);
+
+  TruthTuneOptions to;
+  to.estimator = options.estimator;
+  to.warmup_s = options.warmup_s;
+  to.grid_points = options.truth_grid_points;
+  to.max_refine_evaluations = options.truth_refine;
+  const TruthTuneResult tt = truthTune(model, rate_hz, samples, truth, to);
+  r.optimum_parameters = tt.best.parameters;
+  auto best = makeFixedEstimator(options.estimator, model, rate_hz);
+  for (const auto& [k, v] : tt.best.parameters)
+    best->setParameter(k, v);
+  const std::vector<EstimatorOutput> b_out = runAll(*best, samples);
+  r.optimum = scores(b_out, truth, first);
+  r.ratio = r.optimum.qdd > 0.0 ? r.adaptive.qdd / r.optimum.qdd : 0.0;
+
+  // The earliest start (on a grid) from which the self-tuning stays within tolerance.
+  const double limit = 1.0 + options.tolerance;
+  auto qdd = [](const EstimatorOutput& o) { return o.qdd; };
+  for (double t = 0.0; t <= 0.5 * double(n) / rate_hz + 1e-9; t += options.warmup_step_s) {
+    const std::size_t k0 = std::size_t(std::lround(t * rate_hz));
+    const double a = rmseFrom(a_out, truth.qdd, k0, qdd);
+    const double b = rmseFrom(b_out, truth.qdd, k0, qdd);
+    if (a <= limit * b) {
+      r.warmup_needed_s = t;
+      break;
+    }
+  }
+  return r;
+}
+
+}  // namespace hapticon::core
