@@ -68,7 +68,9 @@ std::unique_ptr<core::CalibrationProgram> runOnEngine(const core::DeviceModel& m
   }
   Backend backend = makeBackendOrFail(model, o.rate_hz, o.seed, o.dev, false, command);
   const bool stepped = backend.device->simulated() && !o.realtime;
-  auto estimator = core::makeEstimator(core::estimatorNames().front(), model, o.rate_hz);
+  // Fixed tuning: the calibration's speed checks read the estimate while the program moves the
+  // device, and the description is the one being identified (not one to self-tune on).
+  auto estimator = core::makeFixedEstimator(core::estimatorNames().front(), model, o.rate_hz);
   core::EngineOptions eo;
   eo.rate_hz = o.rate_hz;
   eo.try_realtime = !stepped;
@@ -304,7 +306,7 @@ double handleDrift(const core::DeviceModel& m, const std::string& truth_path, do
   BackendOptions bo;
   bo.plant_device = truth_path;
   Backend b = makeBackendOrFail(m, 1000.0, 1, bo, false, "calibration-error");
-  core::Engine engine(m, std::move(b.device), core::makeEstimator(core::estimatorNames().front(), m, 1000.0));
+  core::Engine engine(m, std::move(b.device), core::makeFixedEstimator(core::estimatorNames().front(), m, 1000.0));
   engine.connect();
   auto sub = engine.subscribe();
   const auto t = engine.enableForce(true);

@@ -90,6 +90,7 @@ void SelfTuner::record(const EstimatorInput& in, const std::vector<double>& valu
   std::copy(pinned.begin(), pinned.end(), fill.pinned.begin());
   fill.wide = posted_ == 0;
   fill.due_t = in.t + kDelayS;
+  fill.end_t = in.t;
   ++posted_;
   fill_ = 1 - fill_;
   state_.store(kPosted, std::memory_order_release);
@@ -105,7 +106,8 @@ bool SelfTuner::due(double t, std::vector<double>& values, const std::vector<cha
     return false;
   }
   const double half_step = 0.5 / rate_hz_;
-  if (t + half_step < job.due_t) return false;
+  // Not yet due, unless time went back (a new recording, a loop): then it is used at once.
+  if (t + half_step < job.due_t && t + half_step >= job.end_t) return false;
   if (t > job.due_t + half_step) ++late_;
   bool changed = false;
   for (std::size_t i = 0; i < values.size(); ++i) {

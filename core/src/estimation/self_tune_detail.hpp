@@ -62,6 +62,7 @@ class SelfTuner {
     std::vector<char> pinned;   // owner's pins when posted
     bool wide = true;           // the first search: wide grid
     double due_t = 0.0;
+    double end_t = 0.0;  // time of the window's last sample
     std::vector<double> result;  // per schema entry; NaN: not changed
     bool ok = false;
   };

@@ -1,0 +1,213 @@
+// SPDX-License-Identifier: MIT
+// Self-tuning of the Kalman filters (core/src/estimation/self_tune*.cpp): pinning, hold, the
+// synchronous and asynchronous hand-over giving the same estimates, no allocation per step, the
+// measurement noise found from the data, and the acceleration error against the truth-tuned
+// optimum.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "alloc_guard.hpp"
+#include "estimator_test_signals.hpp"
+#include "hapticon/core/estimation/estimator.hpp"
+#include "hapticon/core/estimation/self_tune_evaluation.hpp"
+#include "hapticon/core/model/device_model.hpp"
+#include "hapticon/core/simulation/simulation.hpp"
+
+namespace hc = hapticon::core;
+namespace ht = hapticon::test;
+
+namespace {
+
+const hc::DeviceModel& model() {
+  static const hc::DeviceModel m;
+  return m;
+}
+
+// 9 s of the test plant at 1 kHz with white measurement noise `sigma` and a smooth external
+// torque, generated apart from the estimators.
+std::vector<ht::TruthSample> plant(double sigma, double seconds = 9.0) {
+  hc::Vec6 q0;
+  q0 << 0.1, 0.1, 0.1, 0.0, 0.0, 0.0;
+  return ht::simulatePlant(
+      model(), seconds, 1000.0, sigma, 7,
+      [](double t) {
+        hc::Vec6 tau;
+        for (int j = 0; j < 6; ++j)
+          tau(j) = (j < 3 ? 0.3 : 0.01) * std::sin(2.0 * 3.14159265358979 * (0.4 + 0.1 * j) * t);
+        return tau;
+      },
+      q0);
+}
+
+std::vector<hc::EstimatorOutput> runAll(hc::Estimator& e, const std::vector<ht::TruthSample>& d,
+                                        bool drive_async = false) {
+  std::vector<hc::EstimatorOutput> out(d.size());
+  for (std::size_t k = 0; k < d.size(); ++k) {
+    e.step(d[k].in, out[k]);
+    if (drive_async) e.runPendingTune();  // a prompt tuning thread
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(SelfTune, KalmanFiltersSupportItAndOthersDoNot) {
+  for (const std::string& n : hc::estimatorNames()) {
+    auto e = hc::makeEstimator(n, model(), 1000.0);
+    const bool kf = n == "nmkf" || n == "ekf" || n == "ti-kf" || n == "kf-pll";
+    EXPECT_EQ(e->selfTuneStatus().supported, kf) << n;
+    EXPECT_EQ(hc::hasParameter(*e, "adapt"), kf) << n;
+    if (kf) {
+      EXPECT_DOUBLE_EQ(e->parameter("adapt"), 1.0) << n << ": on by default";
+      EXPECT_EQ(hc::makeFixedEstimator(n, model(), 1000.0)->parameter("adapt"), 0.0) << n;
+      bool any_adaptive = false;
+      for (const hc::ParameterInfo& p : e->parameters())
+        any_adaptive = any_adaptive || p.adaptive;
+      EXPECT_TRUE(any_adaptive) << n;
+    }
+  }
+}
+
+TEST(SelfTune, FindsTheMeasurementNoiseAndLeavesPinnedKeysAlone) {
+  const double sigma = 0.02;  // far above the encoder's default (about 4e-4 rad)
+  const auto data = plant(sigma);
+  auto e = hc::makeEstimator("nmkf", model(), 1000.0);
+  const double rw0 = 0.5;
+  e->setParameter("tau_ext_rw", rw0);
+  EXPECT_TRUE(e->pinned("tau_ext_rw"));
+  EXPECT_FALSE(e->pinned("sigma_q"));
+  runAll(*e, data);
+  const hc::SelfTuneStatus st = e->selfTuneStatus();
+  // Windows close with the samples at 1.999, 3.999, 5.999, 7.999 s; results are used 1 s later:
+  // at 2.999, 4.999, 6.999 and 8.999 s, the last sample.
+  EXPECT_EQ(st.tunes, 4u);
+  EXPECT_EQ(st.late, 0u);
+  EXPECT_NEAR(st.last_tune_t, 8.999, 1e-9);
+  EXPECT_NEAR(e->parameter("sigma_q"), sigma, 0.25 * sigma);
+  EXPECT_EQ(e->parameter("tau_ext_rw"), rw0) << "pinned by setParameter";
+  e->releaseParameter("tau_ext_rw");
+  EXPECT_FALSE(e->pinned("tau_ext_rw"));
+  // Time restarts at 0 with a window half full: it closes at 0.999 s and its result, with
+  // tau_ext_rw free, is used at 1.999 s.
+  runAll(*e, plant(sigma, 4.5));
+  EXPECT_NE(e->parameter("tau_ext_rw"), rw0) << "released: adapted again";
+  EXPECT_THROW(e->releaseParameter("no_such_key"), std::invalid_argument);
+}
+
+TEST(SelfTune, HoldAndAdaptZeroKeepTheValues) {
+  const auto data = plant(0.02, 6.0);
+  for (int mode = 0; mode < 2; ++mode) {
+    auto e = hc::makeEstimator("ti-kf", model(), 1000.0);
+    const double s0 = e->parameter("sigma_q");
+    if (mode == 0) e->holdAdaptation(true);
+    if (mode == 1) e->setParameter("adapt", 0.0);
+    runAll(*e, data);
+    EXPECT_EQ(e->selfTuneStatus().tunes, 0u) << mode;
+    EXPECT_EQ(e->parameter("sigma_q"), s0) << mode;
+    EXPECT_EQ(e->selfTuneStatus().held, mode == 0);
+    EXPECT_EQ(e->selfTuneStatus().enabled, mode == 0);
+  }
+}
+
+TEST(SelfTune, AsynchronousHandOverGivesTheSynchronousEstimates) {
+  const auto data = plant(0.005, 6.0);
+  for (const char* name : {"nmkf", "kf-pll"}) {
+    auto sync = hc::makeEstimator(name, model(), 1000.0);
+    auto async = hc::makeEstimator(name, model(), 1000.0);
+    async->setAsyncTuning(true);
+    const auto a = runAll(*sync, data);
+    const auto b = runAll(*async, data, true);
+    ASSERT_EQ(sync->selfTuneStatus().tunes, 2u) << name;
+    EXPECT_EQ(async->selfTuneStatus().tunes, 2u) << name;
+    EXPECT_TRUE(async->selfTuneStatus().async);
+    for (std::size_t k = 0; k < data.size(); ++k) {
+      ASSERT_EQ(a[k].qdd, b[k].qdd) << name << " sample " << k;
+      ASSERT_EQ(a[k].qd, b[k].qd) << name << " sample " << k;
+    }
+  }
+}
+
+TEST(SelfTune, ALateSearchIsAppliedWhenReadyAndCounted) {
+  const auto data = plant(0.005, 6.0);
+  auto e = hc::makeEstimator("ti-kf", model(), 1000.0);
+  e->setAsyncTuning(true);
+  std::vector<hc::EstimatorOutput> out(data.size());
+  const std::size_t ready_at = 3500;  // the first window's result was due at 3.0 s
+  for (std::size_t k = 0; k < data.size(); ++k) {
+    e->step(data[k].in, out[k]);
+    if (k == ready_at) {
+      EXPECT_TRUE(e->runPendingTune());
+    }
+  }
+  const hc::SelfTuneStatus st = e->selfTuneStatus();
+  EXPECT_EQ(st.tunes, 1u);
+  EXPECT_EQ(st.late, 1u);
+  EXPECT_NEAR(st.last_tune_t, 3.501, 1e-9);
+  EXPECT_EQ(st.skipped, 1u) << "the 6 s window found the second search still pending";
+}
+
+TEST(SelfTune, AsynchronousStepsNeverAllocate) {
+  const auto data = plant(0.005, 3.5);
+  for (const char* name : {"nmkf", "ekf", "ti-kf", "kf-pll"}) {
+    auto e = hc::makeEstimator(name, model(), 1000.0);
+    e->setAsyncTuning(true);
+    hc::EstimatorOutput out;
+    long allocations = 0;
+    for (std::size_t k = 0; k < data.size(); ++k) {
+      {
+        ht::AllocationGuard guard;
+        e->step(data[k].in, out);
+        allocations += guard.count();
+      }
+      e->runPendingTune();  // the search allocates, off the guarded step
+    }
+    EXPECT_EQ(allocations, 0) << name;
+    EXPECT_GT(e->selfTuneStatus().tunes, 0u) << name;
+  }
+}
+
+TEST(SelfTune, DeterministicAcrossRuns) {
+  const auto data = plant(0.01, 5.0);
+  auto a = hc::makeEstimator("nmkf", model(), 1000.0);
+  auto b = hc::makeEstimator("nmkf", model(), 1000.0);
+  const auto oa = runAll(*a, data);
+  const auto ob = runAll(*b, data);
+  for (std::size_t k = 0; k < data.size(); ++k)
+    ASSERT_EQ(oa[k].qdd, ob[k].qdd) << k;
+  EXPECT_EQ(a->parameter("tau_ext_rw"), b->parameter("tau_ext_rw"));
+}
+
+// The goal on the operator scenario: after the 5 s warm-up, the self-tuning nmkf's acceleration
+// error is within 15 % of the best fixed tuning found with the truth.
+TEST(SelfTune, OperatorScenarioWithinFifteenPercentOfTheTruthOptimum) {
+  hc::SimulationSettings s;
+  s.scenario = "operator";
+  s.duration_s = 10.0;
+  s.seed = 2;
+  std::vector<hc::EstimatorInput> in;
+  hc::EvaluationTruth truth;
+  hc::runSimulation(model(), s, [&](const hc::SimulationRow& row) {
+    hc::EstimatorInput x;
+    x.t = row.t;
+    x.q_meas = row.qm;
+    x.tau_m = row.tau;
+    in.push_back(x);
+    truth.q.push_back(row.q);
+    truth.qd.push_back(row.qd);
+    truth.qdd.push_back(row.qdd);
+  });
+  hc::SelfTuneEvaluationOptions o;
+  o.estimator = "nmkf";
+  o.truth_grid_points = 5;
+  o.truth_refine = 12;
+  const hc::SelfTuneEvaluation r = hc::evaluateSelfTune(model(), 1000.0, in, truth, o);
+  EXPECT_GT(r.status.tunes, 0u);
+  EXPECT_LE(r.ratio, 1.15) << "self-tuning " << r.adaptive.qdd << " vs optimum " << r.optimum.qdd;
+  EXPECT_LE(r.optimum.qdd, r.fixed_default.qdd * 1.0001) << "the optimum is at least the default";
+  EXPECT_GE(r.warmup_needed_s, 0.0);
+  EXPECT_LE(r.warmup_needed_s, 5.0);
+  EXPECT_EQ(r.invalid, 0u);
+}
