@@ -524,6 +524,36 @@ TEST(EncoderModel, GaussianNoiseIsSeeded) {
   EXPECT_NEAR(std::sqrt(s2 / nn), 0.1, 0.002);
 }
 
+TEST(EncoderModel, PerJointNoiseLeavesQuietJointsExact) {
+  const DeviceModel m;
+  EncoderModel enc(m, 3);
+  enc.setQuantisation(false);
+  enc.setAccuracyError(false);
+  const Vec7 sigma = (Vec7() << 0.1, 0.1, 0.1, 0.05, 0.05, 0.05, 0.0).finished();
+  enc.setNoiseStd(sigma);
+  const Vec7 q = (Vec7() << 0.3, 0.2, 0.1, -0.1, 0.2, -0.3, 0.25).finished();
+  Vec7 sum = Vec7::Zero(), sum2 = Vec7::Zero();
+  const int n = 20000;
+  for (int k = 0; k < n; ++k) {
+    const Vec7 e = enc.measure(q) - q;
+    ASSERT_EQ(e(6), 0.0);  // no noise, no quantisation, no accuracy error: the true angle
+    sum += e;
+    sum2 += e.cwiseProduct(e);
+  }
+  for (int i = 0; i < 6; ++i) {
+    const double mean = sum(i) / n;
+    EXPECT_NEAR(mean, 0.0, 4.0 * sigma(i) / std::sqrt(double(n))) << "joint " << i + 1;
+    EXPECT_NEAR(std::sqrt(sum2(i) / n - mean * mean), sigma(i), 0.03 * sigma(i))
+        << "joint " << i + 1;
+  }
+  // The scalar setting is the per-joint one with equal entries (the same draws).
+  EncoderModel a(m, 9), b(m, 9);
+  a.setNoiseStd(0.02);
+  b.setNoiseStd(Vec7::Constant(0.02));
+  for (int k = 0; k < 100; ++k)
+    ASSERT_EQ(a.measure(q), b.measure(q));
+}
+
 // ---------------------------------------------------------------------------------------------
 // Recording CSV
 

@@ -36,9 +36,9 @@ struct JointError {
 }  // namespace
 
 struct EncoderModel::Impl {
-  double lsb = 0.0;  // [rad]
+  double lsb = 0.0;                 // [rad]
   Vec7 zero_offset = Vec7::Zero();  // the unit's encoder zeros [rad]
-  double noise_std = 0.0;
+  Vec7 noise_std = Vec7::Zero();    // per joint [rad]
   bool quantise = true;
   bool accuracy = true;
   std::array<JointError, kAllJoints> error;
@@ -51,7 +51,7 @@ EncoderModel::EncoderModel(const DeviceModel& model, std::uint64_t seed)
   Impl& im = *impl_;
   const int bits = std::clamp(model.encoders.bits_per_turn, 1, 62);
   im.lsb = 2.0 * kPi / std::ldexp(1.0, bits);
-  im.noise_std = model.encoders.noise_std;
+  im.noise_std.setConstant(model.encoders.noise_std);
   im.zero_offset = model.encoders.zero_offset;
   im.noise_rng.seed(detail::mixSeed(seed, detail::kStreamEncoderNoise));
   const double bound = std::abs(model.encoders.accuracy_arcsec) * kArcsec;
@@ -82,7 +82,10 @@ EncoderModel::EncoderModel(const DeviceModel& model, std::uint64_t seed)
 }
 
 void EncoderModel::setNoiseStd(double sigma_rad) {
-  impl_->noise_std = std::abs(sigma_rad);
+  impl_->noise_std.setConstant(std::abs(sigma_rad));
+}
+void EncoderModel::setNoiseStd(const Vec7& sigma_rad) {
+  impl_->noise_std = sigma_rad.cwiseAbs();
 }
 void EncoderModel::setQuantisation(bool on) {
   impl_->quantise = on;
@@ -98,7 +101,8 @@ Vec7 EncoderModel::measure(const Vec7& q) {
     double x = q(i) + im.zero_offset(i);
     if (im.accuracy) x += im.error[static_cast<std::size_t>(i)](q(i));
     if (im.quantise) x = std::nearbyint(x / im.lsb) * im.lsb;
-    if (im.noise_std > 0.0) x += im.noise_std * im.normal(im.noise_rng);
+    // A joint without noise draws nothing from the stream.
+    if (im.noise_std(i) > 0.0) x += im.noise_std(i) * im.normal(im.noise_rng);
     y(i) = x;
   }
   return y;

@@ -71,8 +71,10 @@ struct PlantOptions {
 class EncoderModel {
  public:
   EncoderModel(const DeviceModel& model, std::uint64_t seed);
-  // Overrides of the description's encoder figures (e.g. a scenario's noise).
+  // Overrides of the description's encoder figures (e.g. a scenario's noise): the same
+  // Gaussian noise std [rad] on every joint, or one per joint (7; 0 leaves a joint noise-free).
   void setNoiseStd(double sigma_rad);
+  void setNoiseStd(const Vec7& sigma_rad);
   void setQuantisation(bool on);
   void setAccuracyError(bool on);
   // Measured positions [rad] for true positions q [rad].
