@@ -222,52 +222,209 @@ class PaperScenario final : public ScenarioBase {
 };
 
 // ------------------------------------------------------------------------------------------
+// The hand: shared by `operator` and the scenarios built on it (`smooth`, `impacts`, `release`,
+// `noisy`).
+
+// One sinusoid of a hand's reference motion.
+struct Wave {
+  double omega = 0.0, amp = 0.0, phase = 0.0;  // [rad/s], [m] or [rad], [rad]
+};
+
+// A hand's reference motion relative to the handle's home pose: per axis (3 translations [m],
+// 3 rotation-vector components [rad]) a sum of kN sinusoids with seeded log-uniform frequencies
+// in [min_hz, max_hz], amplitudes proportional to (0.5 + U)/omega (slow large motion, small fast
+// tremor) scaled so that an axis' amplitudes add up to amp_sum[axis], seeded phases. The draws
+// are uniform01(seed, stream, 3 (axis kN + c) + 0, 1, 2) for component c.
+template <int kN>
+class HandMotion {
+ public:
+  HandMotion(std::uint64_t seed, std::uint64_t stream, double min_hz, double max_hz,
+             const std::array<double, 6>& amp_sum) {
+    for (int axis = 0; axis < 6; ++axis) {
+      double total = 0.0;
+      for (int c = 0; c < kN; ++c) {
+        const auto idx = static_cast<std::uint64_t>(axis * kN + c);
+        Wave& w = waves_[static_cast<std::size_t>(axis)][static_cast<std::size_t>(c)];
+        const double u = uniform01(seed, stream, 3 * idx);
+        w.omega = 2.0 * kPi * min_hz * std::pow(max_hz / min_hz, u);
+        w.amp = (0.5 + uniform01(seed, stream, 3 * idx + 1)) / w.omega;
+        w.phase = 2.0 * kPi * uniform01(seed, stream, 3 * idx + 2);
+        total += w.amp;
+      }
+      const double target = amp_sum[static_cast<std::size_t>(axis)];
+      for (Wave& w : waves_[static_cast<std::size_t>(axis)])
+        w.amp *= target / total;
+    }
+  }
+
+  // Offset (translation [m], rotation vector [rad]) and its rate at time t [s].
+  void evaluate(double t, Vec6& ref, Vec6& rate) const {
+    for (int axis = 0; axis < 6; ++axis) {
+      double v = 0.0, dv = 0.0;
+      for (const Wave& w : waves_[static_cast<std::size_t>(axis)]) {
+        v += w.amp * std::sin(w.omega * t + w.phase);
+        dv += w.amp * w.omega * std::cos(w.omega * t + w.phase);
+      }
+      ref(axis) = v;
+      rate(axis) = dv;
+    }
+  }
+
+ private:
+  std::array<std::array<Wave, kN>, 6> waves_{};
+};
+
+// A hand's grasp: a Cartesian spring-damper between the hand's pose and the handle's.
+struct HandImpedance {
+  double stiffness;      // [N/m]
+  double damping;        // [N·s/m]
+  double rot_stiffness;  // [N·m/rad]
+  double rot_damping;    // [N·m·s/rad]
+};
+
+Vec3 safeAxis(const Vec3& v) {
+  const double n = v.norm();
+  return n > 0.0 ? Vec3(v / n) : Vec3::UnitX();
+}
+
+// The handle's pose at the set point: the origin of the hands' reference motions and of the
+// walls (computed once, on first use; zero if the set point is not valid for the model).
+class HandHome {
+ public:
+  void ensure(const DeviceModel& m, const Vec7& set_point) {
+    if (valid_) return;
+    HandlePose pose;
+    if (handleForward(m, set_point.head<6>(), pose) == KinStatus::Ok) {
+      position_ = pose.position;
+      rotation_ = pose.rotation;
+    }
+    valid_ = true;
+  }
+  const Vec3& position() const { return position_; }
+  const Mat3& rotation() const { return rotation_; }
+
+ private:
+  bool valid_ = false;
+  Vec3 position_ = Vec3::Zero();
+  Mat3 rotation_ = Mat3::Identity();
+};
+
+// Wrench at the handle (f [N]; n [N·m], base frame) of a hand whose pose is home offset by
+// `ref` (translation [m], rotation vector [rad]) and moving at `rate`, on the true handle state
+// s (the hand is physical). f = k (x_hand - x) + b (v_hand - v); n = k_r rotvec(R_hand R^T) +
+// b_r (omega_hand - omega), with omega_hand taken as the rate of the hand's rotation vector
+// (first order in the rotation amplitude): this only sets the hand's damping reference.
+Vec6 handWrench(const DeviceModel& m, const PlantState& s, const HandHome& home, const Vec6& ref,
+                const Vec6& rate, const HandImpedance& grip) {
+  HandlePose pose;
+  Mat6 J;
+  Vec6 jdot_qd;  // unused: pose and Jacobian from one delta state
+  const Vec6 q = s.q.head<6>();
+  if (handleKinematics(m, q, s.qd.head<6>(), pose, J, jdot_qd) != KinStatus::Ok) {
+    return Vec6::Zero();  // the simulator reports the invalid state itself
+  }
+  const Vec6 twist = J * s.qd.head<6>();
+  const Vec3 x_hand = home.position() + ref.head<3>();
+  const Mat3 R_hand =
+      Eigen::AngleAxisd(ref.tail<3>().norm(), safeAxis(ref.tail<3>())) * home.rotation();
+  Vec6 w;
+  w.head<3>() =
+      grip.stiffness * (x_hand - pose.position) + grip.damping * (rate.head<3>() - twist.head<3>());
+  w.tail<3>() = grip.rot_stiffness * rotationVector(R_hand * pose.rotation.transpose()) +
+                grip.rot_damping * (rate.tail<3>() - twist.tail<3>());
+  return w;
+}
+
+// A floor (x is up) the motors render from the measured pose: while the handle point is below
+// floor_x [m], f_x = max(0, k depth - b v_x) [N] (k [N/m], b [N·s/m], v_x from the filtered
+// joint velocities qd), never pulling the handle into the floor; adds J_h(q_meas)^T (f_x, 0..)
+// to tau. Returns the penetration depth [m] (<= 0: no contact).
+double renderFloor(const DeviceModel& m, const Vec7& q_meas, const Vec7& qd, double floor_x,
+                   double k, double b, Vec7& tau) {
+  HandlePose pose;
+  Mat6 J;
+  Vec6 jdot_qd;  // unused
+  const Vec6 q = q_meas.head<6>();
+  if (handleKinematics(m, q, Vec6::Zero(), pose, J, jdot_qd) != KinStatus::Ok) return 0.0;
+  const double depth = floor_x - pose.position.x();
+  if (depth > 0.0) {
+    const double vx = (J * qd.head<6>())(0);
+    const double fx = std::max(0.0, k * depth - b * vx);
+    Vec6 w = Vec6::Zero();
+    w(0) = fx;
+    tau.head<6>() += J.transpose() * w;
+  }
+  return depth;
+}
+
+// The motors saturate at the description's torque limits.
+Vec7 saturate(const DeviceModel& m, const Vec7& tau) {
+  const Vec7& lim = m.motors.torque_limit;
+  return tau.cwiseMax(-lim).cwiseMin(lim);
+}
+
+// The operator's hand, shared by `release` and `noisy`, which replay its motion for the same
+// seed.
+namespace operator_hand {
+// A relaxed grasp (Kuchenbecker et al. / Hajian & Howe report 100-1000 N/m).
+constexpr HandImpedance kGrip{300.0, 5.0, 1.0, 0.02};  // [N/m], [N·s/m], [N·m/rad], [N·m·s/rad]
+constexpr int kComponents = 6;                         // sinusoids per axis
+constexpr double kMinHz = 0.1, kMaxHz = 5.0;           // band of the hand motion
+constexpr double kTranslationAmp = 0.025;              // sum of amplitudes per axis [m]
+constexpr double kRotationAmp = 0.35;                  // sum of amplitudes per axis [rad]
+constexpr std::array<double, 6> kAmplitudes{kTranslationAmp, kTranslationAmp, kTranslationAmp,
+                                            kRotationAmp,    kRotationAmp,    kRotationAmp};
+// Gripper: the hand squeezes once per period, the controller opens it with a spring.
+constexpr double kSqueezePeriod = 2.0;                               // [s]
+constexpr double kSqueezeMin = 0.3, kSqueezeMax = 0.8;               // duration [s]
+constexpr double kSqueezeTorqueMin = 0.05, kSqueezeTorqueMax = 0.2;  // [N·m]
+constexpr double kGripperStiffness = 0.3;  // [N·m/rad] toward the set point
+constexpr double kGripperDamping = 0.002;  // [N·m·s/rad]
+constexpr std::uint64_t kStreamSqueeze = 101;
+
+using Motion = HandMotion<kComponents>;
+Motion motion(std::uint64_t seed) {
+  return Motion(seed, detail::kStreamScenario, kMinHz, kMaxHz, kAmplitudes);
+}
+
+// The hand's squeeze of the gripper [N·m] at time t [s]: event k starts in [k P, k P + P/2)
+// and lasts at most 0.8 s < P/2, so one event at a time.
+double squeeze(std::uint64_t seed, double t) {
+  if (t < 0.0) return 0.0;
+  const auto k = static_cast<std::uint64_t>(t / kSqueezePeriod);
+  const double start =
+      k * kSqueezePeriod + 0.5 * kSqueezePeriod * uniform01(seed, kStreamSqueeze, 3 * k);
+  const double length =
+      kSqueezeMin + (kSqueezeMax - kSqueezeMin) * uniform01(seed, kStreamSqueeze, 3 * k + 1);
+  const double peak = kSqueezeTorqueMin + (kSqueezeTorqueMax - kSqueezeTorqueMin) *
+                                              uniform01(seed, kStreamSqueeze, 3 * k + 2);
+  if (t < start || t > start + length) return 0.0;
+  // Raised cosine: smooth onset and release; closing is toward the lower limit.
+  const double phase = (t - start) / length;
+  return -peak * 0.5 * (1.0 - std::cos(2.0 * kPi * phase));
+}
+
+// The controller's gripper spring toward the set point, on the reading and a filtered velocity.
+double gripperHold(double set_point, double q_meas, double qd_filtered) {
+  return kGripperStiffness * (set_point - q_meas) - kGripperDamping * qd_filtered;
+}
+}  // namespace operator_hand
+
+// ------------------------------------------------------------------------------------------
 // operator: a hand moves the handle (0.1-5 Hz sum of sinusoids through a hand impedance) onto
 // and off a virtual floor the motors render; the gripper is squeezed now and then.
 
 class OperatorScenario final : public ScenarioBase {
  public:
   static constexpr double kCutoffHz = 100.0;
-  // Hand impedance (a relaxed grasp: Kuchenbecker et al. / Hajian & Howe report 100-1000 N/m).
-  static constexpr double kHandStiffness = 300.0;      // [N/m]
-  static constexpr double kHandDamping = 5.0;          // [N·s/m]
-  static constexpr double kHandRotStiffness = 1.0;     // [N·m/rad]
-  static constexpr double kHandRotDamping = 0.02;      // [N·m·s/rad]
-  static constexpr int kComponents = 6;                // sinusoids per axis
-  static constexpr double kMinHz = 0.1, kMaxHz = 5.0;  // band of the hand motion
-  static constexpr double kTranslationAmp = 0.025;     // sum of amplitudes per axis [m]
-  static constexpr double kRotationAmp = 0.35;         // sum of amplitudes per axis [rad]
   // Virtual floor: a plane x = x_home - kFloorDepth (x is up), rendered from measurements.
   static constexpr double kFloorDepth = 0.01;       // [m] below the home handle point
   static constexpr double kFloorPush = 0.012;       // hand presses this far below home [m]
   static constexpr double kWallStiffness = 2000.0;  // [N/m]
   static constexpr double kWallDamping = 3.0;       // [N·s/m] (only while in contact)
-  // Gripper: the controller opens it with a spring; the hand squeezes once per period.
-  static constexpr double kGripperStiffness = 0.3;               // [N·m/rad] toward the set point
-  static constexpr double kGripperDamping = 0.002;               // [N·m·s/rad]
-  static constexpr double kSqueezePeriod = 2.0;                  // [s]
-  static constexpr double kSqueezeMin = 0.3, kSqueezeMax = 0.8;  // duration [s]
-  static constexpr double kSqueezeTorqueMin = 0.05, kSqueezeTorqueMax = 0.2;  // [N·m]
 
-  explicit OperatorScenario(std::uint64_t seed) : ScenarioBase(seed, kCutoffHz) {
-    for (int axis = 0; axis < 6; ++axis) {
-      double total = 0.0;
-      for (int c = 0; c < kComponents; ++c) {
-        const auto idx = static_cast<std::uint64_t>(axis * kComponents + c);
-        Wave& w = waves_[static_cast<std::size_t>(axis)][static_cast<std::size_t>(c)];
-        // Log-uniform frequencies across the band, amplitude falling as 1/f (slow large moves,
-        // small fast tremor), random phases.
-        const double u = uniform01(seed_, detail::kStreamScenario, 3 * idx);
-        w.omega = 2.0 * kPi * kMinHz * std::pow(kMaxHz / kMinHz, u);
-        w.amp = (0.5 + uniform01(seed_, detail::kStreamScenario, 3 * idx + 1)) / w.omega;
-        w.phase = 2.0 * kPi * uniform01(seed_, detail::kStreamScenario, 3 * idx + 2);
-        total += w.amp;
-      }
-      const double target = axis < 3 ? kTranslationAmp : kRotationAmp;
-      for (Wave& w : waves_[static_cast<std::size_t>(axis)])
-        w.amp *= target / total;
-    }
-  }
+  explicit OperatorScenario(std::uint64_t seed)
+      : ScenarioBase(seed, kCutoffHz), motion_(operator_hand::motion(seed)) {}
 
   std::string_view name() const override { return "operator"; }
   std::string_view description() const override {
@@ -278,75 +435,31 @@ class OperatorScenario final : public ScenarioBase {
   }
 
   Vec6 externalWrench(const DeviceModel& m, const PlantState& s) override {
-    ensureHome(m);
-    HandlePose pose;
-    Mat6 J;
-    Vec6 jdot_qd;  // unused: pose and Jacobian from one delta state
-    const Vec6 q = s.q.head<6>();
-    if (handleKinematics(m, q, s.qd.head<6>(), pose, J, jdot_qd) != KinStatus::Ok) {
-      return Vec6::Zero();  // the simulator reports the invalid state itself
-    }
-    const Vec6 twist = J * s.qd.head<6>();
+    home_.ensure(m, set_point_);
     Vec6 ref, ref_rate;
-    handMotion(s.t, ref, ref_rate);
-    const Vec3 x_hand = home_position_ + ref.head<3>();
-    const Mat3 R_hand =
-        Eigen::AngleAxisd(ref.tail<3>().norm(), safeAxis(ref.tail<3>())) * home_rotation_;
-    Vec6 w;
-    w.head<3>() = kHandStiffness * (x_hand - pose.position) +
-                  kHandDamping * (ref_rate.head<3>() - twist.head<3>());
-    // The hand's angular velocity is taken as the rate of its rotation vector (first order in
-    // the rotation amplitude): this only sets the hand's damping reference.
-    w.tail<3>() = kHandRotStiffness * rotationVector(R_hand * pose.rotation.transpose()) +
-                  kHandRotDamping * (ref_rate.tail<3>() - twist.tail<3>());
-    return w;
+    motion_.evaluate(s.t, ref, ref_rate);
+    // The translation along x (up) is biased down so that the hand presses through the floor
+    // during part of each slow swing.
+    ref(0) -= kFloorPush;
+    return handWrench(m, s, home_, ref, ref_rate, operator_hand::kGrip);
   }
 
   double gripperExternalTorque(const DeviceModel& m, const PlantState& s) override {
     (void)m;
-    // Event k starts in [k P, k P + P/2) and lasts at most 0.8 s < P/2: one event at a time.
-    const double t = s.t;
-    if (t < 0.0) return 0.0;
-    const auto k = static_cast<std::uint64_t>(t / kSqueezePeriod);
-    const double start =
-        k * kSqueezePeriod + 0.5 * kSqueezePeriod * uniform01(seed_, kStreamSqueeze, 3 * k);
-    const double length =
-        kSqueezeMin + (kSqueezeMax - kSqueezeMin) * uniform01(seed_, kStreamSqueeze, 3 * k + 1);
-    const double peak = kSqueezeTorqueMin + (kSqueezeTorqueMax - kSqueezeTorqueMin) *
-                                                uniform01(seed_, kStreamSqueeze, 3 * k + 2);
-    if (t < start || t > start + length) return 0.0;
-    // Raised cosine: smooth onset and release; closing is toward the lower limit.
-    const double phase = (t - start) / length;
-    return -peak * 0.5 * (1.0 - std::cos(2.0 * kPi * phase));
+    return operator_hand::squeeze(seed_, s.t);
   }
 
   Vec7 controllerTorque(const DeviceModel& m, double t, const Vec7& q_meas) override {
-    ensureHome(m);
+    home_.ensure(m, set_point_);
     filterMeasurement(t, q_meas);
     Vec7 tau = Vec7::Zero();
     tau.head<6>() = gravityCompensation(m, q_meas.head<6>());
     // Virtual floor from the measured pose; damping from the filtered velocity, only while
     // penetrating and never pulling the handle into the floor.
-    HandlePose pose;
-    Mat6 J;
-    Vec6 jdot_qd;  // unused
-    const Vec6 q = q_meas.head<6>();
-    if (handleKinematics(m, q, Vec6::Zero(), pose, J, jdot_qd) == KinStatus::Ok) {
-      const double floor_x = home_position_.x() - kFloorDepth;
-      const double depth = floor_x - pose.position.x();
-      if (depth > 0.0) {
-        const double vx = (J * filter_.velocity().head<6>())(0);
-        const double fx = std::max(0.0, kWallStiffness * depth - kWallDamping * vx);
-        Vec6 w = Vec6::Zero();
-        w(0) = fx;
-        tau.head<6>() += J.transpose() * w;
-      }
-    }
-    tau(6) =
-        kGripperStiffness * (set_point_(6) - q_meas(6)) - kGripperDamping * filter_.velocity()(6);
-    // The motors saturate.
-    const Vec7& lim = m.motors.torque_limit;
-    return tau.cwiseMax(-lim).cwiseMin(lim);
+    renderFloor(m, q_meas, filter_.velocity(), home_.position().x() - kFloorDepth, kWallStiffness,
+                kWallDamping, tau);
+    tau(6) = operator_hand::gripperHold(set_point_(6), q_meas(6), filter_.velocity()(6));
+    return saturate(m, tau);
   }
 
   void configureEncoder(EncoderModel& enc) const override {
@@ -356,46 +469,8 @@ class OperatorScenario final : public ScenarioBase {
   }
 
  private:
-  static constexpr std::uint64_t kStreamSqueeze = 101;
-  struct Wave {
-    double omega = 0.0, amp = 0.0, phase = 0.0;
-  };
-
-  static Vec3 safeAxis(const Vec3& v) {
-    const double n = v.norm();
-    return n > 0.0 ? Vec3(v / n) : Vec3::UnitX();
-  }
-
-  // Hand reference offset (translation [m], rotation vector [rad]) and its rate at time t.
-  // The translation along x (up) is biased down so that the hand presses through the floor
-  // during part of each slow swing.
-  void handMotion(double t, Vec6& ref, Vec6& rate) const {
-    for (int axis = 0; axis < 6; ++axis) {
-      double v = 0.0, dv = 0.0;
-      for (const Wave& w : waves_[static_cast<std::size_t>(axis)]) {
-        v += w.amp * std::sin(w.omega * t + w.phase);
-        dv += w.amp * w.omega * std::cos(w.omega * t + w.phase);
-      }
-      ref(axis) = v;
-      rate(axis) = dv;
-    }
-    ref(0) -= kFloorPush;
-  }
-
-  void ensureHome(const DeviceModel& m) {
-    if (home_valid_) return;
-    HandlePose pose;
-    if (handleForward(m, set_point_.head<6>(), pose) == KinStatus::Ok) {
-      home_position_ = pose.position;
-      home_rotation_ = pose.rotation;
-    }
-    home_valid_ = true;
-  }
-
-  std::array<std::array<Wave, kComponents>, 6> waves_{};
-  bool home_valid_ = false;
-  Vec3 home_position_ = Vec3::Zero();
-  Mat3 home_rotation_ = Mat3::Identity();
+  operator_hand::Motion motion_;
+  HandHome home_;
 };
 
 // ------------------------------------------------------------------------------------------
