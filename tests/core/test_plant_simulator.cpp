@@ -17,8 +17,8 @@
 
 #include "hapticon/core/model/dynamics.hpp"
 #include "hapticon/core/model/kinematics.hpp"
-#include "hapticon/core/simulation/plant_simulator.hpp"
 #include "hapticon/core/recording/recording_csv.hpp"
+#include "hapticon/core/simulation/plant_simulator.hpp"
 #include "hapticon/core/simulation/simulation.hpp"
 #include "matrix_compare.hpp"
 
@@ -411,7 +411,8 @@ TEST(PlantSimulator, SubStepsForRateKeepTheSubStepRate) {
 }
 
 TEST(Scenarios, FactoryNamesAndErrors) {
-  EXPECT_EQ(scenarioNames(), (std::vector<std::string>{"paper", "operator", "static"}));
+  EXPECT_EQ(scenarioNames(), (std::vector<std::string>{"paper", "operator", "static", "smooth",
+                                                       "impacts", "release", "noisy"}));
   for (const std::string& n : scenarioNames()) {
     const auto s = makeScenario(n, 1);
     EXPECT_EQ(s->name(), n);
@@ -422,7 +423,9 @@ TEST(Scenarios, FactoryNamesAndErrors) {
     FAIL() << "no exception";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("unknown scenario 'papr'"), std::string::npos);
-    EXPECT_NE(std::string(e.what()).find("paper, operator, static"), std::string::npos);
+    EXPECT_NE(
+        std::string(e.what()).find("paper, operator, static, smooth, impacts, release, noisy"),
+        std::string::npos);
   }
   const PlantOptions po = makeScenario("paper", 1)->plantOptions();
   EXPECT_FALSE(po.friction);

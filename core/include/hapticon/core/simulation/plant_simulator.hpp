@@ -116,7 +116,8 @@ class Scenario {
   virtual void setControlPeriod(double seconds) { (void)seconds; }
 };
 
-std::vector<std::string> scenarioNames();  // "paper", "operator", "static"
+// "paper", "operator", "static", "smooth", "impacts", "release", "noisy"
+std::vector<std::string> scenarioNames();
 // Throws std::invalid_argument naming the unknown scenario and the known ones.
 std::unique_ptr<Scenario> makeScenario(std::string_view name, std::uint64_t seed);
 
