@@ -23,6 +23,7 @@
 #include "hapticon/core/estimation/estimator_evaluation.hpp"
 #include "hapticon/core/estimation/estimator_presets.hpp"
 #include "hapticon/core/recording/recording_csv.hpp"
+#include "hapticon/core/simulation/plant_simulator.hpp"
 #include "hapticon/core/simulation/simulation.hpp"
 
 namespace hapticon::cli {
@@ -314,7 +315,10 @@ void registerBenchmark(CLI::App& app, CliContext& ctx) {
       "{NAME: {\"q\"|\"qd\"|\"qdd\": {\"rmse\" (mean over joints 1-6, SI), \"rmse_per_joint\": "
       "[6], \"max\", \"lag_ms\"}, \"nis\": {\"mean\", \"lo\", \"hi\"} or null, \"step_ns\" (all "
       "joints), \"parameters\"}}}; scores after a 1 s warm-up. --markdown prints a table instead.");
-  sub->add_option("--scenario", a->scenario, "Scenario (paper, operator, static)");
+  std::string scenarios;
+  for (const std::string& n : core::scenarioNames())
+    scenarios += (scenarios.empty() ? "" : ", ") + n;
+  sub->add_option("--scenario", a->scenario, "Scenario (" + scenarios + ")");
   sub->add_option("--duration", a->duration, "Simulated time [s]");
   sub->add_option("--seed", a->seed, "Scenario and encoder seed");
   sub->add_option("--rate", a->rate, "Control and sample rate [Hz]");

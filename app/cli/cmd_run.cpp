@@ -310,7 +310,10 @@ void registerRunCommands(CLI::App& app, CliContext& ctx) {
       "--device", o->backend,
       "Device backend (registry name): sim, canopen. Distinct from the global --device FILE, "
       "which goes before 'run'");
-  sub->add_option("--scenario", o->scenario, "Simulated world: paper, operator, static");
+  std::string scenarios;
+  for (const std::string& n : core::scenarioNames())
+    scenarios += (scenarios.empty() ? "" : ", ") + n;
+  sub->add_option("--scenario", o->scenario, "Simulated world: " + scenarios);
   sub->add_option("--seed", o->seed, "Seed of the simulated device (scenario, encoder noise)");
   sub->add_option("--rate", o->rate_hz, "Control rate [Hz], 100 to 4000");
   sub->add_option("--duration", o->duration_s, "Run length [s] (rate x duration cycles)");

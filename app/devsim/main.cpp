@@ -21,6 +21,7 @@
 #include <thread>
 
 #include "hapticon/core/model/device_model.hpp"
+#include "hapticon/core/simulation/plant_simulator.hpp"
 #include "hapticon/device/can/can_channel.hpp"
 #include "hapticon/device/canopen/can_mapping.hpp"
 #include "hapticon/device/canopen/canopen_device.hpp"
@@ -95,7 +96,10 @@ int main(int argc, char** argv) {
                  "The unit the plant and its encoders follow (an as-built description: offsets, "
                  "masses, gravity, springs, friction; default: --device). The drives report its "
                  "readings, offsets included");
-  app.add_option("--scenario", scenario, "Plant scenario (static, operator, paper)")
+  std::string scenarios;
+  for (const std::string& n : hapticon::core::scenarioNames())
+    scenarios += (scenarios.empty() ? "" : ", ") + n;
+  app.add_option("--scenario", scenario, "Plant scenario (" + scenarios + ")")
       ->capture_default_str();
   app.add_option("--seed", seed, "Seed of the plant, encoder and frame drops")
       ->capture_default_str();

@@ -78,10 +78,13 @@ ParsedOptions parseConsoleOptions(const QStringList& arguments) {
   const QCommandLineOption rate_option(
       QStringLiteral("rate"), QStringLiteral("Control rate of --connect [Hz]: 1000, 2000 or 4000."),
       QStringLiteral("HZ"), QStringLiteral("1000"));
+  QStringList scenario_names;
+  for (const std::string& n : core::scenarioNames())
+    scenario_names << QString::fromStdString(n);
   const QCommandLineOption scenario_option(
       QStringLiteral("scenario"),
-      QStringLiteral("Simulated world of --connect sim: paper, operator or static (default "
-                     "operator)."),
+      QStringLiteral("Simulated world of --connect sim: %1 (default operator).")
+          .arg(scenario_names.join(QStringLiteral(", "))),
       QStringLiteral("NAME"), QStringLiteral("operator"));
   const QCommandLineOption stats_option(
       QStringLiteral("stats-after-ms"),
@@ -150,12 +153,9 @@ ParsedOptions parseConsoleOptions(const QStringList& arguments) {
     return fail(QStringLiteral("--rate: expected 1000, 2000 or 4000 [Hz], got '%1'").arg(rate));
   }
   o.scenario = parser.value(scenario_option);
-  QStringList scenarios;
-  for (const std::string& n : core::scenarioNames())
-    scenarios << QString::fromStdString(n);
-  if (!scenarios.contains(o.scenario)) {
+  if (!scenario_names.contains(o.scenario)) {
     return fail(QStringLiteral("--scenario: unknown scenario '%1' (known: %2)")
-                    .arg(o.scenario, scenarios.join(QStringLiteral(", "))));
+                    .arg(o.scenario, scenario_names.join(QStringLiteral(", "))));
   }
   if (parser.isSet(stats_option)) {
     const QString stats = parser.value(stats_option);
