@@ -1,7 +1,10 @@
 // SPDX-License-Identifier: MIT
 // Cost of one estimator step (all 7 joints: six in the filter, the gripper by its per-joint
 // filter) on the reference device, at 1 kHz, on a moving configuration so the nmkf's
-// dynamics are evaluated at a new point every step.
+// dynamics are evaluated at a new point every step. EstimatorStep/NAME is the estimator as the
+// engine runs it in real time: self-tuning on, asynchronous (the searches belong to the tuning
+// thread; here none runs, so the step pays only for recording its window and the hand-over);
+// EstimatorStepFixed/NAME the same filter with adapt = 0, the baseline in the same run.
 //   build-*/bench/hapticon_bench --benchmark_filter=Estimator
 
 #include <benchmark/benchmark.h>
@@ -30,10 +33,12 @@ std::vector<hc::EstimatorInput> inputs() {
   return in;
 }
 
-void estimatorStep(benchmark::State& state, const std::string& name) {
+void estimatorStep(benchmark::State& state, const std::string& name, bool fixed) {
   static const hc::DeviceModel model = hc::referenceDevice();
   static const std::vector<hc::EstimatorInput> in = inputs();
-  auto e = hc::makeEstimator(name, model, 1000.0);
+  auto e = fixed ? hc::makeFixedEstimator(name, model, 1000.0)
+                 : hc::makeEstimator(name, model, 1000.0);
+  e->setAsyncTuning(true);
   hc::EstimatorOutput out;
   std::size_t k = 0;
   for (auto _ : state) {
@@ -46,7 +51,9 @@ void estimatorStep(benchmark::State& state, const std::string& name) {
 
 const bool registered = [] {
   for (const std::string& name : hc::estimatorNames()) {
-    benchmark::RegisterBenchmark(("EstimatorStep/" + name).c_str(), estimatorStep, name);
+    benchmark::RegisterBenchmark(("EstimatorStep/" + name).c_str(), estimatorStep, name, false);
+    benchmark::RegisterBenchmark(("EstimatorStepFixed/" + name).c_str(), estimatorStep, name,
+                                 true);
   }
   return true;
 }();

@@ -20,6 +20,7 @@ struct SelfTuneReportArgs {
   std::string scenarios = "operator", estimators = "nmkf,ekf,ti-kf,kf-pll";
   double duration = 20.0, rate = 1000.0, warmup = 5.0;
   std::uint64_t seed = 1;
+  std::string criterion = "prediction";
   bool markdown = false;
 };
 
@@ -63,6 +64,8 @@ void registerSelfTuneCommands(CLI::App& app, CliContext& ctx) {
   sub->add_option("--rate", a->rate, "Sample rate [Hz]");
   sub->add_option("--seed", a->seed, "Scenario and encoder seed");
   sub->add_option("--warmup", a->warmup, "Scores count from here on [s]");
+  sub->add_option("--criterion", a->criterion,
+                  "Self-tuning search: prediction (adapt=1, the default) or likelihood (adapt=2)");
   sub->add_flag("--markdown", a->markdown, "Print a Markdown table instead of JSON");
   sub->callback([&ctx, a] {
     ctx.action = [&ctx, a] {
@@ -71,14 +74,18 @@ void registerSelfTuneCommands(CLI::App& app, CliContext& ctx) {
                        " s (expected at least twice the warm-up of " +
                        std::to_string(a->warmup) + " s, plus 1 s)");
       }
+      if (a->criterion != "prediction" && a->criterion != "likelihood") {
+        throw CliError("--criterion: '" + a->criterion + "' (expected prediction or likelihood)");
+      }
       const core::DeviceModel& m = ctx.model();
       nlohmann::json doc;
+      doc["criterion"] = a->criterion;
       doc["rate_hz"] = a->rate;
       doc["duration_s"] = a->duration;
       doc["seed"] = a->seed;
       doc["warmup_s"] = a->warmup;
       std::ostringstream md;
-      md << "Self-tuning at " << a->rate << " Hz, " << a->duration << " s, seed " << a->seed
+      md << "Self-tuning (" << a->criterion << ") at " << a->rate << " Hz, " << a->duration << " s, seed " << a->seed
          << "; q̈ RMSE [rad/s²] from " << a->warmup << " s on.\n\n"
          << "| scenario | estimator | self-tuning | fixed defaults | truth optimum | ratio | "
             "warm-up to 15 % [s] | tunes (late) | step [ns] | search [ns/step] |\n"
@@ -116,6 +123,7 @@ void registerSelfTuneCommands(CLI::App& app, CliContext& ctx) {
           core::SelfTuneEvaluationOptions o;
           o.estimator = ename;
           o.warmup_s = a->warmup;
+          o.adapt = a->criterion == "likelihood" ? 2.0 : 1.0;
           core::SelfTuneEvaluation r;
           try {
             r = core::evaluateSelfTune(m, a->rate, in, truth, o);

@@ -156,11 +156,12 @@ std::vector<ParameterInfo> withSelfTune(std::vector<ParameterInfo> schema,
       p.adaptive = p.adaptive || p.key == k;
     p.adaptive = p.adaptive || p.key.rfind("tau_ext_rw_j", 0) == 0;
   }
-  ParameterInfo adapt{"adapt", "0/1",
+  ParameterInfo adapt{"adapt", "0/1/2",
                       "1: self-tuning on: the adaptive noise intensities are searched on every "
-                      "window of measurements and follow the motion (an explicit value pins a "
-                      "key); 0: they stay as they are",
-                      1.0, 0.0, 1.0, false, false};
+                      "window of measurements by the multi-step prediction error and follow the "
+                      "motion (an explicit value pins a key); 2: the same search by the "
+                      "innovation likelihood (for comparison); 0: they stay as they are",
+                      1.0, 0.0, 2.0, false, false};
   schema.push_back(adapt);
   return schema;
 }

@@ -144,7 +144,12 @@ void SelfTuner::search(Job& job) {
   try {
     AutotuneOptions o;
     o.estimator = estimator_;
-    for (const std::string& k : defaultAutotuneKeys(estimator_, AutotuneCriterion::PredictionError)) {
+    for (std::size_t i = 0; i < schema_.size(); ++i) {
+      if (schema_[i].key == "adapt" && job.start[i] > 1.5) {
+        o.criterion = AutotuneCriterion::InnovationLikelihood;
+      }
+    }
+    for (const std::string& k : defaultAutotuneKeys(estimator_, o.criterion)) {
       if (!isPinned(k)) o.keys.push_back(k);
     }
     for (std::size_t i = 0; i < schema_.size(); ++i) {
@@ -173,7 +178,7 @@ void SelfTuner::search(Job& job) {
     o.max_refine_evaluations = job.wide ? kWideRefine : kNarrowRefine;
     o.warmup_s = kSearchWarmupS;
     if (o.keys.empty()) {  // only the scale is free: a zero-width grid on the first key
-      o.keys = defaultAutotuneKeys(estimator_, AutotuneCriterion::PredictionError);
+      o.keys = defaultAutotuneKeys(estimator_, o.criterion);
       o.grid_points = 1;
       o.max_refine_evaluations = 0;
     }

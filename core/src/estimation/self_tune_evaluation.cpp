@@ -64,6 +64,7 @@ SelfTuneEvaluation evaluateSelfTune(const DeviceModel& model, double rate_hz,
   r.estimator = options.estimator;
 
   auto adaptive = makeEstimator(options.estimator, model, rate_hz);
+  adaptive->setParameter("adapt", options.adapt);
   std::vector<EstimatorOutput> a_out;
   const EvaluationReport rep =
       evaluateEstimator(*adaptive, samples, &truth, rate_hz, options.warmup_s, &a_out);

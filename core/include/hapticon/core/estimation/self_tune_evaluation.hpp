@@ -26,6 +26,7 @@ struct SelfTuneEvaluationOptions {
   double warmup_step_s = 0.5;  // resolution of the warm-up search
   int truth_grid_points = 7;   // truthTune budget
   int truth_refine = 20;
+  double adapt = 1.0;  // the self-tuning filter's `adapt` (1 prediction error, 2 likelihood)
 };
 
 struct SelfTuneScores {
