@@ -10,6 +10,7 @@
 #include <QTimer>
 #include <cstdio>
 
+#include "hapticon/core/estimation/estimator.hpp"
 #include "hapticon/core/model/device_model.hpp"
 #include "hapticon/core/simulation/plant_simulator.hpp"
 #include "hapticon/ui/analysis/accuracy_panel.hpp"
@@ -88,9 +89,20 @@ ParsedOptions parseConsoleOptions(const QStringList& arguments) {
       QStringLiteral("After N ms, print the run's counters as JSON (GUI-thread CPU time, engine "
                      "deadline misses, plot frames) and exit."),
       QStringLiteral("N"));
+  const QCommandLineOption stats_from_option(
+      QStringLiteral("stats-from-ms"),
+      QStringLiteral("Start the counters of --stats-after-ms N ms after the start (default 0), "
+                     "e.g. once the plots' history is full."),
+      QStringLiteral("N"), QStringLiteral("0"));
+  const QCommandLineOption compare_option(
+      QStringLiteral("compare"),
+      QStringLiteral("Start this comparison estimator after --connect, as the Tuning tab's "
+                     "check box does (e.g. ekf)."),
+      QStringLiteral("NAME"));
   parser.addOptions({help_option, version_option, device_option, shot_option, tab_option,
                      after_option, connect_option, size_option, rate_option, scenario_option,
-                     stats_option, can_option, can_lockstep_option});
+                     stats_option, stats_from_option, compare_option, can_option,
+                     can_lockstep_option});
 
   auto fail = [&](const QString& message) {
     parsed.action = ParsedOptions::Action::Error;
@@ -166,6 +178,28 @@ ParsedOptions parseConsoleOptions(const QStringList& arguments) {
                       .arg(stats));
     }
   }
+  const QString stats_from = parser.value(stats_from_option);
+  o.stats_from_ms = stats_from.toInt(&ok);
+  if (!ok || o.stats_from_ms < 0 || o.stats_from_ms > 3600000) {
+    return fail(QStringLiteral("--stats-from-ms: expected a whole number of milliseconds in "
+                               "0..3600000, got '%1'")
+                    .arg(stats_from));
+  }
+  if (parser.isSet(stats_from_option) &&
+      (o.stats_after_ms < 0 || o.stats_from_ms >= o.stats_after_ms)) {
+    return fail(QStringLiteral("--stats-from-ms: needs --stats-after-ms larger than it"));
+  }
+  o.compare = parser.value(compare_option);
+  if (parser.isSet(compare_option)) {
+    QStringList names;
+    for (const std::string& n : core::estimatorNames())
+      names << QString::fromStdString(n);
+    if (!names.contains(o.compare)) {
+      return fail(QStringLiteral("--compare: unknown estimator '%1' (known: %2)")
+                      .arg(o.compare, names.join(QStringLiteral(", "))));
+    }
+    if (o.connect.isEmpty()) return fail(QStringLiteral("--compare needs --connect"));
+  }
   const QString size = parser.value(size_option);
   static const QRegularExpression size_pattern(QStringLiteral("^(\\d{2,5})x(\\d{2,5})$"));
   const QRegularExpressionMatch match = size_pattern.match(size);
@@ -240,6 +274,17 @@ int runConsole(QApplication& app, const QStringList& arguments) {
       printLine(stderr, QStringLiteral("hapticon: --connect %1: ").arg(o.connect) + error);
       return 2;
     }
+    if (!o.compare.isEmpty()) {
+      auto* tuning =
+          qobject_cast<TuningPanel*>(window.panel(QString::fromLatin1(TuningPanel::kId)));
+      const QString compare_error =
+          tuning == nullptr ? QStringLiteral("the Tuning panel is missing")
+                            : tuning->session().setComparison(o.compare.toStdString(), true);
+      if (!compare_error.isEmpty()) {
+        printLine(stderr, QStringLiteral("hapticon: --compare %1: ").arg(o.compare) + compare_error);
+        return 2;
+      }
+    }
     if (o.tab.isEmpty()) window.showPanel(QStringLiteral("plots"));
   }
   window.resize(o.size);
@@ -273,6 +318,8 @@ int runConsole(QApplication& app, const QStringList& arguments) {
     });
   }
   ConsoleStats stats(window);
+  if (o.stats_after_ms >= 0 && o.stats_from_ms > 0)
+    QTimer::singleShot(o.stats_from_ms, &window, [&] { stats.start(); });
   if (o.stats_after_ms >= 0) {
     QTimer::singleShot(o.stats_after_ms, &window, [&] {
       printLine(stdout,

@@ -28,6 +28,8 @@ struct ConsoleOptions {
   double rate_hz = 1000.0;    // --rate HZ: control rate of --connect (1000, 2000 or 4000)
   QString scenario = QStringLiteral("operator");  // --scenario NAME of --connect sim
   int stats_after_ms = -1;  // --stats-after-ms N: print the run's counters as JSON, then exit
+  int stats_from_ms = 0;    // --stats-from-ms N: the counters start N ms after the start
+  QString compare;          // --compare NAME: a comparison estimator started after --connect
   QSize size{1600, 1000};   // --size WxH [px]
 };
 
