@@ -9,7 +9,8 @@ namespace hapticon::ui {
 namespace {
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
-constexpr int kBaseCount = 7 * 5 + 3 + 6;  // MeasuredQ..TrueQdd, Torque, HandlePosition, TrueTauExt
+// MeasuredQ..TrueQdd, Torque, HandlePosition, TrueTauExt, HandleTwist, HandleAccel
+constexpr int kBaseCount = 7 * 5 + 3 + 6 + 6 + 6;
 constexpr int kEstimatorCount = 7 * 3 + 6 + 1 + 6;  // EstimateQ..Qdd, TauExt, Nis, Innovation
 
 // Offset of a base quantity's first component in base_, or -1 for a per-estimator one.
@@ -29,6 +30,10 @@ int baseOffset(Quantity q) {
       return 35;
     case Quantity::TrueTauExt:
       return 38;
+    case Quantity::HandleTwist:
+      return 44;
+    case Quantity::HandleAccel:
+      return 50;
     default:
       return -1;
   }
@@ -81,6 +86,8 @@ int componentCount(Quantity q) {
     case Quantity::TrueTauExt:
     case Quantity::EstimateTauExt:
     case Quantity::Innovation:
+    case Quantity::HandleTwist:
+    case Quantity::HandleAccel:
       return 6;
     case Quantity::Nis:
       return 1;
@@ -114,6 +121,10 @@ const char* siUnit(Quantity q) {
     case Quantity::Nis:
     case Quantity::Innovation:
       return "";
+    case Quantity::HandleTwist:
+      return "m/s, rad/s";
+    case Quantity::HandleAccel:
+      return "m/s\u00b2, rad/s\u00b2";
   }
   return "";
 }
@@ -148,6 +159,13 @@ std::string signalName(SignalId id) {
       return prefix + "nis";
     case Quantity::Innovation:
       return prefix + "innov" + n;
+    case Quantity::HandleTwist:
+    case Quantity::HandleAccel: {
+      const int i = std::clamp(id.index, 0, 5);
+      const char* linear = id.quantity == Quantity::HandleTwist ? "handle_v" : "handle_a";
+      const char* angular = id.quantity == Quantity::HandleTwist ? "handle_w" : "handle_alpha";
+      return std::string(i < 3 ? linear : angular) + "xyz"[i % 3];
+    }
   }
   return "?";
 }
@@ -186,6 +204,8 @@ void TelemetryHistory::append(const core::TelemetrySample& s) {
   put<7>(base_, 28, k, s.tau, true);
   put<3>(base_, 35, k, s.handle_position, s.handle_valid);
   put<6>(base_, 38, k, s.true_tau_ext, s.has_truth);
+  put<6>(base_, 44, k, s.handle_twist, s.handle_valid);
+  put<6>(base_, 50, k, s.handle_accel, s.handle_valid);
   putEstimate(estimator_[0], k, s.primary);
   if (s.primary.active) slot_seen_[0] = true;
   for (int c = 0; c < core::kMaxComparisonEstimators; ++c) {

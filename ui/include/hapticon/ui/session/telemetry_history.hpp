@@ -42,9 +42,11 @@ enum class Quantity : std::uint8_t {
   EstimateTauExt,  // [N·m], 6 (per slot; NaN unless the estimator estimates it)
   Nis,             // normalised innovation squared, 1 (per slot; NaN without innovation)
   Innovation,      // innovation / its std, nu_j / sqrt(S_jj), 6 (per slot; NaN without one)
+  HandleTwist,     // from the primary estimate, base frame: v [m/s] (0-2), omega [rad/s] (3-5)
+  HandleAccel,     // a [m/s²] (0-2), alpha [rad/s²] (3-5), base frame
 };
 
-// Number of components of a quantity (7 joints, 3 coordinates, 6 joints or 1).
+// Number of components of a quantity (7 joints, 3 coordinates, 6 joints or twist entries, or 1).
 int componentCount(Quantity q);
 // True for the per-estimator quantities (EstimateQ .. Innovation, but not the base ones).
 bool perEstimator(Quantity q);
@@ -58,7 +60,8 @@ struct SignalId {
   bool operator==(const SignalId&) const = default;
 };
 // Column-style name: "qm3", "q3", "qd3", "qdd3", "est_q3" (primary) / "cmp2_q3" (slot 2),
-// "tau3", "handle_x", "text3", "est_text3", "est_nis", "est_innov3".
+// "tau3", "handle_x", "handle_vx" / "handle_wx", "handle_ax" / "handle_alphax", "text3",
+// "est_text3", "est_nis", "est_innov3".
 std::string signalName(SignalId id);
 
 class TelemetryHistory {
@@ -132,7 +135,8 @@ class TelemetryHistory {
   std::vector<double> t_;
   std::vector<std::uint8_t> state_;
   std::vector<std::uint8_t> force_;
-  // Base quantities (MeasuredQ .. Torque, HandlePosition, TrueTauExt), by component.
+  // Base quantities (MeasuredQ .. Torque, HandlePosition, TrueTauExt, HandleTwist, HandleAccel),
+  // by component.
   std::vector<std::vector<float>> base_;
   // Per-estimator quantities, [slot + 1][component block]: empty until the slot is seen.
   std::vector<std::vector<std::vector<float>>> estimator_;
