@@ -5,26 +5,31 @@
 #include <QChartView>
 #include <QCheckBox>
 #include <QComboBox>
+#include <QGraphicsLayout>
+#include <QGridLayout>
 #include <QHBoxLayout>
 #include <QLabel>
 #include <QLegend>
-#include <QLegendMarker>
 #include <QLineSeries>
 #include <QPen>
 #include <QPushButton>
 #include <QShowEvent>
 #include <QSplitter>
+#include <QStackedWidget>
 #include <QVBoxLayout>
 #include <QValueAxis>
 #include <algorithm>
 #include <cmath>
 
-#include "hapticon/ui/session/engine_controller.hpp"
 #include "hapticon/ui/plots/plot_controls.hpp"
+#include "hapticon/ui/plots/plot_trace_item.hpp"
+#include "hapticon/ui/session/engine_controller.hpp"
 
 namespace hapticon::ui {
 
 namespace {
+
+using View = LivePlotsModel::View;
 
 const std::array<QColor, 7> kJointColours{QColor(0x1f, 0x77, 0xb4), QColor(0xff, 0x7f, 0x0e),
                                           QColor(0x2c, 0xa0, 0x2c), QColor(0xd6, 0x27, 0x28),
@@ -32,20 +37,11 @@ const std::array<QColor, 7> kJointColours{QColor(0x1f, 0x77, 0xb4), QColor(0xff,
                                           QColor(0xe3, 0x77, 0xc2)};
 const std::array<QColor, 3> kAxisColours{QColor(0xd6, 0x27, 0x28), QColor(0x2c, 0xa0, 0x2c),
                                          QColor(0x1f, 0x77, 0xb4)};
+const QColor kPrimaryColour(0x1f, 0x5f, 0xd0);
+const QColor kComparisonColour(0xe0, 0x6c, 0x00);
+const QColor kTruthColour(0x50, 0x50, 0x50);
 const std::array<double, 6> kWindows{2.0, 5.0, 10.0, 15.0, 20.0, 30.0};
-// Smallest y span shown per plot (a flat signal gets this much room) [displayed unit].
-const std::array<double, 3> kMinSpan{2.0, 2.0, 0.02};
-
-const char* plotTitle(int plot) {
-  switch (plot) {
-    case LivePlotsModel::Positions:
-      return "Joint angles: measured (solid) and true (dashed)";
-    case LivePlotsModel::Handle:
-      return "Handle position (base frame, from the primary estimate)";
-    default:
-      return "Motor torques written by the engine";
-  }
-}
+const QString kTimeTitle = QStringLiteral("t \u2212 now [s]");
 
 // A round step (1, 2 or 5 x 10^k) giving about `ticks` intervals over span.
 double niceStep(double span, int ticks) {
@@ -56,85 +52,222 @@ double niceStep(double span, int ticks) {
   return nice * mag;
 }
 
+QPen seriesPen(View view, const PlotSeries& s) {
+  QColor colour;
+  if (s.truth) {
+    colour = kTruthColour;
+  } else if (view == View::Estimates) {
+    colour = s.tag >= 0 ? kComparisonColour : kPrimaryColour;
+  } else if (view == View::Handle) {
+    colour = kAxisColours[std::size_t(std::clamp(s.joint, 0, 2))];
+  } else {
+    colour = kJointColours[std::size_t(std::clamp(s.joint, 0, 6))];
+  }
+  QPen pen(colour);
+  pen.setCosmetic(true);
+  pen.setWidth(1);
+  if (s.truth) pen.setDashPattern({5.0, 3.0});
+  return pen;
+}
+
 }  // namespace
 
 LivePlotsPanel::LivePlotsPanel(EngineController& controller, QWidget* parent)
     : QWidget(parent), controller_(controller) {
   auto* controls = new QHBoxLayout;
+  controls->addWidget(new QLabel(QStringLiteral("View:")));
+  view_box_ = new QComboBox;
+  view_box_->setObjectName(QStringLiteral("plotView"));
+  view_box_->addItem(QStringLiteral("Joint estimates"), int(View::Estimates));
+  view_box_->addItem(QStringLiteral("Handle"), int(View::Handle));
+  view_box_->addItem(QStringLiteral("Measured angles and torques"), int(View::Measured));
+  view_box_->setToolTip(QStringLiteral(
+      "Joint estimates: the primary estimator's angle, rate and acceleration per joint over the "
+      "ground truth (simulation); Handle: the handle's motion in the base frame"));
+  controls->addWidget(view_box_);
+  controls->addSpacing(12);
   const PlotControls pc =
       addPlotControls(controls, QStringLiteral("plot"), true, kWindows,
                       QStringLiteral("Freeze the plots (the engine and recording go on)"));
   joint_box_ = pc.joint;
   window_box_ = pc.window;
   pause_button_ = pc.pause;
+  controls->addSpacing(12);
+  controls->addWidget(new QLabel(QStringLiteral("Compare with:")));
+  compare_box_ = new QComboBox;
+  compare_box_->setObjectName(QStringLiteral("plotCompare"));
+  compare_box_->setToolTip(QStringLiteral(
+      "A comparison estimator drawn beside the primary (start them in the Tuning tab)"));
+  compare_box_->addItem(QStringLiteral("none"), -1);
+  compare_box_->setSizeAdjustPolicy(QComboBox::AdjustToContents);
+  controls->addWidget(compare_box_);
+  controls->addSpacing(12);
   autoscale_box_ = new QCheckBox(QStringLiteral("Autoscale"));
   autoscale_box_->setObjectName(QStringLiteral("plotAutoscale"));
   autoscale_box_->setChecked(true);
   autoscale_box_->setToolTip(
       QStringLiteral("Fit the vertical axes to the data; off: keep the current ranges"));
   controls->addWidget(autoscale_box_);
-  controls->addStretch(1);
+  controls->addSpacing(12);
   info_label_ = new QLabel;
   info_label_->setObjectName(QStringLiteral("plotInfo"));
-  controls->addWidget(info_label_);
+  // Its text never widens the window.
+  info_label_->setSizePolicy(QSizePolicy::Ignored, QSizePolicy::Preferred);
+  controls->addWidget(info_label_, 1);
 
-  auto* splitter = new QSplitter(Qt::Vertical);
-  for (int p = 0; p < LivePlotsModel::kPlotCount; ++p) {
-    auto* chart = new QChart;
-    chart->setAnimationOptions(QChart::NoAnimation);
-    chart->setTitle(QString::fromUtf8(plotTitle(p)));
-    QFont title_font = chart->titleFont();
-    title_font.setBold(true);
-    chart->setTitleFont(title_font);
-    chart->setMargins(QMargins(4, 2, 4, 2));
-    chart->legend()->setAlignment(Qt::AlignRight);
-    chart->legend()->setShowToolTips(true);
-    auto* x = new QValueAxis;
-    // The three plots share the time axis; only the bottom one titles it (the height goes to
-    // the plots, which must hold 7 legend entries at the window's minimum size).
-    if (p == LivePlotsModel::kPlotCount - 1) x->setTitleText(QStringLiteral("device time [s]"));
-    x->setLabelFormat(QStringLiteral("%.1f"));
-    x->setTickCount(7);
-    auto* y = new QValueAxis;
-    y->setTitleText(QString::fromUtf8(LivePlotsModel::yTitle(p)));
-    y->setLabelFormat(p == LivePlotsModel::Torques ? QStringLiteral("%.3f")
-                                                   : QStringLiteral("%.1f"));
-    y->setRange(-1.0, 1.0);
-    chart->addAxis(x, Qt::AlignBottom);
-    chart->addAxis(y, Qt::AlignLeft);
-    auto* view = new QChartView(chart);
-    view->setObjectName(QStringLiteral("plotView%1").arg(p));
-    view->setRenderHint(QPainter::Antialiasing, false);
-    view->setMinimumHeight(140);
-    splitter->addWidget(view);
-    charts_[static_cast<std::size_t>(p)] = chart;
-    views_[static_cast<std::size_t>(p)] = view;
-    x_axes_[static_cast<std::size_t>(p)] = x;
-    y_axes_[static_cast<std::size_t>(p)] = y;
-    connect(chart, &QChart::plotAreaChanged, this, [this] { syncColumns(); });
+  for (int v = 0; v < LivePlotsModel::kViewCount; ++v) {
+    const auto view = static_cast<View>(v);
+    for (int p = 0; p < LivePlotsModel::plotCount(view); ++p)
+      plots_[std::size_t(v)].push_back(makePlot(view, p, view == View::Estimates));
   }
-  // Joint angles and torques list 7 joints in their legends; the handle has 3 coordinates.
-  splitter->setStretchFactor(0, 3);
-  splitter->setStretchFactor(1, 2);
-  splitter->setStretchFactor(2, 3);
+  stack_ = new QStackedWidget;
+  auto* estimates = new QWidget;
+  auto* grid = new QGridLayout(estimates);
+  grid->setContentsMargins(0, 0, 0, 0);
+  grid->setSpacing(2);
+  for (int row = 0; row < LivePlotsModel::kEstimateRows; ++row) {
+    for (int j = 0; j < LivePlotsModel::kJoints; ++j)
+      grid->addWidget(plot_(View::Estimates, LivePlotsModel::estimatePlot(row, j)).view, row, j);
+  }
+  stack_->addWidget(estimates);
+  auto* handle = new QWidget;
+  auto* handle_grid = new QGridLayout(handle);
+  handle_grid->setContentsMargins(0, 0, 0, 0);
+  handle_grid->setSpacing(2);
+  for (int p = 0; p < 4; ++p)
+    handle_grid->addWidget(plot_(View::Handle, p).view, p / 2, p % 2);
+  stack_->addWidget(handle);
+  auto* measured = new QSplitter(Qt::Vertical);
+  for (int p = 0; p < 2; ++p)
+    measured->addWidget(plot_(View::Measured, p).view);
+  stack_->addWidget(measured);
 
   auto* layout = new QVBoxLayout(this);
   layout->setContentsMargins(6, 6, 6, 6);
   layout->addLayout(controls);
-  layout->addWidget(splitter, 1);
+  layout->addWidget(stack_, 1);
 
+  connect(view_box_, &QComboBox::currentIndexChanged, this,
+          [this](int) { setView(static_cast<View>(view_box_->currentData().toInt())); });
   connect(joint_box_, &QComboBox::currentIndexChanged, this,
           [this](int) { setJoint(joint_box_->currentData().toInt()); });
   connect(window_box_, &QComboBox::currentIndexChanged, this,
           [this](int) { setWindow(window_box_->currentData().toDouble()); });
+  connect(compare_box_, &QComboBox::activated, this, [this](int) { compare_chosen_ = true; });
+  connect(compare_box_, &QComboBox::currentIndexChanged, this,
+          [this](int) { applyComparison(compare_box_->currentData().toInt()); });
   connect(pause_button_, &QPushButton::toggled, this, &LivePlotsPanel::setPaused);
   connect(autoscale_box_, &QCheckBox::toggled, this, &LivePlotsPanel::setAutoscale);
-  connect(&controller_, &EngineController::telemetryUpdated, this, [this] { refresh(); });
-  connect(&controller_, &EngineController::engineChanged, this, [this] { refresh(true); });
+  connect(&controller_, &EngineController::engineChanged, this, [this] {
+    estimator_epoch_ = ~std::uint64_t(0);
+    refresh(true);
+  });
+  frame_timer_.setTimerType(Qt::PreciseTimer);
+  frame_timer_.setInterval(int(std::lround(1000.0 / kFrameRateHz)));
+  connect(&frame_timer_, &QTimer::timeout, this, &LivePlotsPanel::frameTick);
 
   window_box_->setCurrentIndex(int(kWindows.size()) - 1);
   model_.setWindow(kWindows.back());
-  rebuildCharts();
+  rebuildAllSeries();
+  showPlots();
+}
+
+LivePlotsPanel::Plot LivePlotsPanel::makePlot(View view, int plot, bool compact) {
+  Plot pl;
+  pl.chart = new QChart;
+  QChart* chart = pl.chart;
+  chart->setAnimationOptions(QChart::NoAnimation);
+  chart->setTitle(QString::fromStdString(LivePlotsModel::title(view, plot)));
+  QFont title_font = chart->titleFont();
+  title_font.setBold(true);
+  chart->setTitleFont(title_font);
+  chart->setMargins(compact ? QMargins(1, 0, 2, 0) : QMargins(4, 2, 4, 2));
+  chart->layout()->setContentsMargins(0, 0, 0, 0);
+  chart->setBackgroundRoundness(0);
+  chart->legend()->setAlignment(compact ? Qt::AlignTop : Qt::AlignRight);
+  chart->legend()->setShowToolTips(true);
+  if (compact) {
+    QFont f = chart->legend()->font();
+    f.setPointSizeF(f.pointSizeF() * 0.9);
+    chart->legend()->setFont(f);
+  }
+  pl.x = new QValueAxis;
+  pl.y = new QValueAxis;
+  // Rows of a grid share the time axis: only the bottom row labels it.
+  const bool bottom = view == View::Estimates ? plot / LivePlotsModel::kJoints ==
+                                                    LivePlotsModel::kEstimateRows - 1
+                                              : view == View::Handle ? plot >= 2 : plot == 1;
+  if (bottom) pl.x->setTitleText(kTimeTitle);
+  if (view == View::Estimates && !bottom) pl.x->setLabelsVisible(false);
+  pl.y->setTitleText(QString::fromUtf8(LivePlotsModel::yTitle(view, plot)));
+  pl.y->setRange(-1.0, 1.0);
+  pl.y->setLabelFormat(QStringLiteral("%.1f"));
+  chart->addAxis(pl.x, Qt::AlignBottom);
+  chart->addAxis(pl.y, Qt::AlignLeft);
+  pl.traces = new PlotTraceItem(chart);
+  pl.traces->setZValue(20.0);
+  pl.view = new QChartView(chart);
+  pl.view->setObjectName(QStringLiteral("plotChart%1_%2").arg(int(view)).arg(plot));
+  pl.view->setRenderHint(QPainter::Antialiasing, false);
+  pl.view->setMinimumSize(compact ? QSize(96, 120) : QSize(200, 150));
+  PlotTraceItem* item = pl.traces;
+  connect(chart, &QChart::plotAreaChanged, this, [this, item, view, plot](const QRectF& area) {
+    item->setArea(area);
+    syncColumns(view, plot);
+    if (view == model_.view() && model_.plotShown(view, plot)) mapPoints(plot);
+  });
+  return pl;
+}
+
+void LivePlotsPanel::rebuildSeries(View view) {
+  for (int p = 0; p < LivePlotsModel::plotCount(view); ++p) {
+    Plot& pl = plot_(view, p);
+    pl.chart->removeAllSeries();
+    pl.legend.clear();
+    std::vector<std::pair<QPen, bool>> pens;
+    for (const PlotSeries& s : model_.series(view, p)) {
+      auto* line = new QLineSeries;
+      line->setName(QString::fromStdString(s.label));
+      line->setUseOpenGL(false);
+      const QPen pen = seriesPen(view, s);
+      QPen legend_pen = pen;
+      legend_pen.setCosmetic(false);
+      legend_pen.setWidthF(2.0);
+      line->setPen(legend_pen);
+      pl.chart->addSeries(line);
+      line->attachAxis(pl.x);
+      line->attachAxis(pl.y);
+      pl.legend.push_back(line);
+      pens.emplace_back(pen, s.truth);
+    }
+    pl.traces->setTraces(pens);
+    // The legend is hidden where there is nothing to name.
+    pl.chart->legend()->setVisible(!pl.legend.empty());
+  }
+}
+
+void LivePlotsPanel::rebuildAllSeries() {
+  for (int v = 0; v < LivePlotsModel::kViewCount; ++v)
+    rebuildSeries(static_cast<View>(v));
+}
+
+void LivePlotsPanel::showPlots() {
+  for (int v = 0; v < LivePlotsModel::kViewCount; ++v) {
+    const auto view = static_cast<View>(v);
+    for (int p = 0; p < LivePlotsModel::plotCount(view); ++p)
+      plot_(view, p).view->setVisible(model_.plotShown(view, p));
+  }
+}
+
+void LivePlotsPanel::setView(View view) {
+  const int index = view_box_->findData(int(view));
+  if (view_box_->currentIndex() != index) view_box_->setCurrentIndex(index);
+  joint_box_->setEnabled(view != View::Handle);
+  compare_box_->setEnabled(view == View::Estimates);
+  if (model_.view() == view) return;
+  model_.setView(view);
+  stack_->setCurrentIndex(int(view));
+  refresh(true);
 }
 
 void LivePlotsPanel::setJoint(int joint) {
@@ -142,7 +275,26 @@ void LivePlotsPanel::setJoint(int joint) {
   if (joint_box_->currentIndex() != index) joint_box_->setCurrentIndex(index);
   if (model_.joint() == joint_box_->currentData().toInt()) return;
   model_.setJoint(joint_box_->currentData().toInt());
-  rebuildCharts();
+  rebuildSeries(View::Estimates);
+  rebuildSeries(View::Measured);
+  showPlots();
+  refresh(true);
+}
+
+void LivePlotsPanel::setComparisonSlot(int slot) {
+  compare_chosen_ = true;
+  applyComparison(slot);
+}
+
+void LivePlotsPanel::applyComparison(int slot) {
+  int index = compare_box_->findData(slot);
+  if (index < 0) index = 0;
+  if (compare_box_->currentIndex() != index) compare_box_->setCurrentIndex(index);
+  const int s = compare_box_->itemData(index).toInt();
+  const std::string name = s < 0 ? std::string() : compare_box_->itemText(index).toStdString();
+  if (model_.comparisonSlot() == s && model_.comparisonName() == name) return;
+  model_.setComparison(s, name);
+  rebuildSeries(View::Estimates);
   refresh(true);
 }
 
@@ -157,8 +309,6 @@ void LivePlotsPanel::setWindow(double seconds) {
   if (kWindows[std::size_t(best)] == model_.window() && window_box_->currentIndex() != best) {
     window_box_->setCurrentIndex(best);
   }
-  for (QValueAxis* x : x_axes_)
-    x->setLabelFormat(model_.window() <= 10.0 ? QStringLiteral("%.1f") : QStringLiteral("%.0f"));
   refresh(true);
 }
 
@@ -175,112 +325,174 @@ void LivePlotsPanel::setPaused(bool paused) {
 void LivePlotsPanel::setAutoscale(bool on) {
   autoscale_ = on;
   if (autoscale_box_->isChecked() != on) autoscale_box_->setChecked(on);
-  if (on) {
-    for (int p = 0; p < LivePlotsModel::kPlotCount; ++p)
-      applyAxes(p);
-  }
+  if (on) refresh(true);
 }
 
-void LivePlotsPanel::rebuildCharts() {
-  for (int p = 0; p < LivePlotsModel::kPlotCount; ++p) {
-    QChart* chart = charts_[static_cast<std::size_t>(p)];
-    chart->removeAllSeries();
-    auto& list = series_[static_cast<std::size_t>(p)];
-    list.clear();
-    const bool single = model_.joint() >= 0;
-    for (const LivePlotsModel::Series& s : model_.series(p)) {
-      auto* line = new QLineSeries;
-      line->setName(QString::fromStdString(s.label));
-      line->setUseOpenGL(false);
-      QColor colour = p == LivePlotsModel::Handle ? kAxisColours[std::size_t(s.joint)]
-                                                  : kJointColours[std::size_t(s.joint)];
-      QPen pen(colour);
-      pen.setWidthF(1.5);
-      if (s.truth) {
-        pen.setStyle(Qt::DashLine);
-        pen.setWidthF(1.2);
-        if (single) pen.setColor(QColor(0x20, 0x20, 0x20));
-      }
-      line->setPen(pen);
-      chart->addSeries(line);
-      line->attachAxis(x_axes_[static_cast<std::size_t>(p)]);
-      line->attachAxis(y_axes_[static_cast<std::size_t>(p)]);
-      list.push_back(line);
-      if (s.truth && !single) {
-        for (QLegendMarker* m : chart->legend()->markers(line))
-          m->setVisible(false);
-      }
+std::uint64_t LivePlotsPanel::paintedFrames() const {
+  const std::vector<int> shown = model_.shownPlots();
+  return shown.empty() ? 0 : plot_(model_.view(), shown.front()).traces->paints();
+}
+
+void LivePlotsPanel::syncColumns(View view, int plot) {
+  const int w = int(plot_(view, plot).chart->plotArea().width());
+  const int c = HistoryPlotFeed::columnsForWidth(w);
+  if (c == 0 || c == model_.columns(view, plot)) return;
+  model_.setColumns(view, plot, c);
+  // New columns are refilled from the history at the next update: do it now, not at the next
+  // frame (there is none while the engine is stopped). Queued: several charts change together.
+  if (view == model_.view())
+    QMetaObject::invokeMethod(this, [this] { refresh(true); }, Qt::QueuedConnection);
+}
+
+void LivePlotsPanel::syncEstimators() {
+  const core::Engine* engine = controller_.engine();
+  const std::uint64_t epoch =
+      engine == nullptr ? 0 : (controller_.hasLatest() ? controller_.latest().estimator_epoch : 0);
+  if (epoch == estimator_epoch_) return;
+  estimator_epoch_ = epoch;
+  core::EstimatorTable table;
+  if (engine != nullptr) table = controller_.engine()->estimatorTable();
+  primary_name_ = table.primary;
+  const bool truth = engine != nullptr && engine->simulatedDevice();
+  if (truth != model_.truth() || table.primary != model_.primaryName()) {
+    model_.setTruth(truth);
+    model_.setPrimaryName(table.primary);
+    rebuildSeries(View::Estimates);
+    rebuildSeries(View::Measured);
+  }
+  // The comparison choices: the slots in use, by estimator name; the choice follows its
+  // estimator, and falls back to none when that one stopped. Until the operator chooses, the
+  // first comparison estimator running is shown.
+  const QString chosen =
+      model_.comparisonSlot() < 0 ? QString() : QString::fromStdString(model_.comparisonName());
+  {
+    const QSignalBlocker block(compare_box_);
+    compare_box_->clear();
+    compare_box_->addItem(QStringLiteral("none"), -1);
+    for (int s = 0; s < core::kMaxComparisonEstimators; ++s) {
+      const std::string& name = table.comparison[std::size_t(s)];
+      if (!name.empty()) compare_box_->addItem(QString::fromStdString(name), s);
     }
   }
-  syncColumns();
-}
-
-void LivePlotsPanel::syncColumns() {
-  for (int p = 0; p < LivePlotsModel::kPlotCount; ++p) {
-    const int w = int(charts_[static_cast<std::size_t>(p)]->plotArea().width());
-    if (const int c = HistoryPlotFeed::columnsForWidth(w)) model_.setColumns(p, c);
-  }
-}
-
-void LivePlotsPanel::showEvent(QShowEvent* event) {
-  QWidget::showEvent(event);
-  refresh(true);
+  const int keep = chosen.isEmpty() ? (compare_chosen_ ? 0 : std::min(1, compare_box_->count() - 1))
+                                    : std::max(0, compare_box_->findText(chosen));
+  compare_box_->setCurrentIndex(keep);
+  applyComparison(compare_box_->itemData(keep).toInt());
 }
 
 void LivePlotsPanel::applyAxes(int plot) {
-  // Until a window of data exists (device time starts at 0), show the first window.
-  const double t0 = std::max(model_.windowStart(), 0.0);
-  x_axes_[static_cast<std::size_t>(plot)]->setRange(t0, t0 + model_.window());
+  const View view = model_.view();
+  Plot& pl = plot_(view, plot);
+  const double w = model_.window();
+  if (pl.x_span != w) {
+    pl.x_span = w;
+    pl.x->setRange(-w, 0.0);
+    const bool narrow = pl.chart->plotArea().width() < 300.0;
+    const double step = narrow ? niceStep(w, 3) : niceStep(w, 6);
+    pl.x->setTickType(QValueAxis::TicksDynamic);
+    pl.x->setTickAnchor(0.0);
+    pl.x->setTickInterval(step);
+    pl.x->setLabelFormat(step >= 1.0 ? QStringLiteral("%.0f") : QStringLiteral("%.1f"));
+  }
   if (!autoscale_) return;
   double lo = 0.0;
   double hi = 0.0;
-  if (!model_.valueRange(plot, lo, hi)) return;
-  const double min_span = kMinSpan[static_cast<std::size_t>(plot)];
+  // Robust: an estimator's start-up transient after a (re)start does not set the scale.
+  if (!model_.robustRange(plot, lo, hi)) return;
+  const double min_span = LivePlotsModel::minSpan(view, plot);
   if (hi - lo < min_span) {
     const double mid = 0.5 * (lo + hi);
     lo = mid - 0.5 * min_span;
     hi = mid + 0.5 * min_span;
   }
-  QValueAxis* y = y_axes_[static_cast<std::size_t>(plot)];
+  QValueAxis* y = pl.y;
   // Hysteresis: keep the current range while it holds the data and is not much too large.
-  const double cur_lo = y->min();
-  const double cur_hi = y->max();
-  if (cur_lo <= lo && cur_hi >= hi && (cur_hi - cur_lo) <= 2.5 * (hi - lo)) return;
+  if (y->min() <= lo && y->max() >= hi && (y->max() - y->min()) <= 2.5 * (hi - lo)) return;
   const double pad = 0.08 * (hi - lo);
-  const double step = niceStep(hi - lo + 2.0 * pad, 5);
+  const double step = niceStep(hi - lo + 2.0 * pad, 4);
   const double nlo = std::floor((lo - pad) / step) * step;
   const double nhi = std::ceil((hi + pad) / step) * step;
   y->setRange(nlo, nhi);
   y->setTickCount(int(std::lround((nhi - nlo) / step)) + 1);
+  const QString format = step >= 1.0   ? QStringLiteral("%.0f")
+                         : step >= 0.1 ? QStringLiteral("%.1f")
+                         : step >= 0.01 ? QStringLiteral("%.2f")
+                                        : QStringLiteral("%.3f");
+  if (y->labelFormat() != format) y->setLabelFormat(format);
+}
+
+void LivePlotsPanel::mapPoints(int plot) {
+  const View view = model_.view();
+  Plot& pl = plot_(view, plot);
+  PlotTraceItem* item = pl.traces;
+  const QRectF area = item->area();
+  const auto& ms = model_.series(view, plot);
+  auto& traces = item->traces();
+  const double w = model_.window();
+  const double y0 = pl.y->min();
+  const double y_span = pl.y->max() - y0;
+  if (area.width() <= 0.0 || area.height() <= 0.0 || !(w > 0.0) || !(y_span > 0.0)) return;
+  const double t0 = model_.windowEnd() - w;
+  const double sx = area.width() / w;
+  const double sy = area.height() / y_span;
+  const double left = area.left();
+  const double bottom = area.bottom();
+  // Far outside the area the raster engine's fixed-point coordinates would overflow.
+  const double y_lo = area.top() - 4.0 * area.height();
+  const double y_hi = bottom + 4.0 * area.height();
+  for (std::size_t i = 0; i < ms.size() && i < traces.size(); ++i) {
+    const auto& pts = ms[i].points;
+    QPolygonF& out = traces[i].points;
+    out.resize(qsizetype(pts.size()));
+    QPointF* o = out.data();
+    for (const core::DecimatedPoint& p : pts) {
+      const double y = std::clamp(bottom - (p.v - y0) * sy, y_lo, y_hi);
+      *o++ = QPointF(left + (p.t - t0) * sx, y);
+    }
+  }
+  item->update();
+}
+
+void LivePlotsPanel::frameTick() {
+  controller_.drain();
+  refresh();
+}
+
+void LivePlotsPanel::showEvent(QShowEvent* event) {
+  QWidget::showEvent(event);
+  frame_timer_.start();
+  refresh(true);
+}
+
+void LivePlotsPanel::hideEvent(QHideEvent* event) {
+  QWidget::hideEvent(event);
+  frame_timer_.stop();
 }
 
 void LivePlotsPanel::refresh(bool force) {
   if (!force && !isVisible()) return;
-  if (!model_.update(controller_.history())) {
-    if (!force) return;
-  }
-  std::size_t points = 0;
-  for (int p = 0; p < LivePlotsModel::kPlotCount; ++p) {
-    const auto& ms = model_.series(p);
-    auto& qs = series_[static_cast<std::size_t>(p)];
-    for (std::size_t i = 0; i < ms.size() && i < qs.size(); ++i) {
-      scratch_.resize(qsizetype(ms[i].points.size()));
-      for (std::size_t k = 0; k < ms[i].points.size(); ++k) {
-        scratch_[qsizetype(k)] = QPointF(ms[i].points[k].t, ms[i].points[k].v);
-      }
-      qs[i]->replace(scratch_);
-      points += ms[i].points.size();
-    }
+  syncEstimators();
+  if (!model_.update(controller_.history()) && !force) return;
+  const std::vector<int> shown = model_.shownPlots();
+  for (int p : shown) {
     applyAxes(p);
+    mapPoints(p);
   }
   ++frames_;
   if (model_.paused()) return;
+  // The line below the controls is re-laid out on every change: a few times a second is enough.
+  if (!force && --info_countdown_ > 0) return;
+  info_countdown_ = int(kFrameRateHz / 4.0);
   const double rate = controller_.settings().config.rate_hz;
-  info_label_->setText(QStringLiteral("window %1 s \u00b7 %2 Hz data \u00b7 %3 points drawn "
-                                      "(min/max per pixel column)")
-                           .arg(model_.window())
+  const QString primary = primary_name_.empty()
+                              ? QStringLiteral("not connected")
+                              : QStringLiteral("primary %1").arg(QString::fromStdString(primary_name_));
+  const QString text = QStringLiteral("%1 \u00b7 %2 Hz data \u00b7 %3 points (min/max per pixel "
+                                      "column)")
+                           .arg(primary)
                            .arg(rate, 0, 'f', 0)
-                           .arg(points));
+                           .arg(model_.shownPointCount());
+  if (info_label_->text() != text) info_label_->setText(text);
 }
 
 }  // namespace hapticon::ui

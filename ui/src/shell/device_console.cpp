@@ -2,6 +2,7 @@
 #include "hapticon/ui/shell/device_console.hpp"
 
 #include <QAction>
+#include <QComboBox>
 #include <QDir>
 #include <QFileDialog>
 #include <QLabel>
@@ -157,7 +158,7 @@ void ConsoleStats::start() {
   clock_gettime(CLOCK_MONOTONIC, &ts);
   wall0_ns_ = qint64(ts.tv_sec) * 1000000000 + ts.tv_nsec;
   const EngineController* c = findEngineController(window_);
-  cycles0_ = missed0_ = frames0_ = received0_ = dropped0_ = 0;
+  cycles0_ = missed0_ = frames0_ = painted0_ = received0_ = dropped0_ = drains0_ = 0;
   if (c != nullptr) {
     if (c->engine() != nullptr) {
       const core::EngineStatus s = c->engine()->status();
@@ -165,11 +166,14 @@ void ConsoleStats::start() {
       missed0_ = s.missed_deadlines;
     }
     received0_ = c->status().telemetry_received;
+    drains0_ = c->drains();
     dropped0_ = c->status().telemetry_dropped;
   }
   if (auto* p =
-          qobject_cast<LivePlotsPanel*>(window_.panel(QString::fromLatin1(LivePlotsPanel::kId))))
+          qobject_cast<LivePlotsPanel*>(window_.panel(QString::fromLatin1(LivePlotsPanel::kId)))) {
     frames0_ = p->frames();
+    painted0_ = p->paintedFrames();
+  }
 }
 
 QJsonObject ConsoleStats::report() const {
@@ -187,14 +191,14 @@ QJsonObject ConsoleStats::report() const {
   o[QStringLiteral("plots_visible")] = plots != nullptr && plots->isVisible();
   if (plots != nullptr) {
     o[QStringLiteral("plot_frames")] = double(plots->frames() - frames0_);
+    o[QStringLiteral("plot_painted_frames")] = double(plots->paintedFrames() - painted0_);
+    o[QStringLiteral("plot_view")] = plots->viewBox()->currentText();
+    o[QStringLiteral("plot_comparison")] = plots->comparisonBox()->currentText();
     o[QStringLiteral("plot_window_s")] = plots->model().window();
     o[QStringLiteral("plot_joint")] = plots->model().joint() < 0
                                           ? QStringLiteral("all")
                                           : QString::number(plots->model().joint() + 1);
-    double points = 0.0;
-    for (int p = 0; p < LivePlotsModel::kPlotCount; ++p)
-      points += double(plots->model().pointCount(p));
-    o[QStringLiteral("plot_points_per_frame")] = points;
+    o[QStringLiteral("plot_points_per_frame")] = double(plots->model().shownPointCount());
   }
   const EngineController* c = findEngineController(window_);
   if (c != nullptr && c->engine() != nullptr) {
@@ -215,7 +219,7 @@ QJsonObject ConsoleStats::report() const {
     QJsonObject t;
     t[QStringLiteral("received")] = double(c->status().telemetry_received - received0_);
     t[QStringLiteral("dropped")] = double(c->status().telemetry_dropped - dropped0_);
-    t[QStringLiteral("drains")] = double(c->drains());
+    t[QStringLiteral("drains")] = double(c->drains() - drains0_);
     o[QStringLiteral("telemetry")] = t;
   }
   return o;

@@ -41,7 +41,8 @@ class ConsoleStats {
   // Starts (or restarts) the measurement now.
   void start();
   // {"duration_s", "ui_thread_cpu_s", "ui_cpu_fraction", "plots_visible", "plot_frames",
-  //  "plot_window_s", "plot_joint", "telemetry": {...}, "engine": {...}} over the run.
+  //  "plot_painted_frames", "plot_view", "plot_comparison", "plot_window_s", "plot_joint",
+  //  "plot_points_per_frame", "telemetry": {...}, "engine": {...}} over the run.
   QJsonObject report() const;
 
  private:
@@ -51,6 +52,8 @@ class ConsoleStats {
   quint64 cycles0_ = 0;
   quint64 missed0_ = 0;
   quint64 frames0_ = 0;
+  quint64 painted0_ = 0;
+  quint64 drains0_ = 0;
   quint64 received0_ = 0;
   quint64 dropped0_ = 0;
 };
