@@ -307,7 +307,8 @@ TEST(LivePlotsPanelTest, ShowsEveryJointsEstimatesOverTheTruthAndTheChosenCompar
     EXPECT_EQ(box->itemText(1), QStringLiteral("ekf"));
     EXPECT_EQ(panel.model().comparisonSlot(), 0);
     const std::string primary = e->estimatorTable().primary;
-    const double t1 = c.history().newestTime();
+    const double t1 = panel.model().windowEnd();
+    EXPECT_EQ(t1, c.history().newestTime());
     const std::array<QString, 3> units{QStringLiteral("[\u00b0]"), QStringLiteral("[\u00b0/s]"),
                                        QStringLiteral("[\u00b0/s\u00b2]")};
     for (int row = 0; row < 3; ++row) {
@@ -331,10 +332,15 @@ TEST(LivePlotsPanelTest, ShowsEveryJointsEstimatesOverTheTruthAndTheChosenCompar
         for (std::size_t i = 0; i < ms.size(); ++i) {
           ASSERT_GT(ms[i].points.size(), 10u) << p << " " << i;
           ASSERT_EQ(traces->traces()[i].points.size(), qsizetype(ms[i].points.size()));
-          EXPECT_NEAR(traces->traces()[i].points.last().x(),
-                      area.left() + area.width() * (ms[i].points.back().t - (t1 - 30.0)) / 30.0,
-                      1e-6);
-          EXPECT_LE(traces->traces()[i].points.last().x(), area.right() + 1e-6);
+          // Each point at the centre of its pixel column, the newest column at the right edge.
+          const int cols = panel.model().columns(View::Estimates, p);
+          const double px = area.width() / cols;
+          const double width = 30.0 / cols;
+          for (qsizetype k = 0; k < traces->traces()[i].points.size(); ++k) {
+            const double col = std::floor(t1 / width) - std::floor(ms[i].points[std::size_t(k)].t / width);
+            ASSERT_NEAR(traces->traces()[i].points[k].x(), area.right() - (col + 0.5) * px, 1e-6);
+            ASSERT_GE(traces->traces()[i].points[k].x(), area.left() - px);
+          }
         }
         // Autoscale: the axis holds the lines' robust range.
         double lo = 0, hi = 0;

@@ -329,8 +329,7 @@ void LivePlotsPanel::setAutoscale(bool on) {
 }
 
 std::uint64_t LivePlotsPanel::paintedFrames() const {
-  const std::vector<int> shown = model_.shownPlots();
-  return shown.empty() ? 0 : plot_(model_.view(), shown.front()).traces->paints();
+  return painted_frames_;
 }
 
 void LivePlotsPanel::syncColumns(View view, int plot) {
@@ -380,7 +379,7 @@ void LivePlotsPanel::syncEstimators() {
   applyComparison(compare_box_->itemData(keep).toInt());
 }
 
-void LivePlotsPanel::applyAxes(int plot) {
+void LivePlotsPanel::applyAxes(int plot, bool rescale) {
   const View view = model_.view();
   Plot& pl = plot_(view, plot);
   const double w = model_.window();
@@ -394,7 +393,7 @@ void LivePlotsPanel::applyAxes(int plot) {
     pl.x->setTickInterval(step);
     pl.x->setLabelFormat(step >= 1.0 ? QStringLiteral("%.0f") : QStringLiteral("%.1f"));
   }
-  if (!autoscale_) return;
+  if (!autoscale_ || !rescale) return;
   double lo = 0.0;
   double hi = 0.0;
   // Robust: an estimator's start-up transient after a (re)start does not set the scale.
@@ -429,13 +428,19 @@ void LivePlotsPanel::mapPoints(int plot) {
   const auto& ms = model_.series(view, plot);
   auto& traces = item->traces();
   const double w = model_.window();
+  const int columns = model_.columns(view, plot);
   const double y0 = pl.y->min();
-  const double y_span = pl.y->max() - y0;
-  if (area.width() <= 0.0 || area.height() <= 0.0 || !(w > 0.0) || !(y_span > 0.0)) return;
-  const double t0 = model_.windowEnd() - w;
-  const double sx = area.width() / w;
-  const double sy = area.height() / y_span;
-  const double left = area.left();
+  const double y1 = pl.y->max();
+  if (area.width() <= 0.0 || area.height() <= 0.0 || !(w > 0.0) || !(y1 > y0) || columns < 1)
+    return;
+  // Each point is drawn at the centre of its grid column (HistoryPlotFeed's columns, window /
+  // columns wide, at most a pixel), the newest column at the right edge: between two column
+  // boundaries only the newest columns change, and only they are repainted.
+  const double width = w / columns;
+  const auto k_end = std::int64_t(std::floor(model_.windowEnd() / width));
+  const double px = area.width() / columns;
+  const double right = area.right() - 0.5 * px;
+  const double sy = area.height() / (y1 - y0);
   const double bottom = area.bottom();
   // Far outside the area the raster engine's fixed-point coordinates would overflow.
   const double y_lo = area.top() - 4.0 * area.height();
@@ -446,11 +451,36 @@ void LivePlotsPanel::mapPoints(int plot) {
     out.resize(qsizetype(pts.size()));
     QPointF* o = out.data();
     for (const core::DecimatedPoint& p : pts) {
-      const double y = std::clamp(bottom - (p.v - y0) * sy, y_lo, y_hi);
-      *o++ = QPointF(left + (p.t - t0) * sx, y);
+      const double k = double(k_end - core::minMaxColumn(p.t, width));
+      *o++ = QPointF(right - k * px, std::clamp(bottom - (p.v - y0) * sy, y_lo, y_hi));
     }
   }
-  item->update();
+  const bool scrolled = k_end != pl.k_end || y0 != pl.y_min || y1 != pl.y_max ||
+                        area != pl.area || ms.size() != pl.series_count;
+  pl.k_end = k_end;
+  pl.y_min = y0;
+  pl.y_max = y1;
+  pl.area = area;
+  pl.series_count = ms.size();
+  // Per line its point count and newest four points' pixel rows: unchanged, nothing on screen
+  // changed.
+  std::array<int, 4 * 5> tail{};
+  for (std::size_t i = 0; i < traces.size() && i < 4; ++i) {
+    const QPolygonF& pts = traces[i].points;
+    tail[5 * i] = int(pts.size());
+    for (qsizetype k = 1; k <= 4 && k <= pts.size(); ++k)
+      tail[5 * i + std::size_t(k)] = int(std::lround(pts[pts.size() - k].y()));
+  }
+  const bool tail_changed = tail != pl.tail;
+  pl.tail = tail;
+  if (scrolled || tail_changed) ++updates_this_frame_;
+  if (scrolled) {
+    item->update();
+  } else if (tail_changed) {
+    // The newest two columns and the segment into them.
+    const double strip = 3.0 * px + 3.0;
+    item->update(QRectF(area.right() - strip, area.top(), strip, area.height()));
+  }
 }
 
 void LivePlotsPanel::frameTick() {
@@ -474,11 +504,17 @@ void LivePlotsPanel::refresh(bool force) {
   syncEstimators();
   if (!model_.update(controller_.history()) && !force) return;
   const std::vector<int> shown = model_.shownPlots();
+  // The vertical ranges follow the data ten times a second (each costs quantiles of the
+  // window's points), and at once after a change of view, joint, window or pause.
+  const bool rescale = force || ++rescale_count_ >= int(kFrameRateHz / 10.0);
+  if (rescale) rescale_count_ = 0;
+  updates_this_frame_ = 0;
   for (int p : shown) {
-    applyAxes(p);
+    applyAxes(p, rescale);
     mapPoints(p);
   }
   ++frames_;
+  if (updates_this_frame_ > 0) ++painted_frames_;
   if (model_.paused()) return;
   // The line below the controls is re-laid out on every change: a few times a second is enough.
   if (!force && --info_countdown_ > 0) return;

@@ -11,9 +11,13 @@
 // (EngineController::drain) and redraws the shown charts only; hidden charts and views cost
 // nothing. The lines are drawn by one PlotTraceItem per chart; the chart's QLineSeries stay
 // empty and carry the legend (names and pens). The axes are set only when their range changes.
+// Points sit at the centre of their pixel column, the newest at the right edge, so a chart is
+// repainted whole only when a new column starts or its range changes, otherwise only its newest
+// columns and only when their pixels changed. The vertical autoscale runs at 10 Hz.
 //
 // Threads: GUI thread only.
 
+#include <QRectF>
 #include <QTimer>
 #include <QWidget>
 #include <array>
@@ -62,8 +66,8 @@ class LivePlotsPanel : public QWidget {
   QValueAxis* yAxis(View view, int plot) const { return plot_(view, plot).y; }
   QComboBox* comparisonBox() const { return compare_box_; }
   QComboBox* viewBox() const { return view_box_; }
-  // Frames drawn (refreshes that gave the shown charts new points), and paint() calls that
-  // reached the screen for the first shown chart.
+  // Frames drawn (refreshes that gave the shown charts new points), and those of them that
+  // repainted at least one chart (the others changed no pixel).
   std::uint64_t frames() const { return frames_; }
   std::uint64_t paintedFrames() const;
 
@@ -94,6 +98,13 @@ class LivePlotsPanel : public QWidget {
     PlotTraceItem* traces = nullptr;
     std::vector<QLineSeries*> legend;
     double x_span = 0.0;  // the x range set, [-x_span, 0]
+    // What the lines were last mapped with: while these stay, only the newest columns change.
+    std::int64_t k_end = 0;
+    double y_min = 0.0;
+    double y_max = 0.0;
+    QRectF area;
+    std::size_t series_count = 0;
+    std::array<int, 20> tail{};  // per line: point count, the newest points' pixel rows
   };
   const Plot& plot_(View view, int plot) const {
     return plots_[static_cast<std::size_t>(view)][static_cast<std::size_t>(plot)];
@@ -108,7 +119,7 @@ class LivePlotsPanel : public QWidget {
   void syncColumns(View view, int plot);
   void syncEstimators();
   void applyComparison(int slot);
-  void applyAxes(int plot);
+  void applyAxes(int plot, bool rescale);
   void mapPoints(int plot);
   void frameTick();
 
@@ -126,9 +137,12 @@ class LivePlotsPanel : public QWidget {
   QTimer frame_timer_;
   bool autoscale_ = true;
   std::uint64_t frames_ = 0;
+  std::uint64_t painted_frames_ = 0;
+  int updates_this_frame_ = 0;
   std::uint64_t estimator_epoch_ = ~std::uint64_t(0);
   std::string primary_name_;
   int info_countdown_ = 0;
+  int rescale_count_ = 0;
   bool compare_chosen_ = false;  // the operator picked a comparison (or none) in the box
 };
 

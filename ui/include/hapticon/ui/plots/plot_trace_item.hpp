@@ -25,7 +25,7 @@ class PlotTraceItem : public QGraphicsItem {
     bool wide = false;  // drawn five times, one pixel apart vertically: a 5 px band that shows
                         // on both sides of the lines drawn after it (the truth under the
                         // estimates)
-    QPolygonF points;   // pixel coordinates in the chart, oldest first
+    QPolygonF points;   // pixel coordinates in the chart, x non-decreasing
   };
 
   explicit PlotTraceItem(QGraphicsItem* parent = nullptr);
