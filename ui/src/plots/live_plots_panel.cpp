@@ -383,10 +383,12 @@ void LivePlotsPanel::applyAxes(int plot, bool rescale) {
   const View view = model_.view();
   Plot& pl = plot_(view, plot);
   const double w = model_.window();
-  if (pl.x_span != w) {
+  // Three time intervals in a narrow chart (the grid of all joints), six in a wide one.
+  const bool narrow = pl.chart->plotArea().width() < 300.0;
+  if (pl.x_span != w || pl.x_narrow != narrow) {
     pl.x_span = w;
+    pl.x_narrow = narrow;
     pl.x->setRange(-w, 0.0);
-    const bool narrow = pl.chart->plotArea().width() < 300.0;
     const double step = narrow ? niceStep(w, 3) : niceStep(w, 6);
     pl.x->setTickType(QValueAxis::TicksDynamic);
     pl.x->setTickAnchor(0.0);

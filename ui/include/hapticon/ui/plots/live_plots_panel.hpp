@@ -98,6 +98,7 @@ class LivePlotsPanel : public QWidget {
     PlotTraceItem* traces = nullptr;
     std::vector<QLineSeries*> legend;
     double x_span = 0.0;  // the x range set, [-x_span, 0]
+    bool x_narrow = false;
     // What the lines were last mapped with: while these stay, only the newest columns change.
     std::int64_t k_end = 0;
     double y_min = 0.0;
