@@ -159,8 +159,7 @@ TEST(LivePlotsModelTest, HandleAndMeasuredViewsNameTheirSeriesInOperatorUnits) {
   m.setView(View::Handle);
   EXPECT_EQ(m.shownPlots(), (std::vector<int>{0, 1, 2, 3}));
   const std::array<std::array<std::string, 3>, 4> labels{
-      {{"x", "y", "z"}, {"vx", "vy", "vz"}, {"ax", "ay", "az"},
-       {"\u03c9x", "\u03c9y", "\u03c9z"}}};
+      {{"x", "y", "z"}, {"vx", "vy", "vz"}, {"ax", "ay", "az"}, {"\u03c9x", "\u03c9y", "\u03c9z"}}};
   const std::array<std::string, 4> units{"[mm]", "[mm/s]", "[m/s\u00b2]", "[\u00b0/s]"};
   for (int p = 0; p < 4; ++p) {
     EXPECT_EQ(LivePlotsModel::yTitle(View::Handle, p), units[std::size_t(p)]);
@@ -293,9 +292,9 @@ TEST(LivePlotsPanelTest, ShowsEveryJointsEstimatesOverTheTruthAndTheChosenCompar
     panel.show();
     ASSERT_EQ(c.connectDevice(steppedSim()).toStdString(), "");
     core::Engine* e = c.engine();
-    ASSERT_TRUE(e->setComparisonEstimator(
-                      0, core::makeEstimator("ekf", e->model(), e->options().rate_hz))
-                    .posted());
+    ASSERT_TRUE(
+        e->setComparisonEstimator(0, core::makeEstimator("ekf", e->model(), e->options().rate_hz))
+            .posted());
     for (int i = 0; i < 6; ++i)
       c.runCycles(500);
     panel.refresh(true);
@@ -337,7 +336,8 @@ TEST(LivePlotsPanelTest, ShowsEveryJointsEstimatesOverTheTruthAndTheChosenCompar
           const double px = area.width() / cols;
           const double width = 30.0 / cols;
           for (qsizetype k = 0; k < traces->traces()[i].points.size(); ++k) {
-            const double col = std::floor(t1 / width) - std::floor(ms[i].points[std::size_t(k)].t / width);
+            const double col =
+                std::floor(t1 / width) - std::floor(ms[i].points[std::size_t(k)].t / width);
             ASSERT_NEAR(traces->traces()[i].points[k].x(), area.right() - (col + 0.5) * px, 1e-6);
             ASSERT_GE(traces->traces()[i].points[k].x(), area.left() - px);
           }

@@ -194,9 +194,10 @@ LivePlotsPanel::Plot LivePlotsPanel::makePlot(View view, int plot, bool compact)
   pl.x = new QValueAxis;
   pl.y = new QValueAxis;
   // Rows of a grid share the time axis: only the bottom row labels it.
-  const bool bottom = view == View::Estimates ? plot / LivePlotsModel::kJoints ==
-                                                    LivePlotsModel::kEstimateRows - 1
-                                              : view == View::Handle ? plot >= 2 : plot == 1;
+  const bool bottom = view == View::Estimates
+                          ? plot / LivePlotsModel::kJoints == LivePlotsModel::kEstimateRows - 1
+                      : view == View::Handle ? plot >= 2
+                                             : plot == 1;
   if (bottom) pl.x->setTitleText(kTimeTitle);
   if (view == View::Estimates && !bottom) pl.x->setLabelsVisible(false);
   pl.y->setTitleText(QString::fromUtf8(LivePlotsModel::yTitle(view, plot)));
@@ -340,7 +341,8 @@ void LivePlotsPanel::syncColumns(View view, int plot) {
   // New columns are refilled from the history at the next update: do it now, not at the next
   // frame (there is none while the engine is stopped). Queued: several charts change together.
   if (view == model_.view())
-    QMetaObject::invokeMethod(this, [this] { refresh(true); }, Qt::QueuedConnection);
+    QMetaObject::invokeMethod(
+        this, [this] { refresh(true); }, Qt::QueuedConnection);
 }
 
 void LivePlotsPanel::syncEstimators() {
@@ -415,8 +417,8 @@ void LivePlotsPanel::applyAxes(int plot, bool rescale) {
   const double nhi = std::ceil((hi + pad) / step) * step;
   y->setRange(nlo, nhi);
   y->setTickCount(int(std::lround((nhi - nlo) / step)) + 1);
-  const QString format = step >= 1.0   ? QStringLiteral("%.0f")
-                         : step >= 0.1 ? QStringLiteral("%.1f")
+  const QString format = step >= 1.0    ? QStringLiteral("%.0f")
+                         : step >= 0.1  ? QStringLiteral("%.1f")
                          : step >= 0.01 ? QStringLiteral("%.2f")
                                         : QStringLiteral("%.3f");
   if (y->labelFormat() != format) y->setLabelFormat(format);
@@ -457,8 +459,8 @@ void LivePlotsPanel::mapPoints(int plot) {
       *o++ = QPointF(right - k * px, std::clamp(bottom - (p.v - y0) * sy, y_lo, y_hi));
     }
   }
-  const bool scrolled = k_end != pl.k_end || y0 != pl.y_min || y1 != pl.y_max ||
-                        area != pl.area || ms.size() != pl.series_count;
+  const bool scrolled = k_end != pl.k_end || y0 != pl.y_min || y1 != pl.y_max || area != pl.area ||
+                        ms.size() != pl.series_count;
   pl.k_end = k_end;
   pl.y_min = y0;
   pl.y_max = y1;
@@ -522,11 +524,13 @@ void LivePlotsPanel::refresh(bool force) {
   if (!force && --info_countdown_ > 0) return;
   info_countdown_ = int(kFrameRateHz / 4.0);
   const double rate = controller_.settings().config.rate_hz;
-  const QString primary = primary_name_.empty()
-                              ? QStringLiteral("not connected")
-                              : QStringLiteral("primary %1").arg(QString::fromStdString(primary_name_));
-  const QString text = QStringLiteral("%1 \u00b7 %2 Hz data \u00b7 %3 points (min/max per pixel "
-                                      "column)")
+  const QString primary =
+      primary_name_.empty()
+          ? QStringLiteral("not connected")
+          : QStringLiteral("primary %1").arg(QString::fromStdString(primary_name_));
+  const QString text = QStringLiteral(
+                           "%1 \u00b7 %2 Hz data \u00b7 %3 points (min/max per pixel "
+                           "column)")
                            .arg(primary)
                            .arg(rate, 0, 'f', 0)
                            .arg(model_.shownPointCount());

@@ -281,7 +281,8 @@ int runConsole(QApplication& app, const QStringList& arguments) {
           tuning == nullptr ? QStringLiteral("the Tuning panel is missing")
                             : tuning->session().setComparison(o.compare.toStdString(), true);
       if (!compare_error.isEmpty()) {
-        printLine(stderr, QStringLiteral("hapticon: --compare %1: ").arg(o.compare) + compare_error);
+        printLine(stderr,
+                  QStringLiteral("hapticon: --compare %1: ").arg(o.compare) + compare_error);
         return 2;
       }
     }

@@ -7,8 +7,8 @@
 //     index row * 7 + joint (rows: angle, rate, acceleration); with one joint chosen only that
 //     joint's three plots have series, in drawing order: the truth, the comparison, the primary.
 //     Legends name the estimator ("J3 truth", "J3 ekf", "J3 nmkf" for one joint; "truth", "ekf",
-//     "nmkf" in the grid of all joints, whose chart titles name the joint and the quantity): "q̂" with its combining
-//     accent came out as a plain "q" in Qt Charts' legends.
+//     "nmkf" in the grid of all joints, whose chart titles name the joint and the quantity): "q̂"
+//     with its combining accent came out as a plain "q" in Qt Charts' legends.
 //   - Handle (base frame, from the primary estimate): position x, y, z [mm], velocity [mm/s],
 //     acceleration [m/s²], angular velocity [°/s].
 //   - Measured: measured joint angles [°] (and the true ones for one joint when simulated) and
@@ -36,8 +36,12 @@ class LivePlotsModel {
   enum EstimateRow { Angle = 0, Rate = 1, Acceleration = 2 };
   static constexpr int kEstimateRows = 3;
   static constexpr int kJoints = 7;
-  enum HandlePlot { HandlePosition = 0, HandleVelocity = 1, HandleAcceleration = 2,
-                    HandleAngularVelocity = 3 };
+  enum HandlePlot {
+    HandlePosition = 0,
+    HandleVelocity = 1,
+    HandleAcceleration = 2,
+    HandleAngularVelocity = 3
+  };
   enum MeasuredPlot { MeasuredAngles = 0, MeasuredTorques = 1 };
   static constexpr double kMinWindow = 2.0;   // [s]
   static constexpr double kMaxWindow = 30.0;  // [s]
@@ -118,8 +122,8 @@ class LivePlotsModel {
   std::string primary_name_;
   bool truth_ = false;
   bool paused_ = false;
-  std::array<HistoryPlotFeed, kViewCount> feeds_{
-      HistoryPlotFeed(kEstimateRows * kJoints), HistoryPlotFeed(4), HistoryPlotFeed(2)};
+  std::array<HistoryPlotFeed, kViewCount> feeds_{HistoryPlotFeed(kEstimateRows * kJoints),
+                                                 HistoryPlotFeed(4), HistoryPlotFeed(2)};
 };
 
 }  // namespace hapticon::ui

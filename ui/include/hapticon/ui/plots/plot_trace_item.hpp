@@ -21,7 +21,7 @@ namespace hapticon::ui {
 class PlotTraceItem : public QGraphicsItem {
  public:
   struct Trace {
-    QPen pen;          // cosmetic, 1 px
+    QPen pen;           // cosmetic, 1 px
     bool wide = false;  // drawn five times, one pixel apart vertically: a 5 px band that shows
                         // on both sides of the lines drawn after it (the truth under the
                         // estimates)
@@ -41,8 +41,7 @@ class PlotTraceItem : public QGraphicsItem {
   std::uint64_t paints() const { return paints_; }
 
   QRectF boundingRect() const override { return area_; }
-  void paint(QPainter* painter, const QStyleOptionGraphicsItem* option,
-             QWidget* widget) override;
+  void paint(QPainter* painter, const QStyleOptionGraphicsItem* option, QWidget* widget) override;
 
  private:
   QRectF area_;
