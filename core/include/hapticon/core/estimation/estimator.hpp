@@ -101,24 +101,27 @@ class Estimator {
   // setParameter() on an adaptive key pins it: the explicit value (an operator's, a preset's)
   // wins over the adaptation until releaseParameter(key); unknown keys throw
   // std::invalid_argument. Not real-time: call between steps on the owning thread.
-  virtual bool pinned(std::string_view key) const = 0;
-  virtual void releaseParameter(std::string_view key) = 0;
+  //
+  // The defaults below are those of an estimator without self-tuning (nothing pinned, calls
+  // ignored), so test doubles and other estimators need not implement them.
+  virtual bool pinned(std::string_view /*key*/) const { return false; }
+  virtual void releaseParameter(std::string_view /*key*/) {}
   void releaseAll();
   // Keeps the adapted values as they are without changing `adapt` (the engine while force output
   // is on). Real-time safe.
-  virtual void holdAdaptation(bool hold) = 0;
-  virtual SelfTuneStatus selfTuneStatus() const = 0;
+  virtual void holdAdaptation(bool /*hold*/) {}
+  virtual SelfTuneStatus selfTuneStatus() const { return {}; }
   // Where the search runs. Synchronous (the default): on the owning thread, inside the step()
   // that closes a window, so an offline run is deterministic (its CPU time is counted in
   // SelfTuneStatus::search_cpu_s, not as step cost). Asynchronous: step() only hands the window
   // over (no allocation, no lock) and some other thread must call runPendingTune(); the result
   // is still applied at its due sample when it is ready by then (the same estimates as the
   // synchronous run), else as soon as it is (counted in `late`). Call before the first step.
-  virtual void setAsyncTuning(bool async) = 0;
+  virtual void setAsyncTuning(bool /*async*/) {}
   // Asynchronous mode, from one other thread (the engine's tuning thread): runs the search
   // posted by step(), if any, and returns whether it ran one. Allocates; not real-time. Safe to
   // call concurrently with step() on the owning thread, never concurrently with itself.
-  virtual bool runPendingTune() = 0;
+  virtual bool runPendingTune() { return false; }
 
  protected:
   Estimator() = default;
