@@ -95,6 +95,11 @@ Engine::Engine(const DeviceModel& model, std::unique_ptr<DeviceIo> device,
     throw std::invalid_argument(std::string("safety limits: ") + why);
   }
   control_params_ = options_.control;
+  adapt_with_force_ = options_.adapt_with_force;
+  adapt_with_force_flag_.store(adapt_with_force_);
+  async_tuning_ = !options_.free_run;
+  prepareTuning(*primary_);
+  tune_list_.push_back(primary_.get());
   shadow_[0] = primary_.get();
   shadow_values_[0] = detail::parameterValues(*primary_);
   EstimatorTable table;
@@ -118,6 +123,8 @@ Engine::~Engine() {
   TorqueProgram* p = nullptr;
   while (programs_done_.tryPop(p))
     delete p;
+  std::lock_guard tune_lock(tune_mutex_);
+  tune_list_.clear();  // the tuning thread is stopped; the worker's estimators go with it
 }
 
 void Engine::connect() {
@@ -157,12 +164,14 @@ void Engine::start() {
   // The scheduler and memory-lock results are written by the worker before it cycles.
   while (!realtime_done_.load(std::memory_order_acquire))
     std::this_thread::yield();
+  startTuning();
 }
 
 void Engine::stop() {
   stop_requested_.store(true);
   if (worker_.joinable()) worker_.join();
   running_.store(false, std::memory_order_release);
+  stopTuning();
 }
 
 bool Engine::wait() {
@@ -170,6 +179,7 @@ bool Engine::wait() {
   if (options_.max_cycles == 0) return false;
   worker_.join();
   running_.store(false, std::memory_order_release);
+  stopTuning();
   return true;
 }
 
@@ -256,6 +266,7 @@ void Engine::runCycles(std::uint64_t n) {
   for (std::uint64_t i = 0; i < n; ++i) {
     applyCommands();
     cycle(period_, 0.0, monotonicNow());
+    runPendingTunesInline();
   }
   stepping_.store(false);
 }
@@ -286,6 +297,9 @@ EngineStatus Engine::status() {
     s.scheduler = "not started";
   }
   s.commands_applied = commands_applied_.load(std::memory_order_relaxed);
+  s.adapt_with_force = adapt_with_force_flag_.load(std::memory_order_relaxed);
+  s.tuning_thread = tuner_.joinable();
+  s.tuning_searches = tune_searches_.load(std::memory_order_relaxed);
   return s;
 }
 

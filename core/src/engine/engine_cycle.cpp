@@ -95,6 +95,7 @@ void Engine::cycle(double period, double wake_latency, double wake_time) {
       }
       estimators_started_ = true;
     }
+    holdAdaptation();
     EstimatorInput in;
     in.t = sample_.t;
     in.q_meas = sample_.q;
@@ -181,6 +182,7 @@ void Engine::cycle(double period, double wake_latency, double wake_time) {
     fillEstimate(s.comparison[i], comparison_out_[i], comparison_[i] != nullptr);
   }
   s.estimator_epoch = epoch_;
+  fillSelfTune(s.self_tune);
   s.tau = tau;
   s.tau_gravity = control_out_.tau_gravity;
   s.env_wrench = control_out_.wrench;

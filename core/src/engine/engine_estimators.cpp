@@ -85,8 +85,10 @@ CommandTicket Engine::setPrimaryEstimator(std::unique_ptr<Estimator> estimator) 
   c.type = CommandType::SetPrimaryEstimator;
   c.estimator = estimator.get();
   std::vector<double> values = parameterValues(*estimator);  // before the worker owns it
+  prepareTuning(*estimator);
   CommandTicket t = post(c);
   if (!t.posted()) return t;
+  registerTuning(estimator.get());
   EstimatorTable table = tables_.back();
   table.primary = std::string(estimator->name());
   table.epoch = t.seq;
@@ -108,8 +110,10 @@ CommandTicket Engine::setComparisonEstimator(int slot, std::unique_ptr<Estimator
   c.slot = slot;
   c.estimator = estimator.get();
   std::vector<double> values = estimator ? parameterValues(*estimator) : std::vector<double>{};
+  if (estimator) prepareTuning(*estimator);
   CommandTicket t = post(c);
   if (!t.posted()) return t;
+  if (estimator) registerTuning(estimator.get());
   EstimatorTable table = tables_.back();
   table.comparison[static_cast<std::size_t>(slot)] =
       estimator ? std::string(estimator->name()) : std::string();

@@ -41,6 +41,10 @@ std::string_view toString(CommandType t) {
       return "start_program";
     case CommandType::AbortProgram:
       return "abort_program";
+    case CommandType::ReleaseEstimatorParameter:
+      return "release_estimator_parameter";
+    case CommandType::SetAdaptWithForce:
+      return "set_adapt_with_force";
   }
   return "unknown";
 }
@@ -180,6 +184,7 @@ void Engine::applyCommand(Command& cmd) {
       }
       try {
         e->setParameter(std::string_view(cmd.key.data()), cmd.value);
+        if (cmd.slot < 0) self_tune_dirty_ = true;
         ack(cmd, true, "ok");
       } catch (const std::exception& ex) {
         ack(cmd, false, ex.what());
@@ -193,6 +198,7 @@ void Engine::applyCommand(Command& cmd) {
       retire(primary_.release());
       primary_.reset(incoming);
       primary_out_ = EstimatorOutput{};
+      self_tune_dirty_ = true;
       epoch_ = cmd.seq;
       ack(cmd, true, "ok");
       return;
@@ -236,6 +242,32 @@ void Engine::applyCommand(Command& cmd) {
       ack(cmd, true, "ok");
       return;
     }
+    case CommandType::ReleaseEstimatorParameter: {
+      Estimator* e =
+          cmd.slot < 0 ? primary_.get() : comparison_[static_cast<std::size_t>(cmd.slot)].get();
+      if (e == nullptr) {
+        ack(cmd, false, "refused: estimator slot is empty");
+        return;
+      }
+      try {
+        const std::string_view key(cmd.key.data());
+        if (key.empty()) {
+          e->releaseAll();
+        } else {
+          e->releaseParameter(key);
+        }
+        if (cmd.slot < 0) self_tune_dirty_ = true;
+        ack(cmd, true, "ok: released to the self-tuning");
+      } catch (const std::exception& ex) {
+        ack(cmd, false, ex.what());
+      }
+      return;
+    }
+    case CommandType::SetAdaptWithForce:
+      adapt_with_force_ = cmd.value != 0.0;
+      adapt_with_force_flag_.store(adapt_with_force_, std::memory_order_relaxed);
+      ack(cmd, true, "ok");
+      return;
     case CommandType::AbortProgram:
       if (program_ == nullptr) {
         ack(cmd, false, "refused: no program is running");
@@ -267,7 +299,7 @@ void Engine::collectLocked() {
     fault_log_.push_back(f);
   Estimator* e = nullptr;
   while (retired_.tryPop(e))
-    delete e;
+    disposeEstimator(e);  // never while the tuning thread runs its search (engine_tuning.cpp)
 }
 
 CommandTicket Engine::post(Command& cmd) {

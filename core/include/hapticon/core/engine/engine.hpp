@@ -30,10 +30,22 @@
 //     faults(), estimatorTable(), subscribe(): any control thread, also while running (they take
 //     a control-side mutex the worker never touches);
 //   - everything else runs on the worker. The worker never allocates, locks or does I/O except
-//     through the device backend's read/write.
+//     through the device backend's read/write;
+//   - the tuning thread (real-time mode, started and stopped with the worker, normal priority)
+//     runs the estimators' self-tuning searches (Estimator::runPendingTune) every few ms. It
+//     shares only tune_mutex_ with the control threads, never with the worker, and never holds
+//     it during a search (docs/architecture.md, "Threads").
+//
+// Self-tuning (docs/estimators.md, "Self-tuning"): in real-time and stepped mode every estimator
+// the engine runs is put in asynchronous tuning before its first step (the worker only hands a
+// window over); the tuning thread runs the searches, and runCycles() runs them on the caller
+// after each cycle. In free-run mode they stay synchronous, so a free-run replay gives the
+// estimates of an offline run. While force output is on, the engine holds the adaptation of
+// every estimator (Estimator::holdAdaptation) unless adapt_with_force is set.
 
 #include <array>
 #include <atomic>
+#include <condition_variable>
 #include <cstdint>
 #include <memory>
 #include <mutex>
@@ -69,6 +81,9 @@ struct EngineOptions {
   // 0: sleep to the deadline. At most half a period.
   double spin_s = 0.0;
   std::uint64_t max_cycles = 0;  // the worker stops by itself after this many cycles (0: never)
+  // Let the estimators' self-tuning adapt while force output is on (default: held, since the
+  // control law's damping uses the estimates). setAdaptWithForce() changes it while running.
+  bool adapt_with_force = false;
   ControlParams control;
   SafetyLimits safety;
 };
@@ -87,6 +102,8 @@ enum class CommandType : std::uint8_t {
   SetSafetyLimits,
   StartProgram,
   AbortProgram,
+  ReleaseEstimatorParameter,
+  SetAdaptWithForce,
 };
 std::string_view toString(CommandType t);
 
@@ -136,6 +153,18 @@ struct EngineStatus {
   bool memory_locked = false;
   std::string memory_lock_error;  // empty when locked or not requested
   std::uint64_t commands_applied = 0;
+  bool adapt_with_force = false;       // EngineOptions::adapt_with_force, as last set
+  bool tuning_thread = false;          // the tuning thread is running
+  std::uint64_t tuning_searches = 0;   // self-tuning searches run off the worker (thread, stepped)
+};
+
+// A slot's self-tuning and parameters, read when the worker is not running.
+struct EstimatorSelfTune {
+  std::string estimator;  // empty: slot unused
+  SelfTuneStatus status;
+  std::vector<ParameterInfo> schema;
+  std::vector<double> values;  // in force, same order as schema
+  std::vector<bool> pinned;    // same order
 };
 
 class Engine {
@@ -179,6 +208,12 @@ class Engine {
   CommandTicket setPrimaryEstimator(std::unique_ptr<Estimator> estimator);
   CommandTicket setComparisonEstimator(int slot,
                                        std::unique_ptr<Estimator> estimator);  // null: clear
+  // Gives a pinned adaptive parameter of a slot (-1 primary) back to the self-tuning
+  // (Estimator::releaseParameter); an empty key releases every adaptive parameter. Refused for
+  // an unknown or non-adaptive key.
+  CommandTicket releaseEstimatorParameter(int slot, std::string_view key);
+  // Whether the estimators may adapt while force output is on.
+  CommandTicket setAdaptWithForce(bool allow);
   CommandTicket setControlParams(const ControlParams& params);
   CommandTicket setSafetyLimits(const SafetyLimits& limits);
   // A program that drives the device in place of the control law (torque_program.hpp) while
@@ -213,6 +248,10 @@ class Engine {
   // when it was handed to the engine, then every setEstimatorParameter accepted since (a
   // command is applied before the next cycle, so after one cycle these are the filter's).
   std::vector<double> estimatorParameterValues(int slot);
+  // The estimator of a slot (-1 primary) itself: self-tuning status, values in force (adapted
+  // ones included) and pins. Only while the worker is not running (before start(), after
+  // stop() or wait(), between runCycles()); throws std::logic_error while it runs.
+  EstimatorSelfTune estimatorSelfTune(int slot);
 
   const DeviceModel& model() const { return model_; }
   const EngineOptions& options() const { return options_; }
@@ -252,6 +291,20 @@ class Engine {
   void computeHandle(const Vec7& q, const Vec7& qd, const Vec7& qdd, bool have_rates);
   void retire(Estimator* e);
   void endProgram(const char* abort_reason);  // nullptr: it finished by itself
+  void holdAdaptation();                     // worker: force output holds the self-tuning
+  void fillSelfTune(SelfTuneTelemetry& t);   // worker: the primary's, into the telemetry
+
+  // Tuning thread and its registry (engine_tuning.cpp).
+  void startTuning();
+  void stopTuning();
+  void tuningMain();
+  // Control side: an estimator handed to the worker joins the registry (made asynchronous
+  // before, when async_tuning_); a retired one leaves it and is deleted, by the tuning thread
+  // if it is running that estimator's search at the time.
+  void prepareTuning(Estimator& e) const;
+  void registerTuning(Estimator* e);
+  void disposeEstimator(Estimator* e);
+  void runPendingTunesInline();  // stepped mode, on the caller
 
   DeviceModel model_;
   EngineOptions options_;
@@ -283,6 +336,8 @@ class Engine {
   FaultInfo active_fault_;
   std::uint64_t cycle_ = 0;
   std::uint64_t epoch_ = 0;
+  bool adapt_with_force_ = false;
+  bool self_tune_dirty_ = true;  // the primary's values or pins may have changed
 
   // Shared with control threads.
   CommandRing commands_;
@@ -303,6 +358,7 @@ class Engine {
   std::atomic<bool> stop_requested_{false};
   std::atomic<bool> stepping_{false};
   std::atomic<bool> realtime_done_{false};
+  std::atomic<bool> adapt_with_force_flag_{false};
   TimingHistogram jitter_hist_;
   TimingHistogram compute_hist_;
   TimingHistogram latency_hist_;
@@ -317,6 +373,19 @@ class Engine {
   std::vector<CommandAck> ack_log_;  // last 256
   std::vector<FaultInfo> fault_log_;
   std::vector<EstimatorTable> tables_;  // recent tables by epoch (= seq of the change)
+
+  // Self-tuning off the worker. tune_mutex_ is taken by control threads (after control_mutex_
+  // when both are held) and by the tuning thread, never by the worker, and never held during a
+  // search.
+  bool async_tuning_ = false;  // real-time engine: estimators tune asynchronously
+  std::mutex tune_mutex_;
+  std::condition_variable tune_cv_;
+  std::vector<Estimator*> tune_list_;       // every estimator the worker owns or will own
+  Estimator* tune_busy_ = nullptr;          // whose search the tuning thread is running
+  std::vector<Estimator*> tune_graveyard_;  // retired while busy: the tuning thread deletes it
+  bool tune_stop_ = false;
+  std::thread tuner_;
+  std::atomic<std::uint64_t> tune_searches_{0};
   std::array<const Estimator*, kMaxComparisonEstimators + 1> shadow_{};          // [0] primary
   std::array<std::vector<double>, kMaxComparisonEstimators + 1> shadow_values_;  // by schema
 };

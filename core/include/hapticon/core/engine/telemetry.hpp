@@ -26,6 +26,30 @@ namespace hapticon::core {
 inline constexpr int kMaxComparisonEstimators = 8;  // comparison slots beside the primary
 inline constexpr int kMaxTelemetrySubscribers = 4;
 inline constexpr std::size_t kTelemetryRingCapacity = 2048;  // per subscriber (0.5 s at 4 kHz)
+// Parameter values of the primary estimator carried in every sample (the first ones of its
+// schema; the reference estimators have at most 16).
+inline constexpr std::size_t kSelfTuneTelemetryValues = 24;
+
+// The primary estimator's self-tuning in a cycle (Estimator::selfTuneStatus, docs/estimators.md,
+// "Self-tuning"), with the values of its parameters in force: the receiver maps index i to the
+// key of schema entry i (Engine::estimatorParameters(-1) for the sample's estimator_epoch).
+// Float values keep the sample small; they are for display, never for setting a parameter.
+struct SelfTuneTelemetry {
+  bool supported = false;         // the estimator can tune itself
+  bool enabled = false;           // its `adapt` is 1
+  bool held = false;              // the values are held (force output on, see adapt_with_force)
+  bool async = false;             // the searches run on the engine's tuning thread
+  bool adapt_with_force = false;  // the engine lets it adapt while force output is on
+  std::uint8_t value_count = 0;   // entries of `values` in use: min(schema size, capacity)
+  std::uint32_t pinned_mask = 0;  // bit i: schema entry i pinned by an explicit value
+  std::uint32_t tunes = 0;        // results applied
+  std::uint32_t late = 0;         // of which applied after their due sample
+  std::uint32_t skipped = 0;      // windows dropped while a search was still pending
+  double last_tune_t = -1.0;      // device time of the last result applied [s] (-1: none)
+  std::array<float, kSelfTuneTelemetryValues> values{};  // in the schema's units
+};
+static_assert(kSelfTuneTelemetryValues <= 32, "pinned_mask has 32 bits");
+
 
 // One estimator's output in a cycle.
 struct EstimateTelemetry {
@@ -57,6 +81,7 @@ struct TelemetrySample {
   EstimateTelemetry primary;
   std::array<EstimateTelemetry, kMaxComparisonEstimators> comparison;
   std::uint64_t estimator_epoch = 0;
+  SelfTuneTelemetry self_tune;  // the primary's
 
   // Commands.
   Vec7 tau = Vec7::Zero();          // torque written this cycle [N·m] (zero unless enabled)
