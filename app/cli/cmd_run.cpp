@@ -38,6 +38,7 @@ struct RunOptions {
   std::string preset;  // empty: "paper" for the paper scenario (its sigma = 0.1 rad), else none
   bool enable_force = false;
   bool free_run = false;
+  bool adapt_with_force = false;
   bool no_realtime = false;
   int priority = 80;
   double spin_us = 0.0;
@@ -86,6 +87,33 @@ std::unique_ptr<core::Estimator> estimatorOrError(const std::string& name,
   } catch (const std::invalid_argument& e) {
     throw CliError(option + ": " + e.what());
   }
+}
+
+// The primary's self-tuning at the end of the run (docs/estimators.md, "Self-tuning").
+nlohmann::json selfTuneJson(const core::EstimatorSelfTune& st, const core::EngineStatus& es) {
+  nlohmann::json j;
+  j["supported"] = st.status.supported;
+  j["adapt_with_force"] = es.adapt_with_force;
+  if (!st.status.supported) return j;
+  j["enabled"] = st.status.enabled;
+  j["held"] = st.status.held;
+  j["async"] = st.status.async;
+  j["tunes"] = st.status.tunes;
+  j["late"] = st.status.late;
+  j["skipped"] = st.status.skipped;
+  j["last_tune_t"] = st.status.last_tune_t >= 0.0 ? nlohmann::json(st.status.last_tune_t)
+                                                  : nlohmann::json(nullptr);
+  j["search_cpu_s"] = st.status.search_cpu_s;
+  nlohmann::json values = nlohmann::json::object();
+  nlohmann::json pinned = nlohmann::json::array();
+  for (std::size_t i = 0; i < st.schema.size(); ++i) {
+    if (!st.schema[i].adaptive) continue;
+    values[st.schema[i].key] = st.values[i];
+    if (st.pinned[i]) pinned.push_back(st.schema[i].key);
+  }
+  j["values"] = values;
+  j["pinned"] = pinned;
+  return j;
 }
 
 void runEngine(CliContext& ctx, const RunOptions& o) {
@@ -143,6 +171,7 @@ void runEngine(CliContext& ctx, const RunOptions& o) {
   eo.rt_priority = o.priority;
   eo.spin_s = o.spin_us * 1e-6;
   eo.max_cycles = cycles;
+  eo.adapt_with_force = o.adapt_with_force;
   if (o.enable_force && dev->simulated() && o.backend == "sim") {
     // Gravity compensation plus a soft joint spring holding the scenario's initial pose.
     eo.control.spring_mode = core::SpringMode::Joint;
@@ -286,6 +315,7 @@ void runEngine(CliContext& ctx, const RunOptions& o) {
   }
   doc["compare"] = cmp;
   doc["preset"] = preset.empty() ? "none" : preset;
+  doc["self_tune"] = selfTuneJson(engine->estimatorSelfTune(-1), engine->status());
   if (recorder) {
     doc["record"] = {
         {"file", o.record}, {"rows", recorder->rowsWritten()}, {"dropped", recorder->dropped()}};
@@ -303,7 +333,8 @@ void registerRunCommands(CLI::App& app, CliContext& ctx) {
       "Run the real-time engine headless with a device backend and print a JSON report:\n"
       "{\"cycles\", \"rate_hz\", \"missed_deadlines\", \"period_jitter_us\": {\"p50\",\"p99\","
       "\"max\"}, \"compute_us\": {...}, \"realtime\": {\"scheduler\", \"memory_locked\"}, "
-      "\"faults\": [...], \"final_state\", ...}.\n"
+      "\"faults\": [...], \"final_state\", \"self_tune\": {\"tunes\", \"late\", \"skipped\", "
+      "\"last_tune_t\", \"held\", \"values\", ...}, ...}.\n"
       "Deadline miss: a cycle whose compute time exceeds the period, or that woke more than one "
       "period late. Jitter: |period - 1/rate| between consecutive wake-ups.");
   sub->add_option(
@@ -330,6 +361,10 @@ void registerRunCommands(CLI::App& app, CliContext& ctx) {
                 "engine writes zero torque");
   sub->add_flag("--free-run", o->free_run,
                 "No sleeping: cycle as fast as possible in simulated time (simulated devices)");
+  sub->add_flag("--adapt-with-force", o->adapt_with_force,
+                "Let the estimators' self-tuning adapt while force output is on (default: held "
+                "at their values while it is, since the control law's damping uses the "
+                "estimates)");
   sub->add_flag("--no-realtime", o->no_realtime, "Do not request SCHED_FIFO or mlockall");
   sub->add_option("--priority", o->priority, "SCHED_FIFO priority, 1 to 99");
   sub->add_option("--spin-us", o->spin_us,

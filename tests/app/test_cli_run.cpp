@@ -194,3 +194,53 @@ TEST(CliRun, PaperScenarioRunsWithThePapersTuning) {
 
 }  // namespace
 }  // namespace hapticon::cli
+
+namespace hapticon::cli {
+namespace {
+
+// The primary's self-tuning at the end of the run: adapting without force output, held with it
+// unless --adapt-with-force (docs/estimators.md, "Self-tuning").
+TEST(CliRun, ReportsThePrimarysSelfTuning) {
+  const std::vector<std::string> base{"run",        "--device", "sim",         "--free-run",
+                                      "--duration", "3.2",      "--scenario",  "operator",
+                                      "--seed",     "3",        "--estimator", "ti-kf"};
+  const Result free = run(base);
+  ASSERT_EQ(free.code, 0) << free.err;
+  const json a = json::parse(free.out)["self_tune"];
+  EXPECT_EQ(a["supported"], true);
+  EXPECT_EQ(a["enabled"], true);
+  EXPECT_EQ(a["held"], false);
+  EXPECT_EQ(a["async"], false);  // free run: synchronous, as hapticon-cli estimate
+  EXPECT_GE(a["tunes"].get<int>(), 1);
+  EXPECT_EQ(a["late"], 0);
+  EXPECT_GT(a["last_tune_t"].get<double>(), 2.9);
+  EXPECT_EQ(a["adapt_with_force"], false);
+  for (const char* k : {"sigma_q", "jerk_noise", "bias_rw"})
+    EXPECT_TRUE(a["values"][k].is_number()) << k;
+  EXPECT_EQ(a["pinned"], json::array());
+
+  std::vector<std::string> force = base;
+  force.push_back("--enable-force");
+  const Result held = run(force);
+  ASSERT_EQ(held.code, 0) << held.err;
+  const json b = json::parse(held.out)["self_tune"];
+  EXPECT_EQ(b["held"], true);
+  EXPECT_EQ(b["tunes"], 0);
+  EXPECT_EQ(b["last_tune_t"], nullptr);
+
+  force.push_back("--adapt-with-force");
+  const Result allowed = run(force);
+  ASSERT_EQ(allowed.code, 0) << allowed.err;
+  const json c = json::parse(allowed.out)["self_tune"];
+  EXPECT_EQ(c["adapt_with_force"], true);
+  EXPECT_EQ(c["held"], false);
+  EXPECT_GE(c["tunes"].get<int>(), 1);
+
+  const Result fixed =
+      run({"run", "--device", "sim", "--free-run", "--duration", "0.1", "--estimator", "fd-lpf"});
+  ASSERT_EQ(fixed.code, 0) << fixed.err;
+  EXPECT_EQ(json::parse(fixed.out)["self_tune"]["supported"], false);
+}
+
+}  // namespace
+}  // namespace hapticon::cli
