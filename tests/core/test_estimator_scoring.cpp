@@ -271,8 +271,8 @@ TEST(Autotune, RescaleLeavesTheEstimatesUnchanged) {
   const auto in = plantInputs(1e-4, 24);
   const hc::DeviceModel m = hc::referenceDevice();
   for (const char* name : {"nmkf", "ti-kf", "kf-pll"}) {
-    auto a = hc::makeEstimator(name, m, 1000.0);
-    auto b = hc::makeEstimator(name, m, 1000.0);
+    auto a = hc::makeFixedEstimator(name, m, 1000.0);
+    auto b = hc::makeFixedEstimator(name, m, 1000.0);
     for (const std::string& k : hc::autotuneScaleKeys(name)) {
       if (b->parameter(k) > 0) b->setParameter(k, 0.01 * b->parameter(k));
     }
@@ -295,9 +295,9 @@ TEST(Autotune, RescaleLeavesTheEstimatesUnchanged) {
 TEST(NmkfPerJoint, MultipliersScaleTheRandomWalkOfTheirJoint) {
   const auto in = plantInputs(1e-4, 26);
   const hc::DeviceModel m = hc::referenceDevice();
-  auto a = hc::makeEstimator("nmkf", m, 1000.0);
-  auto b = hc::makeEstimator("nmkf", m, 1000.0);
-  auto c = hc::makeEstimator("nmkf", m, 1000.0);
+  auto a = hc::makeFixedEstimator("nmkf", m, 1000.0);
+  auto b = hc::makeFixedEstimator("nmkf", m, 1000.0);
+  auto c = hc::makeFixedEstimator("nmkf", m, 1000.0);
   a->setParameter("tau_ext_rw", 0.8);
   b->setParameter("tau_ext_rw", 0.2);
   for (int j = 1; j <= 6; ++j)

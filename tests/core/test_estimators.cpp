@@ -148,7 +148,7 @@ TEST(EstimatorTracking, AnalyticSineOnAllJoints) {
                          Bound{"kf-pll", 2.1e-4, 0.17, 2.1}, Bound{"fd-lpf", 1e-5, 0.18, 7.4},
                          Bound{"window", 1e-5, 0.65, 9.6}, Bound{"levant", 1e-5, 0.035, 4.0},
                          Bound{"levant-tanh", 2e-5, 0.036, 4.4}}) {
-    auto e = hc::makeEstimator(b.name, model(), rate);
+    auto e = hc::makeFixedEstimator(b.name, model(), rate);
     // nmkf without torques: the motion is all "external torque", tracked by its random walk.
     const Errors err = runAndScore(*e, data, first);
     SCOPED_TRACE(b.name);
