@@ -25,6 +25,7 @@
 #include "hapticon/ui/tuning/tuning_plots.hpp"
 #include "hapticon/ui/tuning/tuning_preset_box.hpp"
 #include "hapticon/ui/tuning/tuning_score_table.hpp"
+#include "hapticon/ui/tuning/tuning_self_tune_box.hpp"
 #include "tuning/tuning_detail.hpp"
 
 namespace hapticon::ui {
@@ -37,6 +38,8 @@ TuningPanel::TuningPanel(EngineController& controller, QWidget* parent)
   left_layout->addWidget(buildEstimatorBox());
   parameters_ = new TuningParameterBox(session_);
   left_layout->addWidget(parameters_);
+  self_tune_ = new TuningSelfTuneBox(session_, [this] { return parameters_->tunedSlot(); });
+  left_layout->addWidget(self_tune_);
   presets_ = new TuningPresetBox(controller_, session_);
   left_layout->addWidget(presets_);
   autotune_ = new TuningAutotuneBox(controller_, session_);
@@ -70,6 +73,7 @@ TuningPanel::TuningPanel(EngineController& controller, QWidget* parent)
 
   connect(parameters_, &TuningParameterBox::message, this, &TuningPanel::showMessage);
   connect(presets_, &TuningPresetBox::message, this, &TuningPanel::showMessage);
+  connect(self_tune_, &TuningSelfTuneBox::message, this, &TuningPanel::showMessage);
   connect(autotune_, &TuningAutotuneBox::message, this, &TuningPanel::showMessage);
   connect(autotune_, &TuningAutotuneBox::startRequested, this,
           [this](double seconds) { startAutotune(seconds); });
@@ -160,6 +164,7 @@ void TuningPanel::rebuildEstimatorChoice() {
     showMessage(QString(), false);
   }
   parameters_->rebuildRows();
+  self_tune_->refresh();
   plots_->rebuildSeries();
   refresh(true);
 }
@@ -172,6 +177,15 @@ int TuningPanel::tunedSlot() const {
 
 void TuningPanel::setTunedSlot(int slot) {
   parameters_->setTunedSlot(slot);
+  self_tune_->refresh();
+}
+
+QToolButton* TuningPanel::pinButton(const std::string& key) const {
+  return parameters_->pinButton(key);
+}
+
+QString TuningPanel::selfTuneStatusText() const {
+  return self_tune_->statusText();
 }
 
 QSlider* TuningPanel::slider(const std::string& key) const {

@@ -9,6 +9,7 @@
 #include <QLineEdit>
 #include <QPushButton>
 #include <QSlider>
+#include <QToolButton>
 #include <QVBoxLayout>
 #include <algorithm>
 
@@ -70,6 +71,9 @@ TuningParameterBox::TuningParameterBox(TuningSession& session, QWidget* parent)
   connect(&session_, &TuningSession::valuesChanged, this, [this](int slot) {
     if (slot == tuned_slot_) syncValues();
   });
+  connect(&session_, &TuningSession::liveValuesChanged, this, [this](int slot) {
+    if (slot == tuned_slot_) followLiveValues();
+  });
 }
 
 void TuningParameterBox::rebuildSlots(bool connected) {
@@ -112,7 +116,9 @@ void TuningParameterBox::rebuildRows() {
   param_grid_->addWidget(h2, 0, 2);
   param_grid_->addWidget(h3, 0, 3, 1, 2);
   int r = 1;
+  bool any_adaptive = false;
   for (const core::ParameterInfo& p : s->schema) {
+    if (p.key == "adapt") continue;  // the Self-tuning box's check box
     Row row;
     row.info = p;
     const QString key = QString::fromStdString(p.key);
@@ -145,7 +151,7 @@ void TuningParameterBox::rebuildRows() {
       row.slider->setRange(0, kTuningSliderSteps);
       row.slider->setPageStep(kTuningSliderSteps / 20);
       row.slider->setToolTip(tip);
-      row.slider->setMinimumWidth(110);
+      row.slider->setMinimumWidth(90);
       row.edit = new QLineEdit;
       row.edit->setObjectName(QStringLiteral("tuningEntry_%1").arg(key));
       row.edit->setToolTip(tip + QStringLiteral("\nType a value and press Enter."));
@@ -181,6 +187,23 @@ void TuningParameterBox::rebuildRows() {
                               .arg(key, formatParameterValue(p.default_value), unit));
     row.reset->setFixedWidth(28);
     param_grid_->addWidget(row.reset, r, 4);
+    if (p.adaptive) {
+      any_adaptive = true;
+      row.pin = new QToolButton;
+      row.pin->setObjectName(QStringLiteral("tuningPin_%1").arg(key));
+      row.pin->setCheckable(true);
+      row.pin->setFixedWidth(50);
+      param_grid_->addWidget(row.pin, r, 5);
+      const std::string pk = p.key;
+      connect(row.pin, &QToolButton::clicked, this, [this, pk](bool pin) {
+        if (updating_) return;
+        // Pinning sets the value in force explicitly; releasing hands it back.
+        const QString error = pin ? session_.pinParameter(tuned_slot_, pk)
+                                  : session_.releaseParameter(tuned_slot_, pk);
+        if (!error.isEmpty()) emit message(error, true);
+        syncValues();
+      });
+    }
     const std::string k = p.key;
     const double def = p.default_value;
     connect(row.reset, &QPushButton::clicked, this, [this, k, def] {
@@ -191,6 +214,8 @@ void TuningParameterBox::rebuildRows() {
     rows_.push_back(row);
     ++r;
   }
+  if (any_adaptive)
+    param_grid_->addWidget(new QLabel(QStringLiteral("<small>state</small>")), 0, 5);
   syncValues();
 }
 
@@ -208,8 +233,44 @@ void TuningParameterBox::syncValues() {
     }
     const bool is_default = v == r.info.default_value;
     r.reset->setEnabled(!is_default);
+    syncPin(r);
   }
   updating_ = false;
+}
+
+void TuningParameterBox::followLiveValues() {
+  updating_ = true;
+  for (Row& r : rows_) {
+    if (!r.info.adaptive) continue;
+    const double v = session_.value(tuned_slot_, r.info.key);
+    if (r.slider != nullptr && !r.slider->isSliderDown()) {
+      r.slider->setValue(sliderPosition(r.info, v));
+    }
+    if (r.edit != nullptr && !r.edit->hasFocus()) r.edit->setText(formatParameterValue(v));
+    r.reset->setEnabled(v != r.info.default_value);
+    syncPin(r);
+  }
+  updating_ = false;
+}
+
+void TuningParameterBox::syncPin(Row& r) {
+  if (r.pin == nullptr) return;
+  const bool pinned = session_.pinned(tuned_slot_, r.info.key);
+  const QString text = pinned ? QStringLiteral("pinned") : QStringLiteral("auto");
+  r.pin->setChecked(pinned);
+  if (r.pin->text() == text) return;  // followed at the telemetry's rate: restyle on change only
+  const QString key = QString::fromStdString(r.info.key);
+  r.pin->setText(text);
+  r.pin->setStyleSheet(pinned ? QStringLiteral("QToolButton { color: #8a4b00; font-weight: bold; }")
+                              : QStringLiteral("QToolButton { color: #2e7d32; }"));
+  r.pin->setToolTip(
+      pinned ? QStringLiteral("%1 is pinned: an explicit value (yours, a preset's or an "
+                              "auto-tune's) holds it. Click to release it to the self-tuning.")
+                   .arg(key)
+             : QStringLiteral("%1 is adapting: the self-tuning sets it (the slider follows). "
+                              "Click to pin the current value; moving the slider or typing a "
+                              "value pins it too.")
+                   .arg(key));
 }
 
 const TuningParameterBox::Row* TuningParameterBox::row(const std::string& key) const {
@@ -217,6 +278,11 @@ const TuningParameterBox::Row* TuningParameterBox::row(const std::string& key) c
     if (r.info.key == key) return &r;
   }
   return nullptr;
+}
+
+QToolButton* TuningParameterBox::pinButton(const std::string& key) const {
+  const Row* r = row(key);
+  return r != nullptr ? r->pin : nullptr;
 }
 
 QSlider* TuningParameterBox::slider(const std::string& key) const {

@@ -55,9 +55,15 @@ TuningSession::TuningSession(EngineController& controller, QObject* parent)
   connect(&controller_, &EngineController::engineChanged, this, [this] {
     pending_.clear();
     undo_.clear();
+    acked_cycle_ = 0;
+    for (Slot& s : slots_)
+      s = Slot{};  // a new engine: nothing of the old one's pins carries over
     reload();
   });
-  connect(&controller_, &EngineController::telemetryUpdated, this, &TuningSession::pollAcks);
+  connect(&controller_, &EngineController::telemetryUpdated, this, [this] {
+    pollAcks();
+    followTelemetry();
+  });
   reload();
 }
 
@@ -102,6 +108,15 @@ const core::ParameterInfo* TuningSession::info(int s, const std::string& key) co
   return nullptr;
 }
 
+bool TuningSession::pinned(int s, const std::string& key) const {
+  const Slot* sl = slot(s);
+  if (sl == nullptr) return false;
+  for (std::size_t i = 0; i < sl->schema.size(); ++i) {
+    if (sl->schema[i].key == key) return sl->pinned[i] != 0;
+  }
+  return false;
+}
+
 double TuningSession::value(int s, const std::string& key) const {
   const Slot* sl = slot(s);
   if (sl == nullptr) return std::numeric_limits<double>::quiet_NaN();
@@ -112,11 +127,16 @@ double TuningSession::value(int s, const std::string& key) const {
 }
 
 void TuningSession::reload() {
+  // The pins of a slot still running the same estimator are kept: the engine has no read-back
+  // of a comparison's pins, and a restarted filter keeps them (build()).
+  const std::vector<Slot> before = slots_;
   for (Slot& s : slots_)
     s = Slot{};
+  self_tune_ = core::SelfTuneTelemetry{};
   core::Engine* e = controller_.engine();
   if (e != nullptr) {
     const core::EstimatorTable table = e->estimatorTable();
+    primary_epoch_ = table.epoch;
     for (int s = -1; s < core::kMaxComparisonEstimators; ++s) {
       const std::string& name =
           s < 0 ? table.primary : table.comparison[static_cast<std::size_t>(s)];
@@ -126,6 +146,9 @@ void TuningSession::reload() {
       sl.schema = e->estimatorParameters(s);
       sl.values = e->estimatorParameterValues(s);
       if (sl.values.size() != sl.schema.size()) sl.values.assign(sl.schema.size(), 0.0);
+      sl.pinned.assign(sl.schema.size(), 0);
+      const Slot& old = before[static_cast<std::size_t>(s + 1)];
+      if (old.estimator == name && old.pinned.size() == sl.pinned.size()) sl.pinned = old.pinned;
     }
   }
   emit slotsChanged();
@@ -140,8 +163,76 @@ QString TuningSession::post(int s, const std::string& key, double v) {
       {t.seq, QStringLiteral("%1 %2").arg(slotName(s), QString::fromStdString(key))});
   Slot* sl = mutableSlot(s);
   for (std::size_t i = 0; i < sl->schema.size(); ++i) {
-    if (sl->schema[i].key == key) sl->values[i] = v;
+    if (sl->schema[i].key != key) continue;
+    sl->values[i] = v;
+    if (sl->schema[i].adaptive) sl->pinned[i] = 1;  // as the engine's estimator does
   }
+  return {};
+}
+
+void TuningSession::followTelemetry() {
+  if (!controller_.hasLatest() || !pending_.empty()) return;
+  const core::TelemetrySample& sample = controller_.latest();
+  // Samples of an older estimator table, or from before the newest acked command took effect,
+  // would undo what the operator just did.
+  if (sample.estimator_epoch != primary_epoch_ || sample.cycle < acked_cycle_) return;
+  Slot* sl = mutableSlot(-1);
+  if (sl == nullptr) return;
+  self_tune_ = sample.self_tune;
+  const core::SelfTuneTelemetry& t = sample.self_tune;
+  bool changed = false;
+  const std::size_t n = std::min<std::size_t>(t.value_count, sl->schema.size());
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!sl->schema[i].adaptive) continue;
+    const char pin = (t.pinned_mask >> i) & 1u ? 1 : 0;
+    changed = changed || pin != sl->pinned[i];
+    sl->pinned[i] = pin;
+    // Compared in the telemetry's precision, so an unchanged value keeps its exact double.
+    if (!pin && static_cast<float>(sl->values[i]) != t.values[i]) {
+      sl->values[i] = static_cast<double>(t.values[i]);
+      changed = true;
+    }
+  }
+  if (changed) emit liveValuesChanged(-1);
+  emit selfTuneUpdated();
+}
+
+QString TuningSession::releaseParameter(int s, const std::string& key) {
+  core::Engine* e = controller_.engine();
+  if (e == nullptr) return QStringLiteral("not connected: connect a device first");
+  Slot* sl = mutableSlot(s);
+  if (sl == nullptr) return QStringLiteral("estimator slot %1 is not in use").arg(slotName(s));
+  const core::CommandTicket t = e->releaseEstimatorParameter(s, key);
+  if (!t.posted()) return QString::fromStdString(t.error);
+  pending_.push_back({t.seq, QStringLiteral("release of %1 %2")
+                                 .arg(slotName(s), key.empty() ? QStringLiteral("all keys")
+                                                               : QString::fromStdString(key))});
+  for (std::size_t i = 0; i < sl->schema.size(); ++i) {
+    if (key.empty() || sl->schema[i].key == key) sl->pinned[i] = 0;
+  }
+  emit valuesChanged(s);
+  return {};
+}
+
+QString TuningSession::pinParameter(int s, const std::string& key) {
+  const core::ParameterInfo* p = info(s, key);
+  if (p == nullptr || !p->adaptive) {
+    return QStringLiteral("%1 has no adaptive parameter '%2'")
+        .arg(slotName(s), QString::fromStdString(key));
+  }
+  const QString error = post(s, key, value(s, key));
+  if (error.isEmpty()) emit valuesChanged(s);
+  return error;
+}
+
+QString TuningSession::setAdaptWithForce(bool allow) {
+  core::Engine* e = controller_.engine();
+  if (e == nullptr) return QStringLiteral("not connected: connect a device first");
+  const core::CommandTicket t = e->setAdaptWithForce(allow);
+  if (!t.posted()) return QString::fromStdString(t.error);
+  pending_.push_back({t.seq, QStringLiteral("adapt during force output")});
+  self_tune_.adapt_with_force = allow;
+  emit selfTuneUpdated();
   return {};
 }
 
@@ -244,8 +335,12 @@ std::unique_ptr<core::Estimator> TuningSession::build(const std::string& name,
     std::unique_ptr<core::Estimator> est =
         core::makeEstimator(name, e->model(), e->options().rate_hz);
     if (values_from != nullptr) {
-      for (std::size_t i = 0; i < values_from->schema.size(); ++i)
+      // The same values, and the same pins: a key that was adapting keeps adapting.
+      for (std::size_t i = 0; i < values_from->schema.size(); ++i) {
         est->setParameter(values_from->schema[i].key, values_from->values[i]);
+        if (values_from->schema[i].adaptive && !values_from->pinned[i])
+          est->releaseParameter(values_from->schema[i].key);
+      }
     }
     return est;
   } catch (const std::exception& ex) {
@@ -327,6 +422,7 @@ void TuningSession::pollAcks() {
       ++it;
       continue;
     }
+    acked_cycle_ = std::max(acked_cycle_, ack->cycle);
     if (!ack->ok) {
       emit message(
           QStringLiteral("the engine refused %1: %2")

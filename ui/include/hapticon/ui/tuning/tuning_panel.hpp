@@ -10,6 +10,9 @@
 //     Undo / Redo (buttons, and the Edit menu with the standard shortcuts) step through the
 //     tuning changes: a slider drag is one step, so are a typed value, a preset and an auto-tune
 //     result.
+//   - Self-tuning (TuningSelfTuneBox): the tuned estimator's `adapt` switch, Release all, the
+//     engine's "adapt during force output" and the primary's self-tuning status; the adaptive
+//     parameters' rows follow the live values and show whether each is adapting or pinned.
 //   - Presets (TuningPresetBox): the built-in ones ("device-default", "paper") and JSON files
 //     (load / save; the default folder is QStandardPaths::AppDataLocation/presets).
 //   - Plots (TuningPlots) of q̂, q̂̇, q̂̈ of one joint for every running estimator over the truth
@@ -41,6 +44,7 @@ class QLineEdit;
 class QSlider;
 class QTableWidget;
 class QTimer;
+class QToolButton;
 
 namespace hapticon::ui {
 
@@ -50,6 +54,7 @@ class TuningAutotuneBox;
 class TuningParameterBox;
 class TuningPlots;
 class TuningPresetBox;
+class TuningSelfTuneBox;
 
 class TuningPanel : public QWidget {
   Q_OBJECT
@@ -77,6 +82,10 @@ class TuningPanel : public QWidget {
   // Commits the entry's text as the operator pressing Enter does; returns the error shown, or
   // an empty string.
   QString commitEntry(const std::string& key);
+  // Self-tuning: the state button of an adaptive parameter of the tuned slot (nullptr for other
+  // keys), and the status line ("self-tuning: N tunes, last at t = X s, ...").
+  QToolButton* pinButton(const std::string& key) const;
+  QString selfTuneStatusText() const;
 
   // Presets: applies one (built-in or loaded) to every running estimator it names, as one undo
   // step. Returns an empty string or the error (also shown).
@@ -119,6 +128,7 @@ class TuningPanel : public QWidget {
   std::vector<QCheckBox*> compare_checks_;
   TuningParameterBox* parameters_ = nullptr;
   TuningPresetBox* presets_ = nullptr;
+  TuningSelfTuneBox* self_tune_ = nullptr;
   TuningAutotuneBox* autotune_ = nullptr;
   TuningPlots* plots_ = nullptr;
   QLabel* status_label_ = nullptr;

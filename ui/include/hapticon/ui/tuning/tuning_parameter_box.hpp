@@ -6,6 +6,10 @@
 // filter through the session at once, without resetting it (only "Reset filter" and the
 // parameters marked as resetting do). Undo / Redo step through the session's undo stack: a slider
 // drag is one step, so is a typed value.
+// Adaptive parameters (self-tuning) have a state button: "auto" while the self-tuning moves the
+// value (the slider and the typed value follow the primary's telemetry, without pinning it),
+// "pinned" once an explicit value holds it; clicking "pinned" releases the key, clicking "auto"
+// pins the current value. The `adapt` switch itself is in TuningSelfTuneBox.
 //
 // Threads: GUI thread only.
 
@@ -22,6 +26,7 @@ class QGridLayout;
 class QLineEdit;
 class QPushButton;
 class QSlider;
+class QToolButton;
 
 namespace hapticon::ui {
 
@@ -49,6 +54,8 @@ class TuningParameterBox : public QGroupBox {
   // Commits the entry's text as the operator pressing Enter does; returns the error shown, or
   // an empty string.
   QString commitEntry(const std::string& key);
+  // The state button of an adaptive parameter (nullptr for other keys).
+  QToolButton* pinButton(const std::string& key) const;
 
  signals:
   // A message for the tab's status line.
@@ -61,9 +68,14 @@ class TuningParameterBox : public QGroupBox {
     QCheckBox* check = nullptr;
     QLineEdit* edit = nullptr;
     QPushButton* reset = nullptr;
+    QToolButton* pin = nullptr;  // adaptive parameters only
   };
 
   void syncValues();
+  // The adaptive rows only, from the session's live values: a slider being dragged and an entry
+  // being typed in are left alone.
+  void followLiveValues();
+  void syncPin(Row& r);
   const Row* row(const std::string& key) const;
 
   TuningSession& session_;

@@ -15,6 +15,13 @@
 // Acknowledgements of its own commands are polled on telemetryUpdated(); a refused one is
 // reported through message().
 //
+// Self-tuning (docs/estimators.md, "Self-tuning"): an explicit value of an adaptive parameter
+// (slider, typed value, preset, auto-tune, undo) pins it in the engine; releaseParameter() gives
+// it back. The primary's adaptive values and pins follow the telemetry (the engine's
+// SelfTuneTelemetry) without any command, so following them never pins anything; the live
+// values are taken only from samples after the session's own commands were applied. The
+// comparison slots' pins are mirrored from the session's own commands.
+//
 // Threads: GUI thread only.
 
 #include <QObject>
@@ -25,6 +32,7 @@
 #include <string>
 #include <vector>
 
+#include "hapticon/core/engine/telemetry.hpp"
 #include "hapticon/core/estimation/estimator.hpp"
 
 namespace hapticon::ui {
@@ -47,6 +55,7 @@ class TuningSession : public QObject {
     std::string estimator;  // empty: unused
     std::vector<core::ParameterInfo> schema;
     std::vector<double> values;  // same order as schema
+    std::vector<char> pinned;    // same order: an adaptive key pinned by an explicit value
   };
 
   explicit TuningSession(EngineController& controller, QObject* parent = nullptr);
@@ -63,6 +72,11 @@ class TuningSession : public QObject {
   // Current value of a slot's parameter (NaN if unknown).
   double value(int slot, const std::string& key) const;
   const core::ParameterInfo* info(int slot, const std::string& key) const;
+  // Whether an adaptive parameter of a slot is pinned (false for other keys).
+  bool pinned(int slot, const std::string& key) const;
+  // The primary's self-tuning as of the newest telemetry sample of the current primary
+  // (supported = false until one arrived).
+  const core::SelfTuneTelemetry& primarySelfTune() const { return self_tune_; }
 
   QUndoStack& undoStack() { return undo_; }
 
@@ -85,6 +99,13 @@ class TuningSession : public QObject {
   QString setComparison(const std::string& name, bool on);
   // Restarts a slot's filter: a new estimator of the same name with the slot's current values.
   QString resetFilter(int slot);
+  // Gives a pinned adaptive parameter back to the self-tuning; an empty key releases all of the
+  // slot's. Not an undo step.
+  QString releaseParameter(int slot, const std::string& key);
+  // Pins an adaptive parameter at the value in force (posts it explicitly; not an undo step).
+  QString pinParameter(int slot, const std::string& key);
+  // The engine's "adapt during force output" setting (not an undo step).
+  QString setAdaptWithForce(bool allow);
 
   // A fresh drag id for setParameter().
   std::uint64_t newDrag() { return ++drag_counter_; }
@@ -100,10 +121,15 @@ class TuningSession : public QObject {
   void valuesChanged(int slot);
   // A message for the operator; error: show it as one.
   void message(const QString& text, bool error);
+  // The primary's adaptive values or pins moved with the telemetry (not an operator change).
+  void liveValuesChanged(int slot);
+  // A new primary self-tuning sample was read (status line).
+  void selfTuneUpdated();
 
  private:
   Slot* mutableSlot(int s);
   QString post(int slot, const std::string& key, double value);
+  void followTelemetry();
   std::unique_ptr<core::Estimator> build(const std::string& name, const Slot* values_from,
                                          QString& error) const;
 
@@ -117,6 +143,9 @@ class TuningSession : public QObject {
   std::vector<Pending> pending_;
   std::uint64_t drag_counter_ = 0;
   bool applying_ = false;  // setParameter has posted the value its command's first redo() sets
+  std::uint64_t primary_epoch_ = 0;  // estimator table epoch of the primary read by reload()
+  std::uint64_t acked_cycle_ = 0;    // cycle before which the newest acked command was applied
+  core::SelfTuneTelemetry self_tune_;
 };
 
 }  // namespace hapticon::ui
