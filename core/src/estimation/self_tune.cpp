@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <exception>
+#include <iterator>
 #include <limits>
 #include <span>
 
@@ -22,12 +23,20 @@ std::int64_t threadCpuNs() {
 }
 
 // The searches' budgets (filter runs over one window). The first search starts from the
-// description's defaults, which may be decades off (the paper's 0.1 rad noise), so it spans
-// +-2 decades; later ones follow the motion from the values in force, +-0.5 decade.
-constexpr int kWideGrid = 5, kWideRefine = 16;
-constexpr double kWideDecades = 2.0;
+// description's defaults, which may be many decades off (on `noisy` the best tau_ext_rw is 8
+// decades below the default), so it spans +-3 decades; later ones start from the values in
+// force with a grid of +-1 decade, so that a best point on the grid's edge moves the values a
+// decade per window until the optimum is inside, and Nelder-Mead refines within it.
+constexpr int kWideGrid = 7, kWideRefine = 16;
+constexpr double kWideDecades = 3.0;
 constexpr int kNarrowGrid = 3, kNarrowRefine = 8;
-constexpr double kNarrowDecades = 0.5;
+constexpr double kNarrowDecades = 1.0;
+// Prediction horizons [s]. kf-pll's acceleration comes from a PLL after its velocity filter and
+// moves a 2-5 ms prediction by too little to be seen (the auto-tune's known weakness, 1.7x off
+// the optimum on `operator`); at 50 and 100 ms it is within 8 % (docs/estimation-results.md).
+// The model-based filters and ti-kf are best served by 2 and 5 ms.
+constexpr double kShortHorizons[] = {0.002, 0.005};
+constexpr double kLongHorizons[] = {0.05, 0.1};
 constexpr double kSearchWarmupS = 0.5;  // of each window, not scored (the search's filter settles)
 
 // White measurement noise of a window, independent of any filter: per joint 1-6 the third
@@ -177,6 +186,11 @@ void SelfTuner::search(Job& job) {
     o.grid_decades = job.wide ? kWideDecades : kNarrowDecades;
     o.max_refine_evaluations = job.wide ? kWideRefine : kNarrowRefine;
     o.warmup_s = kSearchWarmupS;
+    if (estimator_ == "kf-pll") {
+      o.horizons_s.assign(std::begin(kLongHorizons), std::end(kLongHorizons));
+    } else {
+      o.horizons_s.assign(std::begin(kShortHorizons), std::end(kShortHorizons));
+    }
     if (o.keys.empty()) {  // only the scale is free: a zero-width grid on the first key
       o.keys = defaultAutotuneKeys(estimator_, o.criterion);
       o.grid_points = 1;

@@ -101,16 +101,15 @@ class Estimator {
   // setParameter() on an adaptive key pins it: the explicit value (an operator's, a preset's)
   // wins over the adaptation until releaseParameter(key); unknown keys throw
   // std::invalid_argument. Not real-time: call between steps on the owning thread.
-  // (The defaults here are those of an estimator without self-tuning.)
-  virtual bool pinned(std::string_view key) const {
-    (void)key;
-    return false;
-  }
-  virtual void releaseParameter(std::string_view key) { (void)key; }
+  //
+  // The defaults below are those of an estimator without self-tuning (nothing pinned, calls
+  // ignored), so test doubles and other estimators need not implement them.
+  virtual bool pinned(std::string_view /*key*/) const { return false; }
+  virtual void releaseParameter(std::string_view /*key*/) {}
   void releaseAll();
   // Keeps the adapted values as they are without changing `adapt` (the engine while force output
   // is on). Real-time safe.
-  virtual void holdAdaptation(bool hold) { (void)hold; }
+  virtual void holdAdaptation(bool /*hold*/) {}
   virtual SelfTuneStatus selfTuneStatus() const { return {}; }
   // Where the search runs. Synchronous (the default): on the owning thread, inside the step()
   // that closes a window, so an offline run is deterministic (its CPU time is counted in
@@ -118,7 +117,7 @@ class Estimator {
   // over (no allocation, no lock) and some other thread must call runPendingTune(); the result
   // is still applied at its due sample when it is ready by then (the same estimates as the
   // synchronous run), else as soon as it is (counted in `late`). Call before the first step.
-  virtual void setAsyncTuning(bool async) { (void)async; }
+  virtual void setAsyncTuning(bool /*async*/) {}
   // Asynchronous mode, from one other thread (the engine's tuning thread): runs the search
   // posted by step(), if any, and returns whether it ran one. Allocates; not real-time. Safe to
   // call concurrently with step() on the owning thread, never concurrently with itself.
