@@ -50,17 +50,27 @@ void EstimatorBase::setParameter(std::string_view key, double value) {
 void EstimatorBase::reset(const Vec7& q0) {
   q_last_ = q0;
   started_ = true;
+  nis_run_ = 0;
+  since_full_check_ = 0;
+  pending_restart_ = RestartReason::None;
   resetState(q0);
 }
 
 void EstimatorBase::step(const EstimatorInput& in, EstimatorOutput& out) {
+  out.restarted = false;
   if (!in.q_meas.allFinite() || !in.tau_m.allFinite()) {
     out.valid = false;  // a corrupt sample is skipped; the state is kept
-    return;
+  } else {
+    if (!started_) reset(in.q_meas);
+    q_last_ = in.q_meas;
+    doStep(in, out);
+    RestartReason why = pending_restart_;
+    pending_restart_ = RestartReason::None;
+    if (why == RestartReason::None) why = checkGuard(in, out);
+    if (why != RestartReason::None) restartFromMeasurement(in, why, out);
   }
-  if (!started_) reset(in.q_meas);
-  q_last_ = in.q_meas;
-  doStep(in, out);
+  out.restarts = restarts_;
+  out.last_restart = last_restart_;
 }
 
 DeviceNoise deviceNoise(const DeviceModel& model) {
@@ -237,6 +247,7 @@ std::unique_ptr<Estimator> makeEstimator(std::string_view name, const DeviceMode
     throw std::invalid_argument("unknown estimator '" + std::string(name) + "' (known: " + known +
                                 ")");
   }
+  e->setGuardLimits(detail::guardLimits(model));
   e->initialise();
   return e;
 }

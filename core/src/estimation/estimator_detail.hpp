@@ -9,6 +9,7 @@
 
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -20,9 +21,27 @@
 
 namespace hapticon::core::detail {
 
+// The divergence guard's bounds (docs/estimators.md, "Divergence guard"; guardLimits() derives
+// them from a description). A default-constructed one never trips on the state, only on a
+// non-finite output.
+struct GuardLimits {
+  Vec7 qd_max = Vec7::Constant(kInf);          // |qd_hat| [rad/s]
+  Vec7 qdd_max = Vec7::Constant(kInf);         // |qdd_hat| [rad/s²]
+  Vec7 q_residual_max = Vec7::Constant(kInf);  // |q_hat - q_meas| [rad]
+  Vec6 tau_ext_max = Vec6::Constant(kInf);     // |tau_ext_hat| [N·m]
+  double nis_max = kInf;                       // NIS above this ...
+  int nis_samples = 200;                       // ... for this many valid samples in a row
+  int full_check_period = 64;                  // steps between full covariance checks
+  static constexpr double kInf = 1e300;
+};
+// The bounds for `model` (the factory gives every estimator these).
+GuardLimits guardLimits(const DeviceModel& model);
+
 // Parameter table plus the bookkeeping of setParameter/reset that every estimator shares:
 // validation lives here once; subclasses implement applyParameters() (recompute derived
-// constants, never allocate) and resetState().
+// constants, never allocate) and resetState(). step() also runs the divergence guard on what
+// doStep() produced: on a trip it restarts the filter from the measurement (resetState) and
+// reports the step invalid, at rest.
 class EstimatorBase : public Estimator {
  public:
   EstimatorBase(std::string name, double rate_hz, std::vector<ParameterInfo> schema);
@@ -33,6 +52,8 @@ class EstimatorBase : public Estimator {
   void setParameter(std::string_view key, double value) final;
   void reset(const Vec7& q0) final;
   void step(const EstimatorInput& in, EstimatorOutput& out) final;
+  void setGuardLimits(const GuardLimits& limits) { guard_ = limits; }
+  const GuardLimits& guard() const { return guard_; }
 
  protected:
   // Value of parameter number i (index in the schema).
@@ -43,6 +64,16 @@ class EstimatorBase : public Estimator {
   virtual void applyParameters() = 0;
   virtual void resetState(const Vec7& q0) = 0;
   virtual void doStep(const EstimatorInput& in, EstimatorOutput& out) = 0;
+  // Real-time: the state covariance(s) are finite with a non-negative diagonal and, when `full`,
+  // symmetric positive definite to rounding (covarianceHealthy below). Without a covariance:
+  // true.
+  virtual bool covarianceHealthy(bool full) const {
+    (void)full;
+    return true;
+  }
+  // A filter that restarted itself within doStep (e.g. on a non-finite state) says why; the
+  // guard then counts it and reports the step as a restart.
+  void noteRestart(RestartReason why) { pending_restart_ = why; }
 
  public:
   // Two-phase construction: the factory calls this once the subclass is complete.
@@ -50,6 +81,16 @@ class EstimatorBase : public Estimator {
 
  private:
   std::size_t indexOf(std::string_view key) const;
+  // The first bound `out` breaks (estimator_guard.cpp), None when it is within all of them.
+  RestartReason checkGuard(const EstimatorInput& in, const EstimatorOutput& out);
+  void restartFromMeasurement(const EstimatorInput& in, RestartReason why, EstimatorOutput& out);
+
+  GuardLimits guard_;
+  RestartReason pending_restart_ = RestartReason::None;
+  RestartReason last_restart_ = RestartReason::None;
+  std::uint32_t restarts_ = 0;
+  int nis_run_ = 0;        // consecutive valid samples with NIS > nis_max
+  int since_full_check_ = 0;
 
   std::string name_;
   double rate_hz_;
@@ -71,6 +112,34 @@ struct DeviceNoise {
 };
 DeviceNoise deviceNoise(const DeviceModel& model);
 
+// Covariance checks shared by the Kalman filters (estimator_guard.cpp; instantiated for 2, 4
+// and 18 states). Healthy: every diagonal entry finite and >= 0 (0 only for a dropped state,
+// whose row must then be zero) and, when `full`, the correlation matrix (P scaled to a unit
+// diagonal) symmetric to 1e-9 and positive definite to within 1e-9 (a Cholesky factorisation
+// of it plus 1e-9 I): scale-free, so the 16 decades between a filter's position and
+// external-torque variances do not matter, and rounding-level negative eigenvalues do not trip.
+template <int N>
+bool covarianceHealthy(const Eigen::Matrix<double, N, N>& p, bool full);
+// Folds P into a summary (min eigenvalues, asymmetry); start from startCovarianceSummary().
+template <int N>
+void accumulateCovarianceSummary(const Eigen::Matrix<double, N, N>& p, CovarianceSummary& s);
+CovarianceSummary startCovarianceSummary();
+// The same over an array of per-joint filters with covariance().
+template <class Filters>
+bool filtersHealthy(const Filters& filters, bool full) {
+  for (const auto& f : filters) {
+    if (!covarianceHealthy(f.covariance(), full)) return false;
+  }
+  return true;
+}
+template <class Filters>
+CovarianceSummary summariseFilters(const Filters& filters) {
+  CovarianceSummary s = startCovarianceSummary();
+  for (const auto& f : filters)
+    accumulateCovarianceSummary(f.covariance(), s);
+  return s;
+}
+
 // Per-joint Kalman filter on a triple integrator with an optional constant position bias:
 // x = [q, qd, qdd, b], y = q + b + v. Internally the state is scaled by the sample time,
 // x_s = [q, T qd, T² qdd, b] (all in rad), so that Phi, Q and P are well conditioned: the
@@ -81,6 +150,9 @@ DeviceNoise deviceNoise(const DeviceModel& model);
 //   (0 and 0: the bias state stays exactly zero and the filter is the 3-state one).
 class TripleIntegratorKf {
  public:
+  using Vec4 = Eigen::Matrix<double, 4, 1>;
+  using Mat4 = Eigen::Matrix<double, 4, 4>;
+
   void configure(double dt, double q_jerk, double r, double q_bias, double p0_bias);
   void reset(double q0);
   // One sample y [rad]; returns after the correction.
@@ -91,10 +163,9 @@ class TripleIntegratorKf {
   double bias() const { return x_(3); }
   double innovation() const { return innovation_; }
   double innovationVar() const { return s_; }
+  const Mat4& covariance() const { return p_; }  // of the scaled state [rad²]
 
  private:
-  using Vec4 = Eigen::Matrix<double, 4, 1>;
-  using Mat4 = Eigen::Matrix<double, 4, 4>;
   double dt_ = 1e-3;
   double r_ = 1e-10;
   double p0_bias_ = 0.0;
@@ -118,6 +189,7 @@ class DoubleIntegratorKf {
   double qd() const { return x_(1) / dt_; }
   double innovation() const { return innovation_; }
   double innovationVar() const { return s_; }
+  const Eigen::Matrix2d& covariance() const { return p_; }  // of the scaled state [rad²]
 
  private:
   double dt_ = 1e-3;

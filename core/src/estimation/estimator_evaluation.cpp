@@ -36,6 +36,11 @@ EvaluationReport evaluateEstimator(Estimator& estimator, std::span<const Estimat
     estimator.step(in[k], out[k]);
   }
   r.step_ns = (cpuNs() - t0) / double(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    if (!out[k].restarted) continue;
+    ++r.restarts;
+    ++r.restarts_by_reason[std::size_t(out[k].last_restart)];
+  }
 
   const std::size_t first =
       std::min(n, std::size_t(std::lround(std::max(0.0, warmup_s) * rate_hz)));

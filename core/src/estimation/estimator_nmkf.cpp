@@ -164,16 +164,12 @@ class Nmkf final : public ModelBasedEstimator {
     nmkfPredictCovariance(binv_, t, qd_, p_);
     // A diverged filter (e.g. a constant tau_ext that cannot follow the load, and C(q, qd) qd
     // growing with the runaway velocity) restarts from the measurement instead of emitting NaN.
-    if (diverged() || !qdd.allFinite()) {
-      restart(in, out);
-      ++divergences_;
-    }
+    if (diverged() || !qdd.allFinite()) restart(in, out);
   }
 
  private:
   bool filtered_ = false;
   Vec6 u_rest_ = Vec6::Zero();
-  long divergences_ = 0;  // restarts after a non-finite state
 };
 
 }  // namespace

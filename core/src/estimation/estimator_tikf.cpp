@@ -75,6 +75,10 @@ class TiKf final : public EstimatorBase {
     out.has_tau_ext = false;
     out.valid = true;
   }
+  bool covarianceHealthy(bool full) const override { return filtersHealthy(filters_, full); }
+
+ public:
+  CovarianceSummary covarianceSummary() const override { return summariseFilters(filters_); }
 
  private:
   std::array<TripleIntegratorKf, kAllJoints> filters_;
@@ -139,6 +143,10 @@ class KfPll final : public EstimatorBase {
     out.has_tau_ext = false;
     out.valid = true;
   }
+  bool covarianceHealthy(bool full) const override { return filtersHealthy(kf_, full); }
+
+ public:
+  CovarianceSummary covarianceSummary() const override { return summariseFilters(kf_); }
 
  private:
   std::array<DoubleIntegratorKf, kAllJoints> kf_;

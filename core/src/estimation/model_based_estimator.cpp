@@ -95,6 +95,7 @@ void ModelBasedEstimator::restart(const EstimatorInput& in, EstimatorOutput& out
   out.qdd.head<6>().setZero();
   out.tau_ext.setZero();
   out.valid = false;
+  noteRestart(RestartReason::NonFinite);
 }
 
 }  // namespace hapticon::core::detail

@@ -62,8 +62,16 @@ class ModelBasedEstimator : public EstimatorBase {
   // 1-6), the acceleration qdd and the update.
   void emit(const EstimatorInput& in, const Vec6& qdd, const Update& update, EstimatorOutput& out);
   bool diverged() const { return !x_.allFinite() || !p_.allFinite(); }
-  // After a divergence: restarts from the measurement and reports it, invalid, at rest.
+  // After a divergence: restarts from the measurement and reports it, invalid, at rest (counted
+  // by the divergence guard as a non-finite restart).
   void restart(const EstimatorInput& in, EstimatorOutput& out);
+  // P and the gripper filter's (estimator_guard.cpp).
+  bool covarianceHealthy(bool full) const override;
+
+ public:
+  CovarianceSummary covarianceSummary() const override;
+
+ protected:
 
   DeviceModel model_;  // a copy: the estimator does not depend on the caller's lifetime
   double r_ = 1e-10;   // sigma_q² [rad²]

@@ -7,6 +7,7 @@
 // steps by the owning thread (the engine applies mailbox changes between cycles); the schema
 // (parameters()) is immutable after construction and may be read from any thread.
 
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -38,6 +39,25 @@ struct EstimatorInput {
   Vec7 tau_m = Vec7::Zero();
 };
 
+// Why the divergence guard last restarted an estimator (docs/estimators.md, "Divergence guard").
+enum class RestartReason : std::uint8_t {
+  None = 0,        // never restarted
+  NonFinite,       // a non-finite state, covariance or output
+  Velocity,        // |qd_hat| beyond the guard's speed bound
+  Acceleration,    // |qdd_hat| beyond the torque / smallest-inertia bound
+  ExternalTorque,  // |tau_ext_hat| beyond the guard's multiple of the torque limit
+  Position,        // |q_hat - q_meas| beyond the joint's range of travel
+  Covariance,      // the state covariance is not symmetric positive definite
+  Innovation,      // NIS far beyond its bounds for many consecutive samples
+};
+// Lower-case name ("none", "non-finite", "velocity", ...): a string literal.
+const char* toString(RestartReason reason);
+// Every reason, in the enum's order (None first).
+inline constexpr RestartReason kRestartReasons[] = {
+    RestartReason::None,           RestartReason::NonFinite,  RestartReason::Velocity,
+    RestartReason::Acceleration,   RestartReason::ExternalTorque, RestartReason::Position,
+    RestartReason::Covariance,     RestartReason::Innovation};
+
 // Estimates out, for all 7 joints (the gripper by a per-joint filter).
 struct EstimatorOutput {
   Vec7 q = Vec7::Zero();        // [rad]
@@ -52,6 +72,24 @@ struct EstimatorOutput {
   bool has_innovation = false;
   double nis = 0.0;
   bool valid = false;  // false until the estimator has enough samples, or after a model error
+  // Divergence guard: restarts from the measurement since construction (reset() does not count
+  // and does not clear it), the reason of the last one, and whether this step restarted (then
+  // valid is false and q = q_meas, qd = qdd = tau_ext = 0).
+  std::uint32_t restarts = 0;
+  RestartReason last_restart = RestartReason::None;
+  bool restarted = false;
+};
+
+// What a Kalman-type estimator's state covariance looks like (diagnostics: tests, the soak
+// command). The smallest eigenvalue of P itself and of its correlation matrix (P scaled to a
+// unit diagonal: scale-free, so filters with states of very different units compare); for an
+// estimator made of several small filters, the minimum over them. States a filter has dropped
+// (zero prior and zero noise, e.g. ti-kf's bias) are left out.
+struct CovarianceSummary {
+  bool applicable = false;  // the estimator has a state covariance
+  double min_eigenvalue = 0.0;
+  double min_correlation_eigenvalue = 0.0;
+  double max_asymmetry = 0.0;  // max |P_ij - P_ji| / sqrt(P_ii P_jj)
 };
 
 class Estimator {
@@ -74,6 +112,9 @@ class Estimator {
   virtual void reset(const Vec7& q0) = 0;
   // One sample: real-time safe, no allocation.
   virtual void step(const EstimatorInput& in, EstimatorOutput& out) = 0;
+  // The state covariance now (not real-time: eigen-decompositions; allocation-free). Estimators
+  // without one report applicable = false.
+  virtual CovarianceSummary covarianceSummary() const { return {}; }
 
  protected:
   Estimator() = default;

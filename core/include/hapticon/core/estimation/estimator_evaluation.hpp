@@ -7,6 +7,7 @@
 // Threads: runs on the calling thread; allocates (offline only).
 
 #include <array>
+#include <iterator>
 #include <span>
 #include <vector>
 
@@ -37,6 +38,10 @@ struct EvaluationReport {
   double step_ns = 0.0;     // mean thread CPU time of one step (all 7 joints) [ns]
   std::size_t samples = 0;  // scored samples (after the warm-up)
   std::size_t invalid = 0;  // outputs with valid == false after the warm-up
+  // Divergence-guard restarts over the whole run (warm-up included), in all and per reason
+  // (indexed by RestartReason).
+  std::size_t restarts = 0;
+  std::array<std::size_t, std::size(kRestartReasons)> restarts_by_reason{};
 };
 
 // Runs `estimator` (reset to the first sample's positions) over `in`; fills `outputs` (one per
