@@ -735,5 +735,57 @@ TEST_F(EngineFixture, OneCycleWithRealEstimatorsAllocatesNothing) {
   EXPECT_TRUE(e.status().force_enabled);
 }
 
+// An estimator whose guard restarted it reports valid = false with whatever state it holds
+// (here a wild one): the engine's safety then acts on the last measurement at rest, so neither
+// the estimate's position nor its velocity trips anything and the control law holds the
+// measured pose; the restart count and reason reach the telemetry.
+class RestartedEstimator final : public Estimator {
+ public:
+  std::string_view name() const override { return "test-restarted"; }
+  const std::vector<ParameterInfo>& parameters() const override { return params_; }
+  double parameter(std::string_view) const override { throw std::invalid_argument("none"); }
+  void setParameter(std::string_view, double) override { throw std::invalid_argument("none"); }
+  void reset(const Vec7&) override {}
+  void step(const EstimatorInput& in, EstimatorOutput& out) override {
+    out.q = in.q_meas + Vec7::Constant(2.0);  // far beyond the joint limits
+    out.qd = Vec7::Constant(1e3);             // far beyond the 30 rad/s velocity limit
+    out.qdd = Vec7::Constant(1e6);
+    out.valid = false;
+    out.restarted = true;
+    out.restarts = ++restarts_;
+    out.last_restart = RestartReason::Velocity;
+  }
+
+ private:
+  std::uint32_t restarts_ = 0;
+  std::vector<ParameterInfo> params_;
+};
+
+TEST_F(EngineFixture, InvalidEstimateFallsBackToTheMeasurementAtRest) {
+  script.q = kHome;
+  auto d = std::make_unique<ScriptedDevice>(1000.0, &script);
+  dev = d.get();
+  engine = std::make_unique<Engine>(model, std::move(d), std::make_unique<RestartedEstimator>());
+  engine->connect();
+  auto sub = engine->subscribe();
+  enableForce();
+  engine->runCycles(4);
+  EXPECT_TRUE(engine->faults().empty()) << lastFault().text;
+  EXPECT_TRUE(engine->status().force_enabled);
+  EXPECT_TRUE(lastTau().isApprox(gravityTorque(model, kHome), 1e-12)) << lastTau().transpose();
+  TelemetrySample s, last;
+  int n = 0;
+  while (sub->pop(s)) {
+    last = s;
+    ++n;
+  }
+  ASSERT_EQ(n, 5);
+  EXPECT_FALSE(last.primary.valid);
+  EXPECT_TRUE(last.primary.restarted);
+  EXPECT_EQ(last.primary.restarts, 5u);
+  EXPECT_EQ(last.primary.last_restart, RestartReason::Velocity);
+  EXPECT_EQ(last.handle_twist, Vec6::Zero());  // no rates from an invalid estimate
+}
+
 }  // namespace
 }  // namespace hapticon::core

@@ -25,6 +25,9 @@ void fillEstimate(EstimateTelemetry& t, const EstimatorOutput& o, bool active) {
   t.tau_ext = o.tau_ext;
   t.nis = o.nis;
   t.has_innovation = o.has_innovation;
+  t.restarts = o.restarts;
+  t.last_restart = o.last_restart;
+  t.restarted = active && o.restarted;
   if (o.has_innovation) {
     for (int j = 0; j < 6; ++j) {
       const double var = o.innovation_cov(j, j);

@@ -18,6 +18,7 @@
 
 #include "hapticon/core/engine/device_lifecycle.hpp"
 #include "hapticon/core/engine/safety.hpp"
+#include "hapticon/core/estimation/estimator.hpp"
 #include "hapticon/core/util/spsc_ring.hpp"
 #include "hapticon/core/model/types.hpp"
 
@@ -41,6 +42,11 @@ struct EstimateTelemetry {
   // (dimensionless; white and of unit variance for a well-tuned filter), when it has one.
   bool has_innovation = false;
   Vec6 innovation_norm = Vec6::Zero();
+  // Divergence guard (EstimatorOutput): restarts since the estimator was built, the last one's
+  // reason, and whether this cycle's step restarted.
+  std::uint32_t restarts = 0;
+  RestartReason last_restart = RestartReason::None;
+  bool restarted = false;
 };
 
 struct TelemetrySample {
