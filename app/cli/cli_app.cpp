@@ -243,6 +243,78 @@ core::EstimatorPreset presetOrFail(const std::string& spec, const core::DeviceMo
   }
 }
 
+StartingTuning startingTuning(const std::string& preset_option, const std::string& scenario,
+                              const std::string& scenario_origin) {
+  StartingTuning t;
+  if (!preset_option.empty()) {
+    t.preset = preset_option == "none" ? std::string() : preset_option;
+    t.rule = "--preset " + preset_option;
+    return t;
+  }
+  if (scenario.empty()) {
+    t.rule = "default rule: no scenario known" +
+             (scenario_origin.empty() ? std::string() : " (" + scenario_origin + ")") +
+             ", the estimators' defaults";
+    return t;
+  }
+  t.preset = core::tuningForScenario(scenario);
+  t.rule = "tuning rule for scenario '" + scenario + "'" +
+           (scenario_origin.empty() ? std::string() : " (" + scenario_origin + ")");
+  return t;
+}
+
+void applyStartingTuning(core::Estimator& e, const StartingTuning& tuning,
+                         const core::DeviceModel& m, double rate) {
+  if (tuning.preset.empty()) return;
+  applyPresetOrFail(e, presetOrFail(tuning.preset, m, rate));
+}
+
+nlohmann::json tuningJson(const StartingTuning& tuning) {
+  return {{"preset", core::tuningLabel(tuning.preset)}, {"rule", tuning.rule}};
+}
+
+nlohmann::json adaptationJson(const core::Estimator& e) {
+  for (const core::ParameterInfo& p : e.parameters()) {
+    if (p.key == "adapt") return e.parameter("adapt");
+  }
+  return nullptr;
+}
+
+std::string recordingMetaPath(const std::string& csv_path) {
+  return csv_path + ".meta.json";
+}
+
+void writeRecordingMeta(const std::string& csv_path, const nlohmann::json& meta) {
+  const std::string path = recordingMetaPath(csv_path);
+  nlohmann::json doc = meta;
+  doc["format"] = "hapticon-recording-meta";
+  doc["version"] = 1;
+  std::ofstream f(path);
+  if (!f) throw CliError("--out: cannot open '" + path + "' for writing");
+  f << doc.dump(2) << "\n";
+  if (!f) throw CliError("--out: writing '" + path + "' failed");
+}
+
+std::string recordingScenario(const std::string& csv_path) {
+  const std::string path = recordingMetaPath(csv_path);
+  if (!std::filesystem::exists(path)) return {};
+  std::ifstream f(path);
+  if (!f) throw CliError("--input: " + path + ": cannot open for reading");
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(f);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw CliError("--input: " + path + ": malformed JSON: " + e.what());
+  }
+  if (!j.is_object() || j.value("format", std::string()) != "hapticon-recording-meta") {
+    throw CliError("--input: " + path + ": /format: expected \"hapticon-recording-meta\"");
+  }
+  if (!j.contains("scenario") || !j["scenario"].is_string()) {
+    throw CliError("--input: " + path + ": /scenario: expected a string");
+  }
+  return j["scenario"].get<std::string>();
+}
+
 void applyPresetOrFail(core::Estimator& e, const core::EstimatorPreset& p) {
   try {
     core::applyPreset(e, p);

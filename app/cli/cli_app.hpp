@@ -68,6 +68,32 @@ core::EstimatorPreset presetOrFail(const std::string& spec, const core::DeviceMo
 // Applies the preset's entry for the estimator (none: unchanged); CliError on a bad value.
 void applyPresetOrFail(core::Estimator& e, const core::EstimatorPreset& p);
 
+// The starting tuning of a command: --preset when given ("none": the estimators' defaults),
+// else the one rule core::tuningForScenario(scenario) ("" scenario: unknown, the defaults).
+// `preset` is "" for the defaults; `rule` says where the choice came from, for the report.
+struct StartingTuning {
+  std::string preset;
+  std::string rule;
+};
+StartingTuning startingTuning(const std::string& preset_option, const std::string& scenario,
+                              const std::string& scenario_origin);
+// Applies it (nothing for the defaults); CliError ("--preset: ...") on a bad preset.
+void applyStartingTuning(core::Estimator& e, const StartingTuning& tuning,
+                         const core::DeviceModel& m, double rate);
+// {"preset": name or "none: defaults", "rule": ...}.
+nlohmann::json tuningJson(const StartingTuning& tuning);
+// The estimator's "adapt" parameter when its schema has that key (online noise adaptation),
+// else null.
+nlohmann::json adaptationJson(const core::Estimator& e);
+
+// The sidecar `simulate` writes next to a recording, FILE.csv.meta.json: {"format":
+// "hapticon-recording-meta", "version": 1, "scenario", "seed", "rate_hz", "duration_s"}.
+std::string recordingMetaPath(const std::string& csv_path);
+void writeRecordingMeta(const std::string& csv_path, const nlohmann::json& meta);
+// The scenario the sidecar names; "" when there is no sidecar. CliError naming the file and the
+// field for a malformed one.
+std::string recordingScenario(const std::string& csv_path);
+
 // Writes the CSV file of --out; a failure is a CliError (exit status 2) starting "--out: ".
 // write(stream): the file at `path` is opened here, with 10 significant digits ("--out: cannot
 // open 'PATH' for writing"), and checked once `write` is done ("--out: writing 'PATH' failed").

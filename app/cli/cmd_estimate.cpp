@@ -1,13 +1,15 @@
 // SPDX-License-Identifier: MIT
-// hapticon-cli estimate | benchmark | autotune | truth-tune: the estimators of hapticon::core
-// offline.
+// hapticon-cli estimate | benchmark | autotune | truth-tune | soak: the estimators of
+// hapticon::core offline.
 //   estimate   runs one estimator over a recording (the `simulate` CSV format) and scores it;
 //   benchmark  simulates a scenario once and runs every estimator on the same samples;
 //   autotune   chooses an estimator's parameters from measurements alone;
-//   truth-tune finds the best parameters with ground truth (the reference autotune is judged by).
+//   truth-tune finds the best parameters with ground truth (the reference autotune is judged by);
+//   soak       runs one estimator for many steps on adversarial input (the divergence guard).
 // Each prints one JSON document on stdout (SI units); bad input is a CliError (exit 2).
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <iomanip>
@@ -22,6 +24,7 @@
 #include "hapticon/core/estimation/estimator.hpp"
 #include "hapticon/core/estimation/estimator_evaluation.hpp"
 #include "hapticon/core/estimation/estimator_presets.hpp"
+#include "hapticon/core/estimation/estimator_soak.hpp"
 #include "hapticon/core/recording/recording_csv.hpp"
 #include "hapticon/core/simulation/simulation.hpp"
 
@@ -184,6 +187,13 @@ nlohmann::json reportJson(const core::EvaluationReport& r) {
   j["step_ns"] = r.step_ns;
   j["scored_samples"] = r.samples;
   j["invalid_samples"] = r.invalid;
+  j["restarts"] = r.restarts;
+  nlohmann::json why = nlohmann::json::object();
+  for (core::RestartReason reason : core::kRestartReasons) {
+    const std::size_t n = r.restarts_by_reason[std::size_t(reason)];
+    if (reason != core::RestartReason::None && n > 0) why[core::toString(reason)] = n;
+  }
+  j["restart_reasons"] = why;
   return j;
 }
 
@@ -203,19 +213,27 @@ void registerEstimate(CLI::App& app, CliContext& ctx) {
       "present). Writes OUT.csv with t, q_hat1..6, qd_hat1..6, qdd_hat1..6 and prints "
       "{\"estimator\", \"rate_hz\", \"samples\", \"warmup_s\", \"parameters\", \"scores\": "
       "{\"q\"|\"qd\"|\"qdd\": {\"rmse\", \"rmse_per_joint\", \"max\", \"lag_ms\", ...}, "
-      "\"nis\": {\"mean\", \"lo\", \"hi\"}, \"step_ns\"}}. Scores skip a 1 s warm-up.");
+      "\"nis\": {\"mean\", \"lo\", \"hi\"}, \"step_ns\", \"restarts\", \"restart_reasons\"}, "
+      "\"tuning\": {\"preset\", \"rule\"}, \"preset\", \"adaptation\"}. Scores skip a 1 s "
+      "warm-up.");
   sub->add_option("--input", a->input, "Recording CSV (simulate format)")->required();
   sub->add_option("--out", a->out, "Output CSV of the estimates")->required();
   sub->add_option("--estimator", a->estimator, "Estimator: " + knownEstimators());
   sub->add_option("--preset", a->preset,
-                  "Built-in preset (device-default, paper) or a preset JSON file");
+                  "Built-in preset (device-default, paper), a preset JSON file, or none (default: "
+                  "the tuning rule for the scenario named in FILE.csv.meta.json, which simulate "
+                  "writes; without it the estimators' defaults)");
   sub->add_option("--set", a->sets, "Parameter KEY=VALUE (repeatable; after --preset)");
   sub->callback([&ctx, a] {
     ctx.action = [&ctx, a] {
       const Samples s = loadSamples(a->input);
       const core::DeviceModel& m = ctx.model();
       auto e = makeEstimatorOrFail(a->estimator, m, s.rate_hz);
-      if (!a->preset.empty()) applyPresetOrFail(*e, presetOrFail(a->preset, m, s.rate_hz));
+      const std::string scenario = recordingScenario(a->input);
+      const StartingTuning tuning = startingTuning(
+          a->preset, scenario,
+          scenario.empty() ? "no " + recordingMetaPath(a->input) : recordingMetaPath(a->input));
+      applyStartingTuning(*e, tuning, m, s.rate_hz);
       for (const std::string& t : a->sets) {
         const Assignment as = parseAssignment(t, false);
         applyOrFail(*e, as.key, as.value);
@@ -247,6 +265,10 @@ void registerEstimate(CLI::App& app, CliContext& ctx) {
       doc["samples"] = s.in.size();
       doc["warmup_s"] = kWarmupS;
       doc["has_truth"] = s.has_truth;
+      doc["scenario"] = scenario.empty() ? nlohmann::json(nullptr) : nlohmann::json(scenario);
+      doc["tuning"] = tuningJson(tuning);
+      doc["preset"] = core::tuningLabel(tuning.preset);
+      doc["adaptation"] = adaptationJson(*e);
       doc["parameters"] = parametersJson(*e);
       doc["scores"] = reportJson(r);
       ctx.print(doc);
@@ -279,10 +301,12 @@ std::string markdownTable(const nlohmann::json& doc) {
   os << "Scenario `" << doc["scenario"].get<std::string>() << "`, "
      << doc["duration_s"].get<double>() << " s at " << doc["rate_hz"].get<double>() << " Hz, seed "
      << doc["seed"].get<std::uint64_t>()
-     << "; RMSE mean over joints 1-6 after a 1 s warm-up; lag mean over joints.\n\n";
+     << "; tuning: " << doc["tuning"]["preset"].get<std::string>() << " ("
+     << doc["tuning"]["rule"].get<std::string>()
+     << "); RMSE mean over joints 1-6 after a 1 s warm-up; lag mean over joints.\n\n";
   os << "| estimator | q RMSE [rad] | q̇ RMSE [rad/s] | q̈ RMSE [rad/s²] | q̈ max [rad/s²] | "
-        "q̇ lag [ms] | q̈ lag [ms] | NIS mean [95 % bounds] | step [ns] |\n";
-  os << "|---|---|---|---|---|---|---|---|---|\n";
+        "q̇ lag [ms] | q̈ lag [ms] | NIS mean [95 % bounds] | restarts | step [ns] |\n";
+  os << "|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& [name, e] : doc["estimators"].items()) {
     auto num = [](double v, int prec) {
       std::ostringstream s;
@@ -300,7 +324,8 @@ std::string markdownTable(const nlohmann::json& doc) {
       os << num(e["nis"]["mean"].get<double>(), 4) << " [" << num(e["nis"]["lo"].get<double>(), 4)
          << ", " << num(e["nis"]["hi"].get<double>(), 4) << "] | ";
     }
-    os << num(e["step_ns"].get<double>(), 4) << " |\n";
+    os << e["restarts"].get<std::size_t>() << " | " << num(e["step_ns"].get<double>(), 4)
+       << " |\n";
   }
   return os.str();
 }
@@ -313,13 +338,17 @@ void registerBenchmark(CLI::App& app, CliContext& ctx) {
       "samples. Prints {\"scenario\", \"seed\", \"duration_s\", \"rate_hz\", \"estimators\": "
       "{NAME: {\"q\"|\"qd\"|\"qdd\": {\"rmse\" (mean over joints 1-6, SI), \"rmse_per_joint\": "
       "[6], \"max\", \"lag_ms\"}, \"nis\": {\"mean\", \"lo\", \"hi\"} or null, \"step_ns\" (all "
-      "joints), \"parameters\"}}}; scores after a 1 s warm-up. --markdown prints a table instead.");
+      "joints), \"restarts\", \"restart_reasons\", \"adaptation\", \"parameters\"}}, \"tuning\": "
+      "{\"preset\", \"rule\"}, \"preset\"}; scores after a 1 s warm-up. --markdown prints a "
+      "table instead.");
   sub->add_option("--scenario", a->scenario, "Scenario (paper, operator, static)");
   sub->add_option("--duration", a->duration, "Simulated time [s]");
   sub->add_option("--seed", a->seed, "Scenario and encoder seed");
   sub->add_option("--rate", a->rate, "Control and sample rate [Hz]");
   sub->add_option("--estimators", a->estimators, "Comma-separated estimator names (default all)");
-  sub->add_option("--preset", a->preset, "Built-in preset or preset file applied to each");
+  sub->add_option("--preset", a->preset,
+                  "Built-in preset, preset file or none, applied to each (default: the tuning "
+                  "rule for --scenario: paper for paper, else the defaults)");
   sub->add_option("--set", a->sets, "ESTIMATOR.KEY=VALUE (repeatable; after --preset)");
   sub->add_flag("--markdown", a->markdown, "Print a Markdown table instead of JSON");
   sub->callback([&ctx, a] {
@@ -334,11 +363,9 @@ void registerBenchmark(CLI::App& app, CliContext& ctx) {
       std::vector<std::unique_ptr<core::Estimator>> ests;
       for (const std::string& n : names)
         ests.push_back(makeEstimatorOrFail(n, m, a->rate));
-      if (!a->preset.empty()) {
-        const core::EstimatorPreset p = presetOrFail(a->preset, m, a->rate);
-        for (auto& e : ests)
-          applyPresetOrFail(*e, p);
-      }
+      const StartingTuning tuning = startingTuning(a->preset, a->scenario, "");
+      for (auto& e : ests)
+        applyStartingTuning(*e, tuning, m, a->rate);
       for (const std::string& t : a->sets) {
         const Assignment as = parseAssignment(t, true);
         bool found = false;
@@ -384,11 +411,14 @@ void registerBenchmark(CLI::App& app, CliContext& ctx) {
       doc["duration_s"] = a->duration;
       doc["rate_hz"] = a->rate;
       doc["warmup_s"] = kWarmupS;
+      doc["tuning"] = tuningJson(tuning);
+      doc["preset"] = core::tuningLabel(tuning.preset);
       nlohmann::json table = nlohmann::json::object();
       for (auto& e : ests) {
         const core::EvaluationReport r =
             core::evaluateEstimator(*e, s.in, &s.truth, s.rate_hz, kWarmupS);
         nlohmann::json j = reportJson(r);
+        j["adaptation"] = adaptationJson(*e);
         j["parameters"] = parametersJson(*e);
         table[std::string(e->name())] = j;
       }
@@ -640,6 +670,80 @@ void registerTruthTune(CLI::App& app, CliContext& ctx) {
   });
 }
 
+// ---------------------------------------------------------------- soak
+
+struct SoakArgs {
+  std::string estimator = "nmkf", preset;
+  std::uint64_t steps = 1000000, seed = 1;
+  double rate = 1000.0;
+};
+
+void registerSoak(CLI::App& app, CliContext& ctx) {
+  auto a = std::make_shared<SoakArgs>();
+  CLI::App* sub = app.add_subcommand(
+      "soak",
+      "Runs one estimator for --steps steps on seeded bounded random and adversarial input "
+      "(encoder jumps, stuck readings, NaN samples, torques at and beyond the limits, bursts of "
+      "repeated samples with irregular time stamps, sudden large steps in q, readings far "
+      "outside the joint range). Prints {\"estimator\", \"steps\", \"seed\", \"rate_hz\", "
+      "\"preset\", \"non_finite_outputs\" (must be 0), \"invalid_outputs\", \"nan_inputs\", "
+      "\"restarts\", \"restarts_by_reason\", \"restart_mismatches\", \"counter_consistent\", "
+      "\"covariance\": {\"checks\", \"min_eigenvalue\", \"min_correlation_eigenvalue\", "
+      "\"max_asymmetry\"} or null, \"ns_per_step\" (thread CPU time), \"wall_s\"}.");
+  sub->add_option("--estimator", a->estimator, "Estimator: " + knownEstimators());
+  sub->add_option("--steps", a->steps, "Steps to run (default 1e6)");
+  sub->add_option("--seed", a->seed, "Seed of the input generator");
+  sub->add_option("--rate", a->rate, "Sample rate [Hz]");
+  sub->add_option("--preset", a->preset, "Built-in preset, preset file or none (default none)");
+  sub->callback([&ctx, a] {
+    ctx.action = [&ctx, a] {
+      if (a->steps < 1) throw CliError("--steps: expected at least 1 step");
+      const core::DeviceModel& m = ctx.model();
+      auto e = makeEstimatorOrFail(a->estimator, m, a->rate);
+      const StartingTuning tuning = startingTuning(a->preset.empty() ? "none" : a->preset, "", "");
+      applyStartingTuning(*e, tuning, m, a->rate);
+      core::SoakOptions opt;
+      opt.steps = a->steps;
+      opt.seed = a->seed;
+      opt.rate_hz = a->rate;
+      const auto wall0 = std::chrono::steady_clock::now();
+      const core::SoakResult r = core::runSoak(*e, m, opt);
+      const double wall =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+      nlohmann::json doc;
+      doc["estimator"] = a->estimator;
+      doc["steps"] = r.steps;
+      doc["seed"] = a->seed;
+      doc["rate_hz"] = a->rate;
+      doc["preset"] = core::tuningLabel(tuning.preset);
+      doc["non_finite_outputs"] = r.non_finite_outputs;
+      doc["invalid_outputs"] = r.invalid_outputs;
+      doc["nan_inputs"] = r.nan_inputs;
+      doc["restarts"] = r.restarts;
+      nlohmann::json why = nlohmann::json::object();
+      for (core::RestartReason reason : core::kRestartReasons) {
+        if (reason != core::RestartReason::None) {
+          why[core::toString(reason)] = r.restarts_by_reason[std::size_t(reason)];
+        }
+      }
+      doc["restarts_by_reason"] = why;
+      doc["restart_mismatches"] = r.restart_mismatches;
+      doc["counter_consistent"] = r.counter_consistent;
+      if (r.has_covariance) {
+        doc["covariance"] = {{"checks", r.covariance_checks},
+                             {"min_eigenvalue", r.min_eigenvalue},
+                             {"min_correlation_eigenvalue", r.min_correlation_eigenvalue},
+                             {"max_asymmetry", r.max_asymmetry}};
+      } else {
+        doc["covariance"] = nullptr;
+      }
+      doc["ns_per_step"] = r.cpu_ns_per_step;
+      doc["wall_s"] = wall;
+      ctx.print(doc);
+    };
+  });
+}
+
 }  // namespace
 
 void registerEstimateCommands(CLI::App& app, CliContext& ctx) {
@@ -647,6 +751,7 @@ void registerEstimateCommands(CLI::App& app, CliContext& ctx) {
   registerBenchmark(app, ctx);
   registerAutotune(app, ctx);
   registerTruthTune(app, ctx);
+  registerSoak(app, ctx);
 }
 
 }  // namespace hapticon::cli

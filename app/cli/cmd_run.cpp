@@ -35,7 +35,7 @@ struct RunOptions {
   std::string record;
   std::string estimator;  // empty: the factory's first
   std::string compare;
-  std::string preset;  // empty: "paper" for the paper scenario (its sigma = 0.1 rad), else none
+  std::string preset;  // empty: core::tuningForScenario (paper for the paper scenario), else none
   bool enable_force = false;
   bool free_run = false;
   bool no_realtime = false;
@@ -124,16 +124,15 @@ void runEngine(CliContext& ctx, const RunOptions& o) {
   for (const std::string& n : compare_names) {
     comparisons.push_back(estimatorOrError(n, model, o.rate_hz, "--compare"));
   }
-  // Unset: the scenario's own (core::presetForScenario: the paper's tuning for its noise).
-  const std::string preset = !o.preset.empty()    ? o.preset
-                             : o.backend == "sim" ? core::presetForScenario(o.scenario)
-                                                  : std::string();
-  if (!preset.empty() && preset != "none") {
-    const core::EstimatorPreset p = presetOrFail(preset, model, o.rate_hz);
-    applyPresetOrFail(*primary, p);
-    for (auto& c : comparisons)
-      applyPresetOrFail(*c, p);
-  }
+  // Unset: the tuning rule for the simulated scenario (the paper's tuning for its noise); a
+  // real device has no scenario, so the defaults.
+  const StartingTuning tuning = startingTuning(
+      o.preset, o.backend == "sim" ? o.scenario : std::string(),
+      o.backend == "sim" ? std::string() : "device " + o.backend);
+  applyStartingTuning(*primary, tuning, model, o.rate_hz);
+  for (auto& c : comparisons)
+    applyStartingTuning(*c, tuning, model, o.rate_hz);
+  const nlohmann::json adaptation = adaptationJson(*primary);
 
   core::EngineOptions eo;
   eo.rate_hz = o.rate_hz;
@@ -285,7 +284,9 @@ void runEngine(CliContext& ctx, const RunOptions& o) {
     if (!n.empty()) cmp.push_back(n);
   }
   doc["compare"] = cmp;
-  doc["preset"] = preset.empty() ? "none" : preset;
+  doc["preset"] = core::tuningLabel(tuning.preset);
+  doc["tuning"] = tuningJson(tuning);
+  doc["adaptation"] = adaptation;
   if (recorder) {
     doc["record"] = {
         {"file", o.record}, {"rows", recorder->rowsWritten()}, {"dropped", recorder->dropped()}};

@@ -206,6 +206,12 @@ void runSimulate(CliContext& ctx, const SimulateOptions& o) {
                         {"within_limits", within},
                         {"joint_ranges", ranges}};
   if (!o.plant_device.empty()) doc["plant_device"] = o.plant_device;
+  // The recording's scenario for `estimate`'s tuning rule (the CSV has no room for it).
+  writeRecordingMeta(o.out, {{"scenario", o.scenario},
+                             {"seed", o.seed},
+                             {"rate_hz", o.rate},
+                             {"duration_s", o.duration}});
+  doc["meta_file"] = recordingMetaPath(o.out);
   ctx.print(doc);
 }
 

@@ -103,7 +103,11 @@ TEST(CliEstimate, WithoutTruthReportsNisOnlyAndAppliesSetAndPreset) {
   EXPECT_FALSE(doc["scores"].contains("q"));
   EXPECT_TRUE(doc["scores"]["nis"]["mean"].is_number());
   EXPECT_DOUBLE_EQ(doc["parameters"]["sigma_q"].get<double>(), 0.001);    // --set after --preset
-  EXPECT_DOUBLE_EQ(doc["parameters"]["tau_ext_rw"].get<double>(), 1e-9);  // from "paper"
+  EXPECT_DOUBLE_EQ(doc["parameters"]["tau_ext_rw"].get<double>(), 1.1);  // from "paper"
+  EXPECT_EQ(doc["preset"], "paper");
+  EXPECT_EQ(doc["tuning"]["rule"], "--preset paper");
+  EXPECT_TRUE(doc["adaptation"].is_null());  // nmkf has no "adapt" key (yet)
+  EXPECT_EQ(doc["scores"]["restarts"], 0);
 }
 
 TEST(CliEstimate, BadInputIsExitTwoWithOneLine) {
@@ -166,10 +170,82 @@ TEST(CliBenchmark, RunsEveryEstimatorOnOneSimulation) {
   EXPECT_TRUE(doc["estimators"]["window"]["nis"].is_null());
   EXPECT_DOUBLE_EQ(doc["estimators"]["window"]["parameters"]["window_s"].get<double>(), 0.01);
 
+  // No --preset: the tuning rule's paper preset, named in the report; no restart.
+  EXPECT_EQ(doc["preset"], "paper");
+  EXPECT_EQ(doc["tuning"]["rule"], "tuning rule for scenario 'paper'");
+  EXPECT_DOUBLE_EQ(doc["estimators"]["nmkf"]["parameters"]["sigma_q"].get<double>(), 0.1);
+  EXPECT_EQ(doc["estimators"]["nmkf"]["restarts"], 0);
+  EXPECT_TRUE(doc["estimators"]["nmkf"]["restart_reasons"].empty());
+  EXPECT_TRUE(doc["estimators"]["nmkf"]["adaptation"].is_null());
+
   const Result md = run({"benchmark", "--scenario", "paper", "--duration", "1.5", "--estimators",
                          "window", "--markdown"});
   ASSERT_EQ(md.code, 0) << md.err;
   EXPECT_NE(md.out.find("| window |"), std::string::npos) << md.out;
+  EXPECT_NE(md.out.find("tuning: paper (tuning rule for scenario 'paper')"), std::string::npos)
+      << md.out;
+  EXPECT_NE(md.out.find("| restarts | step [ns] |"), std::string::npos) << md.out;
+
+  const Result none = run({"benchmark", "--scenario", "operator", "--duration", "1.5",
+                           "--estimators", "ti-kf", "--preset", "none"});
+  ASSERT_EQ(none.code, 0) << none.err;
+  EXPECT_EQ(json::parse(none.out)["preset"], "none: defaults");
+}
+
+// `simulate` writes FILE.csv.meta.json with the scenario; `estimate` takes the tuning rule's
+// preset from it, and says so; without the sidecar it keeps the defaults and says that.
+TEST(CliEstimate, TakesTheTuningRuleFromTheRecordingsScenario) {
+  const std::string csv = tempPath("rule_paper.csv");
+  const Result sim = run({"simulate", "--scenario", "paper", "--duration", "1.2", "--out", csv});
+  ASSERT_EQ(sim.code, 0) << sim.err;
+  EXPECT_EQ(json::parse(sim.out)["meta_file"], csv + ".meta.json");
+  const std::string out = tempPath("rule_paper_out.csv");
+  Result r = run({"estimate", "--input", csv, "--out", out});
+  ASSERT_EQ(r.code, 0) << r.err;
+  json doc = json::parse(r.out);
+  EXPECT_EQ(doc["scenario"], "paper");
+  EXPECT_EQ(doc["preset"], "paper");
+  EXPECT_EQ(doc["tuning"]["rule"], "tuning rule for scenario 'paper' (" + csv + ".meta.json)");
+  EXPECT_DOUBLE_EQ(doc["parameters"]["sigma_q"].get<double>(), 0.1);
+
+  std::filesystem::remove(csv + ".meta.json");
+  r = run({"estimate", "--input", csv, "--out", out});
+  ASSERT_EQ(r.code, 0) << r.err;
+  doc = json::parse(r.out);
+  EXPECT_TRUE(doc["scenario"].is_null());
+  EXPECT_EQ(doc["preset"], "none: defaults");
+  EXPECT_EQ(doc["tuning"]["rule"], "default rule: no scenario known (no " + csv +
+                                       ".meta.json), the estimators' defaults");
+
+  {
+    std::ofstream bad(csv + ".meta.json");
+    bad << "{\"format\": \"hapticon-recording-meta\", \"scenario\": 3}";
+  }
+  r = run({"estimate", "--input", csv, "--out", out});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find(csv + ".meta.json: /scenario: expected a string"), std::string::npos)
+      << r.err;
+}
+
+TEST(CliSoak, ReportsNoNonFiniteOutputAndTheRestartsByReason) {
+  const Result r = run({"soak", "--estimator", "ti-kf", "--steps", "20000", "--seed", "2"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json doc = json::parse(r.out);
+  EXPECT_EQ(doc["steps"], 20000);
+  EXPECT_EQ(doc["non_finite_outputs"], 0);
+  EXPECT_EQ(doc["restart_mismatches"], 0);
+  EXPECT_TRUE(doc["counter_consistent"].get<bool>());
+  std::uint64_t sum = 0;
+  for (const auto& [reason, n] : doc["restarts_by_reason"].items())
+    sum += n.get<std::uint64_t>();
+  EXPECT_EQ(sum, doc["restarts"].get<std::uint64_t>());
+  EXPECT_GT(doc["covariance"]["min_correlation_eigenvalue"].get<double>(), 0.0);
+  const Result w = run({"soak", "--estimator", "window", "--steps", "1000"});
+  ASSERT_EQ(w.code, 0) << w.err;
+  EXPECT_TRUE(json::parse(w.out)["covariance"].is_null());
+  const Result bad = run({"soak", "--estimator", "bogus"});
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("unknown estimator 'bogus'"), std::string::npos) << bad.err;
 }
 
 TEST(CliAutotune, PrintsChosenParameters) {

@@ -179,6 +179,8 @@ TEST(CliRun, PaperScenarioRunsWithThePapersTuning) {
   ASSERT_EQ(r.code, 0) << r.err;
   json j = json::parse(r.out);
   EXPECT_EQ(j["preset"], "paper");
+  EXPECT_EQ(j["tuning"]["rule"], "tuning rule for scenario 'paper'");
+  EXPECT_TRUE(j["adaptation"].is_null());
   EXPECT_EQ(j["final_state"], "enabled") << j["faults"].dump();
   EXPECT_TRUE(j["faults"].empty()) << j["faults"].dump();
 
@@ -186,7 +188,8 @@ TEST(CliRun, PaperScenarioRunsWithThePapersTuning) {
   r = run(args);
   ASSERT_EQ(r.code, 0) << r.err;
   j = json::parse(r.out);
-  EXPECT_EQ(j["preset"], "none");
+  EXPECT_EQ(j["preset"], "none: defaults");
+  EXPECT_EQ(j["tuning"]["rule"], "--preset none");
   EXPECT_EQ(j["final_state"], "fault");
   ASSERT_FALSE(j["faults"].empty());
   EXPECT_EQ(j["faults"][0]["code"], "velocity") << j["faults"].dump();

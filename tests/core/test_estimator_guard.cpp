@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
 // The divergence guard (docs/estimators.md, "Divergence guard"): a finite runaway restarts the
 // filter from the measurement, is counted with its reason, marks the step invalid, and the
-// filter recovers; each bound trips for its own reason on a synthetic input.
+// filter recovers; well-tuned runs on every built-in scenario never trip it; each bound trips
+// for its own reason on a synthetic input.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -9,6 +10,7 @@
 #include <vector>
 
 #include "hapticon/core/estimation/estimator.hpp"
+#include "hapticon/core/estimation/estimator_presets.hpp"
 #include "hapticon/core/model/device_model.hpp"
 #include "hapticon/core/simulation/plant_simulator.hpp"
 #include "hapticon/core/simulation/simulation.hpp"
@@ -83,6 +85,23 @@ TEST(DivergenceGuard, PapersConstantTauExtRestartsCountsAndRecovers) {
   e->step(in.front(), out);
   EXPECT_EQ(out.restarts, seen);
   EXPECT_FALSE(out.restarted);
+}
+
+// The tuning rule's choice on every built-in scenario, every estimator: no restart at all.
+TEST(DivergenceGuard, NeverTripsOnTheBuiltinScenariosWithTheTuningRule) {
+  for (const std::string& scenario : hc::scenarioNames()) {
+    const auto in = simulate(scenario, 3.0, 2);
+    const std::string preset = hc::tuningForScenario(scenario);
+    for (const std::string& name : hc::estimatorNames()) {
+      auto e = hc::makeEstimator(name, model(), 1000.0);
+      if (!preset.empty()) hc::applyPreset(*e, hc::builtinPreset(preset, model(), 1000.0));
+      hc::EstimatorOutput out;
+      for (const hc::EstimatorInput& i : in)
+        e->step(i, out);
+      EXPECT_EQ(out.restarts, 0u) << name << " on " << scenario << ": last "
+                                  << hc::toString(out.last_restart);
+    }
+  }
 }
 
 // NIS far beyond its bounds (a filter 1e5 times over-confident) for 200 valid samples in a row.

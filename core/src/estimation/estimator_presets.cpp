@@ -33,17 +33,24 @@ std::vector<EstimatorPreset> estimatorPresets(const DeviceModel& model, double r
 
   // The paper's section 4: R = 0.01 I rad² (sigma = 0.1 rad); W = 1e-4 I N²·m² per step of
   // T = 1 ms through Gamma, i.e. a continuous torque PSD W·T (same velocity covariance per
-  // step); tau_ext modelled as constant (the smallest random walk the parameter allows).
+  // step). The paper models tau_ext as constant; that filter cannot follow eq. (7)'s wrench and
+  // runs away on the paper scenario (docs/estimation-results.md, section 1), so tau_ext takes a
+  // random walk of kPaperTauExtRw instead, found by truth-tune on a paper recording.
   const double dt = 1.0 / rate_hz;
   EstimatorPreset paper{"paper",
                         "the paper's section 4 tuning: sigma_q = 0.1 rad, W = 1e-4 N²·m² per "
-                        "1 ms step, tau_ext constant",
+                        "1 ms step; tau_ext a random walk of 1.1 N·m/s^0.5 (the paper's constant "
+                        "tau_ext cannot follow its eq. (7) wrench)",
                         {}};
   paper.values["nmkf"] = {{"sigma_q", 0.1},
                           {"torque_noise", std::sqrt(1e-4 * dt)},
-                          {"tau_ext_rw", 1e-9},
+                          {"tau_ext_rw", kPaperTauExtRw},
                           {"filtered_positions", 0.0},
                           {"coriolis", 1.0}};
+  paper.values["ekf"] = {{"sigma_q", 0.1},
+                         {"torque_noise", std::sqrt(1e-4 * dt)},
+                         {"tau_ext_rw", kPaperTauExtRw},
+                         {"coriolis", 1.0}};
   paper.values["ti-kf"] = {{"sigma_q", 0.1}};
   paper.values["kf-pll"] = {{"sigma_q", 0.1}};
   return {dev, paper};
@@ -149,8 +156,12 @@ EstimatorPreset loadPreset(const std::string& path) {
   return presetFromJson(os.str(), path);
 }
 
-std::string presetForScenario(std::string_view scenario) {
+std::string tuningForScenario(std::string_view scenario) {
   return scenario == "paper" ? std::string("paper") : std::string();
+}
+
+std::string tuningLabel(std::string_view preset) {
+  return preset.empty() || preset == "none" ? std::string(kNoPresetLabel) : std::string(preset);
 }
 
 }  // namespace hapticon::core

@@ -104,9 +104,10 @@ QString EngineController::connectDevice(const ConnectionSettings& settings) {
         settings.estimator.empty() ? core::estimatorNames().front() : settings.estimator;
     auto primary = core::makeEstimator(est, model, settings.config.rate_hz);
     if (settings.backend == "sim") {
-      // A scenario with noise the description does not know (paper) brings its own tuning.
+      // The one tuning rule (core::tuningForScenario): a scenario with noise the description
+      // does not know (paper) brings its own tuning.
       const auto scenario = settings.config.options.find("scenario");
-      const std::string preset = core::presetForScenario(
+      const std::string preset = core::tuningForScenario(
           scenario == settings.config.options.end() ? std::string() : scenario->second);
       if (!preset.empty()) {
         core::applyPreset(*primary, core::builtinPreset(preset, model, settings.config.rate_hz));

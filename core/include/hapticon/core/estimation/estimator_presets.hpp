@@ -29,17 +29,26 @@ struct EstimatorPreset {
 
 // Built-in presets for a device and sample rate [Hz], in a stable order:
 //  "device-default": every estimator's defaults, derived from the device description;
-//  "paper": the paper's section 4 (sigma = 0.1 rad, W = 1e-4 N²·m² per step, tau_ext constant).
+//  "paper": the paper's section 4 (sigma = 0.1 rad, W = 1e-4 N²·m² per step) with tau_ext a
+//  random walk (the paper's constant cannot follow its load) for nmkf and ekf, sigma = 0.1 rad
+//  for ti-kf and kf-pll.
 std::vector<EstimatorPreset> estimatorPresets(const DeviceModel& model, double rate_hz);
 std::vector<std::string> estimatorPresetNames();
 // A built-in preset by name; throws std::invalid_argument listing the known names.
 EstimatorPreset builtinPreset(std::string_view name, const DeviceModel& model, double rate_hz);
 
-// The built-in preset a simulated scenario calls for: "paper" for the paper scenario, whose
-// Gaussian noise (sigma = 0.1 rad) the device description knows nothing of (with the
-// description's encoder-level defaults the estimates follow that noise at tens of rad/s and the
-// safety supervisor trips on the velocity at once); "" for every other scenario (the defaults).
-std::string presetForScenario(std::string_view scenario);
+// The one tuning rule: the starting tuning for a simulated scenario, used by `benchmark`,
+// `estimate` (on a recording that names its scenario), `run` and the console. "paper" for the
+// paper scenario, whose Gaussian noise (sigma = 0.1 rad) the device description knows nothing
+// of (with the description's encoder-level defaults the estimates follow that noise at tens of
+// rad/s and the safety supervisor trips on the velocity at once); "" for every other scenario
+// and for an unknown one: the estimators' defaults from the description.
+std::string tuningForScenario(std::string_view scenario);
+// How a report names a starting tuning: the preset's name, or kNoPresetLabel for "" and "none".
+inline constexpr const char* kNoPresetLabel = "none: defaults";
+std::string tuningLabel(std::string_view preset);
+// The paper preset's tau_ext random-walk intensity [N·m/s^0.5] (docs/estimation-results.md).
+inline constexpr double kPaperTauExtRw = 1.1;
 // Applies the preset's values for estimator.name() (estimators it does not mention are left
 // as they are). Throws std::invalid_argument (from setParameter) naming a bad key or value.
 void applyPreset(Estimator& estimator, const EstimatorPreset& preset);
