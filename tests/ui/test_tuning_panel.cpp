@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <QApplication>
+#include <QLabel>
 #include <QLineEdit>
 #include <QMenuBar>
 #include <QSlider>
@@ -142,6 +143,23 @@ TEST_F(TuningPanelTest, ParameterChangesDoNotResetTheFilter) {
     ASSERT_TRUE(std::isfinite(h.value({Quantity::EstimateQd, 0, -1}, s))) << s;
   EXPECT_EQ(engine().estimatorTable().epoch, 0u);  // still the estimator the engine started with
   EXPECT_DOUBLE_EQ(engineValue(engine(), -1, "sigma_q"), 1e-3);
+}
+
+// The divergence guard's count of the tuned estimator, beside the status: none on a well-tuned
+// run; the text names the count and the last reason.
+TEST_F(TuningPanelTest, ShowsTheTunedEstimatorsRestarts) {
+  connectSim();
+  TuningPanel panel(controller_);
+  controller_.runCycles(100);
+  panel.refresh(true);
+  EXPECT_EQ(panel.restartsText(), QStringLiteral("restarts: 0"));
+  const auto* label = panel.findChild<QLabel*>(QStringLiteral("tuningRestarts"));
+  ASSERT_NE(label, nullptr);
+  EXPECT_EQ(label->text(), QStringLiteral("restarts: 0"));
+  core::EstimateTelemetry e;
+  e.restarts = 3;
+  e.last_restart = core::RestartReason::ExternalTorque;
+  EXPECT_EQ(TuningPanel::restartsText(e), QStringLiteral("restarts: 3 (last: external-torque)"));
 }
 
 TEST_F(TuningPanelTest, TypedEntriesAreOneStepEachAndBadTextIsRefused) {

@@ -46,6 +46,12 @@ TuningPanel::TuningPanel(EngineController& controller, QWidget* parent)
   status_label_->setWordWrap(true);
   status_label_->setTextInteractionFlags(Qt::TextSelectableByMouse);
   left_layout->addWidget(status_label_);
+  restarts_label_ = new QLabel(QStringLiteral("restarts: 0"));
+  restarts_label_->setObjectName(QStringLiteral("tuningRestarts"));
+  restarts_label_->setToolTip(
+      QStringLiteral("Divergence guard: how often the tuned estimator restarted from the "
+                     "measurement since it was built, and why the last time (docs/estimators.md)"));
+  left_layout->addWidget(restarts_label_);
   left_layout->addStretch(1);
   auto* scroll = new QScrollArea;
   scroll->setWidget(left);
@@ -256,7 +262,24 @@ void TuningPanel::showEvent(QShowEvent* event) {
 
 void TuningPanel::refresh(bool force) {
   if (!force && !isVisible()) return;
+  restarts_label_->setText(restartsText());
   plots_->refresh(force);
+}
+
+QString TuningPanel::restartsText(const core::EstimateTelemetry& estimate) {
+  if (estimate.restarts == 0) return QStringLiteral("restarts: 0");
+  return QStringLiteral("restarts: %1 (last: %2)")
+      .arg(estimate.restarts)
+      .arg(QString::fromLatin1(core::toString(estimate.last_restart)));
+}
+
+QString TuningPanel::restartsText() const {
+  if (!controller_.hasLatest()) return QStringLiteral("restarts: 0");
+  const int slot = parameters_->tunedSlot();
+  const core::TelemetrySample& s = controller_.latest();
+  if (slot < 0) return restartsText(s.primary);
+  if (slot >= core::kMaxComparisonEstimators) return QStringLiteral("restarts: 0");
+  return restartsText(s.comparison[static_cast<std::size_t>(slot)]);
 }
 
 void TuningPanel::refreshScores() {

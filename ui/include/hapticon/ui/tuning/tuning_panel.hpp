@@ -101,6 +101,10 @@ class TuningPanel : public QWidget {
   const HistoryPlotFeed& feed() const;
   // The last message shown under the controls.
   QString statusText() const;
+  // The divergence guard's count for the tuned slot, "restarts: N (last: reason)" ("restarts: 0"
+  // before any), from the latest telemetry; restartsText(e) formats one estimate's.
+  QString restartsText() const;
+  static QString restartsText(const core::EstimateTelemetry& estimate);
 
  protected:
   void showEvent(QShowEvent* event) override;
@@ -122,6 +126,7 @@ class TuningPanel : public QWidget {
   TuningAutotuneBox* autotune_ = nullptr;
   TuningPlots* plots_ = nullptr;
   QLabel* status_label_ = nullptr;
+  QLabel* restarts_label_ = nullptr;
   QTimer* score_timer_ = nullptr;
 };
 
