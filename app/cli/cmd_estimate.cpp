@@ -324,8 +324,7 @@ std::string markdownTable(const nlohmann::json& doc) {
       os << num(e["nis"]["mean"].get<double>(), 4) << " [" << num(e["nis"]["lo"].get<double>(), 4)
          << ", " << num(e["nis"]["hi"].get<double>(), 4) << "] | ";
     }
-    os << e["restarts"].get<std::size_t>() << " | " << num(e["step_ns"].get<double>(), 4)
-       << " |\n";
+    os << e["restarts"].get<std::size_t>() << " | " << num(e["step_ns"].get<double>(), 4) << " |\n";
   }
   return os.str();
 }

@@ -102,7 +102,7 @@ TEST(CliEstimate, WithoutTruthReportsNisOnlyAndAppliesSetAndPreset) {
   EXPECT_EQ(doc["estimator"], "nmkf");
   EXPECT_FALSE(doc["scores"].contains("q"));
   EXPECT_TRUE(doc["scores"]["nis"]["mean"].is_number());
-  EXPECT_DOUBLE_EQ(doc["parameters"]["sigma_q"].get<double>(), 0.001);    // --set after --preset
+  EXPECT_DOUBLE_EQ(doc["parameters"]["sigma_q"].get<double>(), 0.001);   // --set after --preset
   EXPECT_DOUBLE_EQ(doc["parameters"]["tau_ext_rw"].get<double>(), 1.1);  // from "paper"
   EXPECT_EQ(doc["preset"], "paper");
   EXPECT_EQ(doc["tuning"]["rule"], "--preset paper");
@@ -214,8 +214,8 @@ TEST(CliEstimate, TakesTheTuningRuleFromTheRecordingsScenario) {
   doc = json::parse(r.out);
   EXPECT_TRUE(doc["scenario"].is_null());
   EXPECT_EQ(doc["preset"], "none: defaults");
-  EXPECT_EQ(doc["tuning"]["rule"], "default rule: no scenario known (no " + csv +
-                                       ".meta.json), the estimators' defaults");
+  EXPECT_EQ(doc["tuning"]["rule"],
+            "default rule: no scenario known (no " + csv + ".meta.json), the estimators' defaults");
 
   {
     std::ofstream bad(csv + ".meta.json");

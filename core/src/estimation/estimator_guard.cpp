@@ -73,8 +73,8 @@ GuardLimits guardLimits(const DeviceModel& model) {
     if (j < kModelJoints) g.tau_ext_max(j) = tau_ext;
     const double inertia =
         j < kModelJoints ? model.inertia.motor_inertia : model.inertia.gripper_inertia;
-    g.qdd_max(j) = inertia > 0.0 ? kAccelerationFactor * (tau_lim + tau_ext) / inertia
-                                 : GuardLimits::kInf;
+    g.qdd_max(j) =
+        inertia > 0.0 ? kAccelerationFactor * (tau_lim + tau_ext) / inertia : GuardLimits::kInf;
     g.q_residual_max(j) = std::max(kMinResidual, model.limits.upper(j) - model.limits.lower(j));
   }
   g.nis_max = kNisFactor * kModelJoints;
@@ -187,7 +187,8 @@ void accumulateCovarianceSummary(const Eigen::Matrix<double, N, N>& p, Covarianc
   const Eigen::SelfAdjointEigenSolver<Mat> er(raw, Eigen::EigenvaluesOnly);
   const Eigen::SelfAdjointEigenSolver<Mat> ec(c, Eigen::EigenvaluesOnly);
   s.min_eigenvalue = std::min(s.min_eigenvalue, er.eigenvalues().minCoeff());
-  s.min_correlation_eigenvalue = std::min(s.min_correlation_eigenvalue, ec.eigenvalues().minCoeff());
+  s.min_correlation_eigenvalue =
+      std::min(s.min_correlation_eigenvalue, ec.eigenvalues().minCoeff());
 }
 
 template bool covarianceHealthy<2>(const Eigen::Matrix<double, 2, 2>&, bool);
@@ -203,7 +204,8 @@ template void accumulateCovarianceSummary<18>(const Eigen::Matrix<double, 18, 18
 // ---------------------------------------------------------------- the model-based filters
 
 bool ModelBasedEstimator::covarianceHealthy(bool full) const {
-  return detail::covarianceHealthy(p_, full) && detail::covarianceHealthy(gripper_.covariance(), full);
+  return detail::covarianceHealthy(p_, full) &&
+         detail::covarianceHealthy(gripper_.covariance(), full);
 }
 
 CovarianceSummary ModelBasedEstimator::covarianceSummary() const {

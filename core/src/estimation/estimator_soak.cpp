@@ -24,7 +24,7 @@ class Rng {
     return z ^ (z >> 31);
   }
   double uniform() { return double(next() >> 11) * 0x1.0p-53; }  // [0, 1)
-  double symmetric() { return 2.0 * uniform() - 1.0; }            // [-1, 1)
+  double symmetric() { return 2.0 * uniform() - 1.0; }           // [-1, 1)
   int below(int n) { return int(uniform() * n); }
   bool chance(double p) { return uniform() < p; }
   double normal() {  // Irwin-Hall: sum of 12 uniforms, mean 0, variance 1
@@ -115,8 +115,8 @@ SoakResult runSoak(Estimator& estimator, const DeviceModel& model, const SoakOpt
         phase(j) += 2.0 * kPi * freq(j) * dt;
         if (phase(j) > 2.0 * kPi) phase(j) -= 2.0 * kPi;
         in.q_meas(j) = centre(j) + amp(j) * std::sin(phase(j)) + noise * rng.normal();
-        tau_walk(j) = std::clamp(tau_walk(j) + 0.02 * tau_lim(j) * rng.symmetric(), -tau_lim(j),
-                                 tau_lim(j));
+        tau_walk(j) =
+            std::clamp(tau_walk(j) + 0.02 * tau_lim(j) * rng.symmetric(), -tau_lim(j), tau_lim(j));
         in.tau_m(j) = tau_walk(j);
       }
       switch (mode) {

@@ -72,7 +72,6 @@ class ModelBasedEstimator : public EstimatorBase {
   CovarianceSummary covarianceSummary() const override;
 
  protected:
-
   DeviceModel model_;  // a copy: the estimator does not depend on the caller's lifetime
   double r_ = 1e-10;   // sigma_q² [rad²]
   Vec6 w_psd_ = Vec6::Zero();

@@ -54,9 +54,9 @@ enum class RestartReason : std::uint8_t {
 const char* toString(RestartReason reason);
 // Every reason, in the enum's order (None first).
 inline constexpr RestartReason kRestartReasons[] = {
-    RestartReason::None,           RestartReason::NonFinite,  RestartReason::Velocity,
-    RestartReason::Acceleration,   RestartReason::ExternalTorque, RestartReason::Position,
-    RestartReason::Covariance,     RestartReason::Innovation};
+    RestartReason::None,         RestartReason::NonFinite,      RestartReason::Velocity,
+    RestartReason::Acceleration, RestartReason::ExternalTorque, RestartReason::Position,
+    RestartReason::Covariance,   RestartReason::Innovation};
 
 // Estimates out, for all 7 joints (the gripper by a per-joint filter).
 struct EstimatorOutput {

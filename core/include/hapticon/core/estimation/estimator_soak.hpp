@@ -22,8 +22,8 @@ namespace hapticon::core {
 struct SoakOptions {
   std::uint64_t steps = 200000;
   std::uint64_t seed = 1;
-  double rate_hz = 1000.0;                  // the estimator's rate (time stamps' mean step)
-  std::uint64_t covariance_every = 1000;    // steps between covarianceSummary() samples
+  double rate_hz = 1000.0;                // the estimator's rate (time stamps' mean step)
+  std::uint64_t covariance_every = 1000;  // steps between covarianceSummary() samples
 };
 
 struct SoakResult {
