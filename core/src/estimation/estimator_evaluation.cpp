@@ -42,6 +42,11 @@ EvaluationReport evaluateEstimator(Estimator& estimator, std::span<const Estimat
   const double search_ns = (r.self_tune.search_cpu_s - search0) * 1e9;
   r.step_ns = (cpuNs() - t0 - search_ns) / double(n);
   r.search_ns_per_step = search_ns / double(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    if (!out[k].restarted) continue;
+    ++r.restarts;
+    ++r.restarts_by_reason[std::size_t(out[k].last_restart)];
+  }
 
   const std::size_t first =
       std::min(n, std::size_t(std::lround(std::max(0.0, warmup_s) * rate_hz)));
