@@ -275,10 +275,17 @@ nlohmann::json tuningJson(const StartingTuning& tuning) {
 }
 
 nlohmann::json adaptationJson(const core::Estimator& e) {
+  if (!core::hasParameter(e, "adapt")) return nullptr;
+  const double adapt = e.parameter("adapt");
+  nlohmann::json pinned = nlohmann::json::array(), adapting = nlohmann::json::array();
   for (const core::ParameterInfo& p : e.parameters()) {
-    if (p.key == "adapt") return e.parameter("adapt");
+    if (!p.adaptive) continue;
+    (e.pinned(p.key) ? pinned : adapting).push_back(p.key);
   }
-  return nullptr;
+  return {{"adapt", adapt},
+          {"mode", adapt < 0.5 ? "off" : adapt < 1.5 ? "prediction" : "likelihood"},
+          {"pinned", pinned},
+          {"adapting", adapting}};
 }
 
 std::string recordingMetaPath(const std::string& csv_path) {

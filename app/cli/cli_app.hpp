@@ -82,8 +82,9 @@ void applyStartingTuning(core::Estimator& e, const StartingTuning& tuning,
                          const core::DeviceModel& m, double rate);
 // {"preset": name or "none: defaults", "rule": ...}.
 nlohmann::json tuningJson(const StartingTuning& tuning);
-// The estimator's "adapt" parameter when its schema has that key (online noise adaptation),
-// else null.
+// The self-tuning state a report used: {"adapt", "mode" (off, prediction, likelihood),
+// "pinned": [adaptive keys with explicit values], "adapting": [the others]}; null for an
+// estimator without self-tuning.
 nlohmann::json adaptationJson(const core::Estimator& e);
 
 // The sidecar `simulate` writes next to a recording, FILE.csv.meta.json: {"format":

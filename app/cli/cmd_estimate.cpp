@@ -9,6 +9,7 @@
 // Each prints one JSON document on stdout (SI units); bad input is a CliError (exit 2).
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -17,6 +18,7 @@
 #include <memory>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "cli_app.hpp"
@@ -720,8 +722,26 @@ void registerSoak(CLI::App& app, CliContext& ctx) {
       opt.steps = a->steps;
       opt.seed = a->seed;
       opt.rate_hz = a->rate;
+      // As in the engine: the step hands its self-tuning windows over, and a second thread runs
+      // the searches on the adversarial data while the soak goes on.
+      e->setAsyncTuning(true);
+      std::atomic<bool> done{false};
+      std::thread tuner([&] {
+        while (!done.load()) {
+          if (!e->runPendingTune()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        }
+      });
       const auto wall0 = std::chrono::steady_clock::now();
-      const core::SoakResult r = core::runSoak(*e, m, opt);
+      core::SoakResult r;
+      try {
+        r = core::runSoak(*e, m, opt);
+      } catch (...) {
+        done = true;
+        tuner.join();
+        throw;
+      }
+      done = true;
+      tuner.join();
       const double wall =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
       nlohmann::json doc;
@@ -730,6 +750,12 @@ void registerSoak(CLI::App& app, CliContext& ctx) {
       doc["seed"] = a->seed;
       doc["rate_hz"] = a->rate;
       doc["preset"] = core::tuningLabel(tuning.preset);
+      const core::SelfTuneStatus st = e->selfTuneStatus();
+      doc["self_tune"] = st.supported ? nlohmann::json{{"tunes", st.tunes},
+                                                       {"late", st.late},
+                                                       {"skipped", st.skipped},
+                                                       {"search_cpu_s", st.search_cpu_s}}
+                                      : nlohmann::json(nullptr);
       doc["non_finite_outputs"] = r.non_finite_outputs;
       doc["invalid_outputs"] = r.invalid_outputs;
       doc["nan_inputs"] = r.nan_inputs;

@@ -106,7 +106,8 @@ TEST(CliEstimate, WithoutTruthReportsNisOnlyAndAppliesSetAndPreset) {
   EXPECT_DOUBLE_EQ(doc["parameters"]["tau_ext_rw"].get<double>(), 1.1);  // from "paper"
   EXPECT_EQ(doc["preset"], "paper");
   EXPECT_EQ(doc["tuning"]["rule"], "--preset paper");
-  EXPECT_TRUE(doc["adaptation"].is_null());  // nmkf has no "adapt" key (yet)
+  EXPECT_EQ(doc["adaptation"]["adapt"], 1.0);
+  EXPECT_NE(doc["adaptation"]["pinned"].dump().find("sigma_q"), std::string::npos);  // --set
   EXPECT_EQ(doc["scores"]["restarts"], 0);
 }
 
@@ -176,7 +177,11 @@ TEST(CliBenchmark, RunsEveryEstimatorOnOneSimulation) {
   EXPECT_DOUBLE_EQ(doc["estimators"]["nmkf"]["parameters"]["sigma_q"].get<double>(), 0.1);
   EXPECT_EQ(doc["estimators"]["nmkf"]["restarts"], 0);
   EXPECT_TRUE(doc["estimators"]["nmkf"]["restart_reasons"].empty());
-  EXPECT_TRUE(doc["estimators"]["nmkf"]["adaptation"].is_null());
+  // Self-tuning on, with the preset's keys pinned (an explicit value wins).
+  EXPECT_EQ(doc["estimators"]["nmkf"]["adaptation"]["mode"], "prediction");
+  EXPECT_NE(doc["estimators"]["nmkf"]["adaptation"]["pinned"].dump().find("sigma_q"),
+            std::string::npos);
+  EXPECT_TRUE(doc["estimators"]["window"]["adaptation"].is_null());
 
   const Result md = run({"benchmark", "--scenario", "paper", "--duration", "1.5", "--estimators",
                          "window", "--markdown"});

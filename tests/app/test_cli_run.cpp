@@ -180,7 +180,7 @@ TEST(CliRun, PaperScenarioRunsWithThePapersTuning) {
   json j = json::parse(r.out);
   EXPECT_EQ(j["preset"], "paper");
   EXPECT_EQ(j["tuning"]["rule"], "tuning rule for scenario 'paper'");
-  EXPECT_TRUE(j["adaptation"].is_null());
+  EXPECT_EQ(j["adaptation"]["mode"], "prediction");
   EXPECT_EQ(j["final_state"], "enabled") << j["faults"].dump();
   EXPECT_TRUE(j["faults"].empty()) << j["faults"].dump();
 

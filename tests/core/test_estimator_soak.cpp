@@ -5,6 +5,10 @@
 // 10-million-step runs are `hapticon-cli soak` (docs/estimation-results.md, "Soak").
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <chrono>
+#include <thread>
+
 #include <string>
 
 #include "alloc_guard.hpp"
@@ -25,6 +29,15 @@ class Soak : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(Soak, TwoHundredThousandAdversarialSteps) {
   auto e = hc::makeEstimator(GetParam(), model(), 1000.0);
+  // As the engine runs it: self-tuning windows handed to a second thread, which searches them
+  // while the soak goes on (its allocations are its own thread's, not counted by the guard).
+  e->setAsyncTuning(true);
+  std::atomic<bool> done{false};
+  std::thread tuner([&] {
+    while (!done.load()) {
+      if (!e->runPendingTune()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+  });
   hc::SoakOptions opt;
   opt.steps = 200000;
   opt.seed = 7;
@@ -35,6 +48,8 @@ TEST_P(Soak, TwoHundredThousandAdversarialSteps) {
     r = hc::runSoak(*e, model(), opt);
     allocations = guard.count();
   }
+  done = true;
+  tuner.join();
   EXPECT_EQ(allocations, 0);
   EXPECT_EQ(r.steps, opt.steps);
   EXPECT_EQ(r.non_finite_outputs, 0u);

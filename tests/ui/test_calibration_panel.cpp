@@ -153,8 +153,12 @@ TEST_F(CalibrationPanelTest, HomingRunFindsTheEncoderZerosOfAnAsBuiltUnit) {
   const LoadResult loaded = loadDeviceDescription(out.toStdString());
   ASSERT_TRUE(loaded.ok()) << loaded.error;
   EXPECT_NE(loaded.model->calibration.json.find("time_utc"), std::string::npos);
-  EXPECT_EQ(loaded.model->encoders.zero_offset,
-            panel.runner().result().calibrated.encoders.zero_offset);
+  // The file holds degrees: the round trip rad -> deg -> rad is exact to rounding only.
+  EXPECT_LT((loaded.model->encoders.zero_offset -
+             panel.runner().result().calibrated.encoders.zero_offset)
+                .cwiseAbs()
+                .maxCoeff(),
+            1e-12);
 
   // Apply reconnects with the calibrated description; Revert puts the nominal back.
   EXPECT_FALSE(calibrationStatus(session_.model()).calibrated);

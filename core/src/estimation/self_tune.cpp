@@ -68,6 +68,27 @@ double whiteNoiseStd(const std::vector<EstimatorInput>& w) {
 // 4e-4 rad default is 2.4 decades).
 constexpr double kNoiseJump = 2.0;
 
+// A window in which no joint moves carries no information about how the hand will move: tuned on
+// it, the process noises fall toward zero (the best filter for a device at rest trusts the
+// model entirely), and when the operator then moves the handle the filter lags until the next
+// windows recover. Such a window is left alone: "at rest" is no joint of 1-6 moving more than
+// kRestCounts encoder counts or kRestNoise times the window's white noise, peak to peak.
+constexpr double kRestCounts = 20.0;
+constexpr double kRestNoise = 10.0;
+
+bool atRest(const std::vector<EstimatorInput>& w, double lsb, double white) {
+  const double limit = std::max(kRestCounts * lsb, kRestNoise * white);
+  for (int j = 0; j < kModelJoints; ++j) {
+    double lo = w.front().q_meas(j), hi = lo;
+    for (const EstimatorInput& x : w) {
+      lo = std::min(lo, x.q_meas(j));
+      hi = std::max(hi, x.q_meas(j));
+    }
+    if (hi - lo > limit) return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 SelfTuner::SelfTuner(std::string estimator, const DeviceModel& model, double rate_hz,
@@ -153,8 +174,17 @@ void SelfTuner::search(Job& job) {
   try {
     AutotuneOptions o;
     o.estimator = estimator_;
+    const double white = whiteNoiseStd(job.samples);
     for (std::size_t i = 0; i < schema_.size(); ++i) {
       if (schema_[i].key == "adapt" && job.start[i] > 1.5) {
+        o.criterion = AutotuneCriterion::InnovationLikelihood;
+      }
+      // The model-based filters under a white noise well above the description's floor: their
+      // model is then the plant's and the noise white, so the innovation likelihood is the
+      // exact criterion, and the prediction error, swamped by the noise over a short window,
+      // is not (on `noisy` at 1 kHz: 131x off the optimum against 1.19x).
+      if (schema_[i].key == "sigma_q" && white > kNoiseJump * schema_[i].default_value &&
+          (estimator_ == "nmkf" || estimator_ == "ekf")) {
         o.criterion = AutotuneCriterion::InnovationLikelihood;
       }
     }
@@ -166,11 +196,15 @@ void SelfTuner::search(Job& job) {
     }
     for (std::size_t i = 0; i < schema_.size(); ++i) {
       if (schema_[i].key != "sigma_q" || job.pinned[i]) continue;
-      const double white = whiteNoiseStd(job.samples);
       if (white > kNoiseJump * job.start[i]) {
         o.start["sigma_q"] = std::clamp(white, schema_[i].min_value, schema_[i].max_value);
         job.result[i] = o.start["sigma_q"];
       }
+    }
+    const int bits = std::clamp(model_.encoders.bits_per_turn, 1, 40);
+    if (atRest(job.samples, 2.0 * kPi / std::ldexp(1.0, bits), white)) {
+      job.ok = true;  // the noise is seen at rest too; the process noises are not: they stay
+      return;
     }
     bool scale_free = true;
     for (const std::string& k : autotuneScaleKeys(estimator_))

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "hapticon/core/estimation/autotune.hpp"
+#include "hapticon/core/estimation/estimator.hpp"
 
 namespace hapticon::core {
 namespace {
@@ -73,6 +74,7 @@ SelfTuneEvaluation evaluateSelfTune(const DeviceModel& model, double rate_hz,
   r.step_ns = rep.step_ns;
   r.search_ns_per_step = rep.search_ns_per_step;
   r.invalid = rep.invalid;
+  r.restarts = rep.restarts;
 
   auto fixed = makeFixedEstimator(options.estimator, model, rate_hz);
   r.fixed_default = scores(runAll(*fixed, samples), truth, first);
@@ -82,11 +84,28 @@ SelfTuneEvaluation evaluateSelfTune(const DeviceModel& model, double rate_hz,
   to.warmup_s = options.warmup_s;
   to.grid_points = options.truth_grid_points;
   to.max_refine_evaluations = options.truth_refine;
-  const TruthTuneResult tt = truthTune(model, rate_hz, samples, truth, to);
+  // Searched twice, from the description's defaults and from where the self-tuning ended (the
+  // grid spans +-2 decades around its start, and the best fixed tuning may be farther from the
+  // defaults than that, e.g. under the paper's noise): the better of the two is the optimum.
+  const TruthTuneResult from_defaults = truthTune(model, rate_hz, samples, truth, to);
+  for (const ParameterInfo& p : adaptive->parameters()) {
+    if (p.adaptive) to.start[p.key] = adaptive->parameter(p.key);
+  }
+  const TruthTuneResult from_adapted = truthTune(model, rate_hz, samples, truth, to);
+  const bool second = from_adapted.best.rmse_qdd < from_defaults.best.rmse_qdd;
+  const TruthTuneResult& tt = second ? from_adapted : from_defaults;
   r.optimum_parameters = tt.best.parameters;
   auto best = makeFixedEstimator(options.estimator, model, rate_hz);
+  if (second) {
+    for (const auto& [k, v] : to.start)
+      best->setParameter(k, v);
+  }
   for (const auto& [k, v] : tt.best.parameters)
     best->setParameter(k, v);
+  if (second) {  // the other start values are part of the optimum too
+    for (const auto& [k, v] : to.start)
+      r.optimum_parameters.emplace(k, v);
+  }
   const std::vector<EstimatorOutput> b_out = runAll(*best, samples);
   r.optimum = scores(b_out, truth, first);
   r.ratio = r.optimum.qdd > 0.0 ? r.adaptive.qdd / r.optimum.qdd : 0.0;

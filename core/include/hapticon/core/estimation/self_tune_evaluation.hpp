@@ -43,6 +43,7 @@ struct SelfTuneEvaluation {
   double step_ns = 0.0;   // its mean step cost without the searches [ns]
   double search_ns_per_step = 0.0;  // its searches' CPU time per sample [ns]
   std::size_t invalid = 0;  // its invalid outputs from warmup_s on
+  std::size_t restarts = 0;  // its divergence-guard restarts over the whole run
 };
 
 // Throws std::invalid_argument on an unknown estimator, a truth of another length or a
