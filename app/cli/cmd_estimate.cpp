@@ -403,16 +403,10 @@ void registerBenchmark(CLI::App& app, CliContext& ctx) {
       s.has_truth = true;
       core::SimulationResult sim;
       try {
-        sim = core::runSimulation(m, settings, [&](const core::SimulationRow& row) {
-          core::EstimatorInput in;
-          in.t = row.t;
-          in.q_meas = row.qm;
-          in.tau_m = row.tau;
-          s.in.push_back(in);
-          s.truth.q.push_back(row.q);
-          s.truth.qd.push_back(row.qd);
-          s.truth.qdd.push_back(row.qdd);
-        });
+        core::SimulatedSamples ss = core::simulateSamples(m, settings);
+        s.in = std::move(ss.in);
+        s.truth = std::move(ss.truth);
+        sim = ss.result;
       } catch (const std::invalid_argument& e) {
         throw CliError(e.what());
       }

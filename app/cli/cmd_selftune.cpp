@@ -97,27 +97,18 @@ void registerSelfTuneCommands(CLI::App& app, CliContext& ctx) {
         settings.duration_s = a->duration;
         settings.rate_hz = a->rate;
         settings.seed = a->seed;
-        std::vector<core::EstimatorInput> in;
-        core::EvaluationTruth truth;
-        core::SimulationResult sim;
+        core::SimulatedSamples sim;
         try {
-          sim = core::runSimulation(m, settings, [&](const core::SimulationRow& row) {
-            core::EstimatorInput x;
-            x.t = row.t;
-            x.q_meas = row.qm;
-            x.tau_m = row.tau;
-            in.push_back(x);
-            truth.q.push_back(row.q);
-            truth.qd.push_back(row.qd);
-            truth.qdd.push_back(row.qdd);
-          });
+          sim = core::simulateSamples(m, settings);
         } catch (const std::invalid_argument& e) {
           throw CliError(std::string("--scenarios: ") + e.what());
         }
-        if (sim.status != core::KinStatus::Ok) {
+        if (sim.result.status != core::KinStatus::Ok) {
           throw std::runtime_error("scenario " + sname + ": simulation stopped at t = " +
-                                   std::to_string(sim.failure_time) + " s");
+                                   std::to_string(sim.result.failure_time) + " s");
         }
+        const std::vector<core::EstimatorInput>& in = sim.in;
+        const core::EvaluationTruth& truth = sim.truth;
         nlohmann::json per = nlohmann::json::object();
         for (const std::string& ename : splitList(a->estimators)) {
           core::SelfTuneEvaluationOptions o;

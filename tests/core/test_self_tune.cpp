@@ -187,18 +187,10 @@ TEST(SelfTune, OperatorScenarioWithinFifteenPercentOfTheTruthOptimum) {
   s.scenario = "operator";
   s.duration_s = 10.0;
   s.seed = 2;
-  std::vector<hc::EstimatorInput> in;
-  hc::EvaluationTruth truth;
-  hc::runSimulation(model(), s, [&](const hc::SimulationRow& row) {
-    hc::EstimatorInput x;
-    x.t = row.t;
-    x.q_meas = row.qm;
-    x.tau_m = row.tau;
-    in.push_back(x);
-    truth.q.push_back(row.q);
-    truth.qd.push_back(row.qd);
-    truth.qdd.push_back(row.qdd);
-  });
+  const hc::SimulatedSamples sim = hc::simulateSamples(model(), s);
+  ASSERT_EQ(sim.result.status, hc::KinStatus::Ok);
+  const std::vector<hc::EstimatorInput>& in = sim.in;
+  const hc::EvaluationTruth& truth = sim.truth;
   hc::SelfTuneEvaluationOptions o;
   o.estimator = "nmkf";
   o.truth_grid_points = 5;

@@ -98,4 +98,19 @@ SimulationResult runSimulation(const DeviceModel& model, const DeviceModel& plan
   return result;
 }
 
+SimulatedSamples simulateSamples(const DeviceModel& model, const SimulationSettings& settings) {
+  SimulatedSamples s;
+  s.result = runSimulation(model, settings, [&](const SimulationRow& row) {
+    EstimatorInput x;
+    x.t = row.t;
+    x.q_meas = row.qm;
+    x.tau_m = row.tau;
+    s.in.push_back(x);
+    s.truth.q.push_back(row.q);
+    s.truth.qd.push_back(row.qd);
+    s.truth.qdd.push_back(row.qdd);
+  });
+  return s;
+}
+
 }  // namespace hapticon::core

@@ -15,6 +15,10 @@
 #include <functional>
 #include <string>
 
+#include <vector>
+
+#include "hapticon/core/estimation/estimator.hpp"
+#include "hapticon/core/estimation/estimator_evaluation.hpp"
 #include "hapticon/core/model/device_model.hpp"
 #include "hapticon/core/model/kinematics.hpp"
 #include "hapticon/core/recording/recording_csv.hpp"
@@ -56,5 +60,15 @@ SimulationResult runSimulation(const DeviceModel& model, const SimulationSetting
 // offsets, and the controller works on it. The truth columns are the unit's.
 SimulationResult runSimulation(const DeviceModel& model, const DeviceModel& plant,
                                const SimulationSettings& settings, const SimulationSink& sink);
+
+// A simulated recording as the estimators see it: per row the inputs (t, qm, tau) and the
+// truth (q, qd, qdd), for benchmark, self-tune-report and the tests.
+struct SimulatedSamples {
+  std::vector<EstimatorInput> in;
+  EvaluationTruth truth;
+  SimulationResult result;
+};
+// runSimulation into SimulatedSamples (the same errors).
+SimulatedSamples simulateSamples(const DeviceModel& model, const SimulationSettings& settings);
 
 }  // namespace hapticon::core
