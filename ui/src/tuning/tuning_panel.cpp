@@ -37,9 +37,17 @@ TuningPanel::TuningPanel(EngineController& controller, QWidget* parent)
   left_layout->setContentsMargins(0, 0, 4, 0);
   left_layout->addWidget(buildEstimatorBox());
   parameters_ = new TuningParameterBox(session_);
-  left_layout->addWidget(parameters_);
   self_tune_ = new TuningSelfTuneBox(session_, [this] { return parameters_->tunedSlot(); });
+  // The filter's state first (self-tuning, restarts), so that it shows without scrolling at the
+  // console's minimum size; then the values, the presets and the auto-tune.
   left_layout->addWidget(self_tune_);
+  restarts_label_ = new QLabel(QStringLiteral("restarts: 0"));
+  restarts_label_->setObjectName(QStringLiteral("tuningRestarts"));
+  restarts_label_->setToolTip(
+      QStringLiteral("Divergence guard: how often the tuned estimator restarted from the "
+                     "measurement since it was built, and why the last time (docs/estimators.md)"));
+  left_layout->addWidget(restarts_label_);
+  left_layout->addWidget(parameters_);
   presets_ = new TuningPresetBox(controller_, session_);
   left_layout->addWidget(presets_);
   autotune_ = new TuningAutotuneBox(controller_, session_);
@@ -49,12 +57,6 @@ TuningPanel::TuningPanel(EngineController& controller, QWidget* parent)
   status_label_->setWordWrap(true);
   status_label_->setTextInteractionFlags(Qt::TextSelectableByMouse);
   left_layout->addWidget(status_label_);
-  restarts_label_ = new QLabel(QStringLiteral("restarts: 0"));
-  restarts_label_->setObjectName(QStringLiteral("tuningRestarts"));
-  restarts_label_->setToolTip(
-      QStringLiteral("Divergence guard: how often the tuned estimator restarted from the "
-                     "measurement since it was built, and why the last time (docs/estimators.md)"));
-  left_layout->addWidget(restarts_label_);
   left_layout->addStretch(1);
   auto* scroll = new QScrollArea;
   scroll->setWidget(left);
