@@ -176,8 +176,7 @@ void Engine::applyCommand(Command& cmd) {
       return;
     }
     case CommandType::SetEstimatorParameter: {
-      Estimator* e =
-          cmd.slot < 0 ? primary_.get() : comparison_[static_cast<std::size_t>(cmd.slot)].get();
+      Estimator* e = slotEstimator(cmd.slot);
       if (e == nullptr) {
         ack(cmd, false, "refused: estimator slot is empty");
         return;
@@ -243,8 +242,7 @@ void Engine::applyCommand(Command& cmd) {
       return;
     }
     case CommandType::ReleaseEstimatorParameter: {
-      Estimator* e =
-          cmd.slot < 0 ? primary_.get() : comparison_[static_cast<std::size_t>(cmd.slot)].get();
+      Estimator* e = slotEstimator(cmd.slot);
       if (e == nullptr) {
         ack(cmd, false, "refused: estimator slot is empty");
         return;

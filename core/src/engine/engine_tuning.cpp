@@ -160,8 +160,7 @@ EstimatorSelfTune Engine::estimatorSelfTune(int slot) {
   if (running()) throw std::logic_error("estimatorSelfTune: the engine is running (stop it first)");
   EstimatorSelfTune out;
   if (slot < -1 || slot >= kMaxComparisonEstimators) return out;
-  const Estimator* e =
-      slot < 0 ? primary_.get() : comparison_[static_cast<std::size_t>(slot)].get();
+  const Estimator* e = slotEstimator(slot);
   if (e == nullptr) return out;
   out.estimator = std::string(e->name());
   out.status = e->selfTuneStatus();

@@ -21,6 +21,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "hapticon/ui/plots/plot_axes.hpp"
 #include "hapticon/ui/plots/plot_controls.hpp"
 #include "hapticon/ui/plots/plot_trace_item.hpp"
 #include "hapticon/ui/session/engine_controller.hpp"
@@ -42,15 +43,6 @@ const QColor kComparisonColour(0xe0, 0x6c, 0x00);
 const QColor kTruthColour(0x50, 0x50, 0x50);
 const std::array<double, 6> kWindows{2.0, 5.0, 10.0, 15.0, 20.0, 30.0};
 const QString kTimeTitle = QStringLiteral("t \u2212 now [s]");
-
-// A round step (1, 2 or 5 x 10^k) giving about `ticks` intervals over span.
-double niceStep(double span, int ticks) {
-  const double raw = span / ticks;
-  const double mag = std::pow(10.0, std::floor(std::log10(raw)));
-  const double f = raw / mag;
-  const double nice = f <= 1.0 ? 1.0 : f <= 2.0 ? 2.0 : f <= 5.0 ? 5.0 : 10.0;
-  return nice * mag;
-}
 
 QPen seriesPen(View view, const PlotSeries& s) {
   QColor colour;
@@ -391,7 +383,7 @@ void LivePlotsPanel::applyAxes(int plot, bool rescale) {
     pl.x_span = w;
     pl.x_narrow = narrow;
     pl.x->setRange(-w, 0.0);
-    const double step = narrow ? niceStep(w, 3) : niceStep(w, 6);
+    const double step = narrow ? plotStep(w, 3) : plotStep(w, 6);
     pl.x->setTickType(QValueAxis::TicksDynamic);
     pl.x->setTickAnchor(0.0);
     pl.x->setTickInterval(step);
@@ -402,26 +394,8 @@ void LivePlotsPanel::applyAxes(int plot, bool rescale) {
   double hi = 0.0;
   // Robust: an estimator's start-up transient after a (re)start does not set the scale.
   if (!model_.robustRange(plot, lo, hi)) return;
-  const double min_span = LivePlotsModel::minSpan(view, plot);
-  if (hi - lo < min_span) {
-    const double mid = 0.5 * (lo + hi);
-    lo = mid - 0.5 * min_span;
-    hi = mid + 0.5 * min_span;
-  }
-  QValueAxis* y = pl.y;
   // Hysteresis: keep the current range while it holds the data and is not much too large.
-  if (y->min() <= lo && y->max() >= hi && (y->max() - y->min()) <= 2.5 * (hi - lo)) return;
-  const double pad = 0.08 * (hi - lo);
-  const double step = niceStep(hi - lo + 2.0 * pad, 4);
-  const double nlo = std::floor((lo - pad) / step) * step;
-  const double nhi = std::ceil((hi + pad) / step) * step;
-  y->setRange(nlo, nhi);
-  y->setTickCount(int(std::lround((nhi - nlo) / step)) + 1);
-  const QString format = step >= 1.0    ? QStringLiteral("%.0f")
-                         : step >= 0.1  ? QStringLiteral("%.1f")
-                         : step >= 0.01 ? QStringLiteral("%.2f")
-                                        : QStringLiteral("%.3f");
-  if (y->labelFormat() != format) y->setLabelFormat(format);
+  fitValueAxis(pl.y, lo, hi, LivePlotsModel::minSpan(view, plot), 4);
 }
 
 void LivePlotsPanel::mapPoints(int plot) {

@@ -16,6 +16,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "hapticon/ui/plots/plot_axes.hpp"
 #include "hapticon/ui/plots/plot_controls.hpp"
 #include "hapticon/ui/session/engine_controller.hpp"
 #include "hapticon/ui/tuning/tuning_score_table.hpp"
@@ -31,14 +32,6 @@ const std::array<Quantity, 3> kEstimateQuantity{Quantity::EstimateQ, Quantity::E
                                                 Quantity::EstimateQdd};
 const std::array<Quantity, 3> kTrueQuantity{Quantity::TrueQ, Quantity::TrueQd, Quantity::TrueQdd};
 const std::array<double, 3> kMinSpan{0.5, 5.0, 50.0};  // smallest y span [°, °/s, °/s²]
-
-double niceStep(double span, int ticks) {
-  const double raw = span / ticks;
-  const double mag = std::pow(10.0, std::floor(std::log10(raw)));
-  const double f = raw / mag;
-  const double nice = f <= 1.0 ? 1.0 : f <= 2.0 ? 2.0 : f <= 5.0 ? 5.0 : 10.0;
-  return nice * mag;
-}
 
 }  // namespace
 
@@ -208,24 +201,7 @@ void TuningPlots::applyAxes(int plot) {
   double hi = 0.0;
   // Robust: a filter's start-up transient after a (re)start does not set the scale.
   if (!feed_.robustRange(plot, lo, hi)) return;
-  const double min_span = kMinSpan[std::size_t(plot)];
-  if (hi - lo < min_span) {
-    const double mid = 0.5 * (lo + hi);
-    lo = mid - 0.5 * min_span;
-    hi = mid + 0.5 * min_span;
-  }
-  QValueAxis* y = y_axes_[std::size_t(plot)];
-  if (y->min() <= lo && y->max() >= hi && (y->max() - y->min()) <= 2.5 * (hi - lo)) return;
-  const double pad = 0.08 * (hi - lo);
-  const double step = niceStep(hi - lo + 2.0 * pad, 5);
-  const double nlo = std::floor((lo - pad) / step) * step;
-  const double nhi = std::ceil((hi + pad) / step) * step;
-  y->setRange(nlo, nhi);
-  y->setTickCount(int(std::lround((nhi - nlo) / step)) + 1);
-  const QString format = step >= 1.0   ? QStringLiteral("%.0f")
-                         : step >= 0.1 ? QStringLiteral("%.1f")
-                                       : QStringLiteral("%.2f");
-  if (y->labelFormat() != format) y->setLabelFormat(format);
+  fitValueAxis(y_axes_[std::size_t(plot)], lo, hi, kMinSpan[std::size_t(plot)], 5);
 }
 
 void TuningPlots::refresh(bool force) {

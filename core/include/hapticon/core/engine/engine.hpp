@@ -280,6 +280,12 @@ class Engine {
   void collectLocked();
   const Estimator* shadowLocked(int slot) const;
 
+  // The estimator in `slot` (-1: the primary; else a comparison slot; nullptr when empty): the
+  // worker's, or anyone's once the worker has stopped.
+  Estimator* slotEstimator(int slot) const {
+    return slot < 0 ? primary_.get() : comparison_[static_cast<std::size_t>(slot)].get();
+  }
+
   // Worker side.
   void threadMain();
   void setupRealtime();
