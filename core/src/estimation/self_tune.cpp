@@ -37,6 +37,11 @@ constexpr double kNarrowDecades = 1.0;
 // The model-based filters and ti-kf are best served by 2 and 5 ms.
 constexpr double kShortHorizons[] = {0.002, 0.005};
 constexpr double kLongHorizons[] = {0.05, 0.1};
+// Under a white noise well above the description's (kNoiseJump), ti-kf and kf-pll predict 0.2
+// and 0.4 s ahead: over a few ms the prediction error is the noise itself, and the slow filter
+// that is best there (ti-kf on `noisy` at 4 kHz: jerk_noise at its lower bound) differs from a
+// faster one only over longer horizons (docs/estimation-results.md).
+constexpr double kNoiseHorizons[] = {0.2, 0.4};
 constexpr double kSearchWarmupS = 0.5;  // of each window, not scored (the search's filter settles)
 
 // White measurement noise of a window, independent of any filter: per joint 1-6 the third
@@ -87,6 +92,37 @@ bool atRest(const std::vector<EstimatorInput>& w, double lsb, double white) {
     if (hi - lo > limit) return false;
   }
   return true;
+}
+
+// The NIS rescale multiplies the noise intensities by one factor, which may carry one of them
+// to the edge of its range (ti-kf on `smooth`: jerk_noise to its minimum 1, sigma_q to 7e-6).
+// The next searches' grids are clipped there and can no longer lower that intensity's ratio to
+// sigma_q. So after a search, when every scale key is free, the scale keys are moved together
+// (their ratios, hence the estimates, unchanged) until each is at least kRangeMargin decades
+// inside its range, as far as the ranges allow: a decade is what a later search may move.
+constexpr double kRangeMargin = kNarrowDecades;
+
+void keepInsideRanges(const std::vector<ParameterInfo>& schema, const std::vector<double>& start,
+                      const std::vector<std::string>& scale_keys, std::vector<double>& result) {
+  auto isScale = [&](const std::string& k) {
+    return std::find(scale_keys.begin(), scale_keys.end(), k) != scale_keys.end();
+  };
+  auto valueOf = [&](std::size_t i) { return std::isnan(result[i]) ? start[i] : result[i]; };
+  double lo = -std::numeric_limits<double>::infinity();  // log10 of the factor's bounds
+  double hi = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < schema.size(); ++i) {
+    const double v = valueOf(i);
+    if (!isScale(schema[i].key) || !(v > 0.0) || !(schema[i].min_value > 0.0)) continue;
+    lo = std::max(lo, std::log10(schema[i].min_value / v) + kRangeMargin);
+    hi = std::min(hi, std::log10(schema[i].max_value / v) - kRangeMargin);
+  }
+  if (!(lo <= hi) || (lo <= 0.0 && hi >= 0.0)) return;  // impossible, or nothing to do
+  const double f = std::pow(10.0, lo > 0.0 ? lo : hi);
+  for (std::size_t i = 0; i < schema.size(); ++i) {
+    const double v = valueOf(i);
+    if (!isScale(schema[i].key) || !(v > 0.0)) continue;
+    result[i] = std::clamp(v * f, schema[i].min_value, schema[i].max_value);
+  }
 }
 
 }  // namespace
@@ -220,7 +256,13 @@ void SelfTuner::search(Job& job) {
     o.grid_decades = job.wide ? kWideDecades : kNarrowDecades;
     o.max_refine_evaluations = job.wide ? kWideRefine : kNarrowRefine;
     o.warmup_s = kSearchWarmupS;
-    if (estimator_ == "kf-pll") {
+    bool white_noise = false;  // well above the description's: kNoiseHorizons
+    for (const ParameterInfo& p : schema_) {
+      if (p.key == "sigma_q") white_noise = white > kNoiseJump * p.default_value;
+    }
+    if ((estimator_ == "ti-kf" || estimator_ == "kf-pll") && white_noise) {
+      o.horizons_s.assign(std::begin(kNoiseHorizons), std::end(kNoiseHorizons));
+    } else if (estimator_ == "kf-pll") {
       o.horizons_s.assign(std::begin(kLongHorizons), std::end(kLongHorizons));
     } else {
       o.horizons_s.assign(std::begin(kShortHorizons), std::end(kShortHorizons));
@@ -241,6 +283,7 @@ void SelfTuner::search(Job& job) {
       if (it == r.parameters.end() || job.pinned[i] || !std::isfinite(it->second)) continue;
       job.result[i] = std::clamp(it->second, schema_[i].min_value, schema_[i].max_value);
     }
+    if (scale_free) keepInsideRanges(schema_, job.start, autotuneScaleKeys(estimator_), job.result);
     job.ok = true;
   } catch (const std::exception&) {
     job.ok = false;  // a window the search cannot use (e.g. too short): values kept
