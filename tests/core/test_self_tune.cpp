@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -202,4 +203,69 @@ TEST(SelfTune, OperatorScenarioWithinFifteenPercentOfTheTruthOptimum) {
   EXPECT_GE(r.warmup_needed_s, 0.0);
   EXPECT_LE(r.warmup_needed_s, 5.0);
   EXPECT_EQ(r.invalid, 0u);
+}
+
+// The NIS rescale multiplies all noise intensities by one factor. On `smooth` it carried ti-kf's
+// jerk_noise to its minimum, where the next searches' grids were clipped: the self-tuning then
+// stayed 1.5x off the optimum. The intensities are kept a decade inside their ranges; that
+// leaves the estimates alone, because a Kalman filter's gain depends only on their ratios.
+TEST(SelfTune, TheRescaleKeepsTheIntensitiesADecadeInsideTheirRanges) {
+  hc::SimulationSettings s;
+  s.scenario = "smooth";
+  s.duration_s = 5.0;
+  const hc::SimulatedSamples sim = hc::simulateSamples(model(), s);
+  ASSERT_EQ(sim.result.status, hc::KinStatus::Ok);
+  auto e = hc::makeEstimator("ti-kf", model(), 1000.0);
+  hc::EstimatorOutput out;
+  for (const hc::EstimatorInput& in : sim.in)
+    e->step(in, out);
+  ASSERT_EQ(e->selfTuneStatus().tunes, 2u);
+  double jerk_min = 0.0, sigma_max = 0.0;
+  for (const hc::ParameterInfo& p : e->parameters()) {
+    if (p.key == "jerk_noise") jerk_min = p.min_value;
+    if (p.key == "sigma_q") sigma_max = p.max_value;
+  }
+  EXPECT_GE(e->parameter("jerk_noise"), 10.0 * jerk_min * (1.0 - 1e-12));
+  EXPECT_LE(e->parameter("sigma_q"), 0.1 * sigma_max * (1.0 + 1e-12));
+  EXPECT_LT(e->parameter("jerk_noise") / e->parameter("sigma_q"), 1e6) << "a slow filter";
+
+  // The premise: the same ratios, ten times the intensities, give the same estimates once the
+  // initial covariance (not scaled with them) is forgotten.
+  auto a = hc::makeFixedEstimator("ti-kf", model(), 1000.0);
+  auto b = hc::makeFixedEstimator("ti-kf", model(), 1000.0);
+  a->setParameter("sigma_q", 1e-5);
+  a->setParameter("jerk_noise", 20.0);
+  b->setParameter("sigma_q", 1e-4);
+  b->setParameter("jerk_noise", 200.0);
+  hc::EstimatorOutput oa, ob;
+  double worst = 0.0, scale = 0.0;
+  for (std::size_t k = 0; k < sim.in.size(); ++k) {
+    a->step(sim.in[k], oa);
+    b->step(sim.in[k], ob);
+    if (k < 2000) continue;
+    worst = std::max(worst, (oa.qdd - ob.qdd).head<6>().cwiseAbs().maxCoeff());
+    scale = std::max(scale, oa.qdd.head<6>().cwiseAbs().maxCoeff());
+  }
+  EXPECT_LE(worst, 1e-6 * scale);
+}
+
+// Under heavy white noise (`noisy`, the paper's 0.1 rad on hand motion, a seed no one tuned
+// for), ti-kf and kf-pll predict 0.2 and 0.4 s ahead: with 2-5 ms (ti-kf) and 50-100 ms
+// (kf-pll) they were 1.30x and 1.38x off the optimum on this recording.
+TEST(SelfTune, UnderHeavyWhiteNoiseTiKfAndKfPllWithinFifteenPercentOfTheTruthOptimum) {
+  hc::SimulationSettings s;
+  s.scenario = "noisy";
+  s.duration_s = 12.0;
+  s.seed = 2;
+  const hc::SimulatedSamples sim = hc::simulateSamples(model(), s);
+  ASSERT_EQ(sim.result.status, hc::KinStatus::Ok);
+  for (const char* name : {"ti-kf", "kf-pll"}) {
+    hc::SelfTuneEvaluationOptions o;
+    o.estimator = name;
+    o.truth_grid_points = 5;
+    o.truth_refine = 12;
+    const hc::SelfTuneEvaluation r = hc::evaluateSelfTune(model(), 1000.0, sim.in, sim.truth, o);
+    EXPECT_LE(r.ratio, 1.15) << name << ": self-tuning " << r.adaptive.qdd << " vs optimum "
+                             << r.optimum.qdd;
+  }
 }
