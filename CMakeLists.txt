@@ -43,6 +43,7 @@ add_dependencies(hapticon_version hapticon_version_header)
 
 add_subdirectory(core)
 add_subdirectory(device)
+add_subdirectory(stream)
 if(HAPTICON_BUILD_UI)
   find_package(Qt6 6.4 REQUIRED COMPONENTS Core Gui Widgets Charts Concurrent)
   find_package(Qt6 6.4 QUIET COMPONENTS DataVisualization)

@@ -12,6 +12,11 @@ if(device_tests)
   target_include_directories(hapticon_device_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 endif()
 
+file(GLOB stream_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/stream/*.cpp)
+hapticon_test(hapticon_stream_tests SOURCES ${stream_tests}
+              DEPS hapticon::stream hapticon::device nlohmann_json::nlohmann_json)
+target_include_directories(hapticon_stream_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+
 file(GLOB app_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/*.cpp)
 if(app_tests)
   hapticon_test(hapticon_cli_tests

@@ -215,6 +215,7 @@ void Engine::cycle(double period, double wake_latency, double wake_time) {
   s.program_active = program_ != nullptr;
   s.period = period;
   s.wake_latency = wake_latency;
+  s.t_mono = t_start;
   const bool realtime = running() && !options_.free_run;
   s.compute = monotonicNow() - t_start;
   s.deadline_missed = realtime && (s.compute > period_ || wake_latency > period_);

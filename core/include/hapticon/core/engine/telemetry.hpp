@@ -120,6 +120,9 @@ struct TelemetrySample {
   double compute = 0.0;
   double wake_latency = 0.0;
   bool deadline_missed = false;
+  // CLOCK_MONOTONIC at the start of this cycle, just before the device read [s]: the host's time
+  // of the encoder sample, for latency measured by a consumer on the same machine (streams).
+  double t_mono = 0.0;
 
   // Flags.
   DeviceState state = DeviceState::Disconnected;

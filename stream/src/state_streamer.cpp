@@ -1,0 +1,150 @@
+// SPDX-License-Identifier: MIT
+#include "hapticon/stream/state_streamer.hpp"
+
+#include <sys/prctl.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <stdexcept>
+
+namespace hapticon::stream {
+
+struct StateStreamer::Stream {
+  int id = -1;
+  Endpoint endpoint;
+  double rate_hz = 0.0;
+  UdpSocket socket;
+  // Streamer thread only.
+  std::uint64_t seq = 0;
+  bool started = false;
+  double due_t = 0.0;  // device time of the next sample due [s] (rate_hz > 0)
+  // Written by the streamer thread, read by streams().
+  std::atomic<std::uint64_t> sent{0};
+  std::atomic<std::uint64_t> failed{0};
+  std::atomic<std::uint64_t> skipped{0};
+  std::atomic<int> last_errno{0};
+};
+
+StateStreamer::StateStreamer(std::unique_ptr<core::TelemetrySubscription> subscription,
+                             StreamerOptions options)
+    : subscription_(std::move(subscription)), options_(options) {
+  if (!subscription_) throw std::invalid_argument("streamer: expected a telemetry subscription");
+  if (!(options_.poll_interval_s > 0.0 && options_.poll_interval_s <= 0.1)) {
+    throw std::invalid_argument("streamer: poll_interval_s must be in (0, 0.1] s, got " +
+                                std::to_string(options_.poll_interval_s));
+  }
+  thread_ = std::thread([this] { threadMain(); });
+}
+
+StateStreamer::~StateStreamer() {
+  stop();
+}
+
+int StateStreamer::addStream(const Endpoint& endpoint, double rate_hz) {
+  if (!(std::isfinite(rate_hz) && rate_hz >= 0.0)) {
+    throw std::invalid_argument(
+        "stream rate: expected 0 (every cycle) or a positive rate [Hz], "
+        "got " +
+        std::to_string(rate_hz));
+  }
+  auto s = std::make_unique<Stream>();
+  s->endpoint = endpoint;
+  s->rate_hz = rate_hz;
+  s->socket = UdpSocket::sender(endpoint);  // on the caller: SocketError reaches it
+  std::lock_guard lock(mutex_);
+  s->id = next_id_++;
+  const int id = s->id;
+  streams_.push_back(std::move(s));
+  return id;
+}
+
+bool StateStreamer::removeStream(int id) {
+  std::unique_ptr<Stream> gone;  // closed outside the lock
+  std::lock_guard lock(mutex_);
+  for (auto it = streams_.begin(); it != streams_.end(); ++it) {
+    if ((*it)->id == id) {
+      gone = std::move(*it);
+      streams_.erase(it);
+      return true;
+    }
+  }
+  return false;
+}
+
+std::vector<StreamStatus> StateStreamer::streams() const {
+  std::vector<StreamStatus> out;
+  const std::uint64_t dropped = subscription_->dropped();
+  std::lock_guard lock(mutex_);
+  for (const auto& s : streams_) {
+    StreamStatus st;
+    st.id = s->id;
+    st.endpoint = s->endpoint;
+    st.rate_hz = s->rate_hz;
+    st.sent = s->sent.load();
+    st.failed = s->failed.load();
+    st.skipped = s->skipped.load();
+    st.dropped = dropped;
+    st.last_errno = s->last_errno.load();
+    if (st.last_errno != 0) st.last_error = std::strerror(st.last_errno);
+    out.push_back(std::move(st));
+  }
+  return out;
+}
+
+void StateStreamer::stop() {
+  stop_.store(true);
+  if (thread_.joinable()) thread_.join();
+}
+
+void StateStreamer::sendSample(Stream& s, const core::TelemetrySample& sample) {
+  if (s.rate_hz > 0.0) {
+    const double period = 1.0 / s.rate_hz;
+    // 1 µs of slack: device times are multiples of the engine's period up to rounding.
+    constexpr double kSlack = 1e-6;
+    if (!s.started || sample.t + period < s.due_t - kSlack || sample.t >= s.due_t + period) {
+      s.due_t = sample.t;  // first sample, time went back, or far behind: restart here
+    }
+    if (sample.t < s.due_t - kSlack) {
+      s.skipped.fetch_add(1, std::memory_order_relaxed);
+      return;
+    }
+    s.due_t += period;
+  }
+  s.started = true;
+  makeStatePacket(sample, s.seq++, packet_);
+  int err = 0;
+  if (s.endpoint.format == StreamFormat::Json) {
+    const std::size_t n = encodeJson(packet_, json_);
+    err = s.socket.send(json_.data(), n);
+  } else {
+    encodeBinary(packet_, binary_);
+    err = s.socket.send(binary_);
+  }
+  if (err == 0) {
+    s.sent.fetch_add(1, std::memory_order_relaxed);
+  } else {
+    s.failed.fetch_add(1, std::memory_order_relaxed);
+    s.last_errno.store(err, std::memory_order_relaxed);
+  }
+}
+
+void StateStreamer::threadMain() {
+  // Wake close to the asked interval (the default slack is 50 µs).
+  ::prctl(PR_SET_TIMERSLACK, 1000UL, 0UL, 0UL, 0UL);
+  const auto poll = std::chrono::duration<double>(options_.poll_interval_s);
+  for (;;) {
+    const bool stopping = stop_.load();
+    {
+      std::lock_guard lock(mutex_);
+      subscription_->drain([this](const core::TelemetrySample& sample) {
+        for (auto& s : streams_)
+          sendSample(*s, sample);
+      });
+    }
+    if (stopping) return;
+    std::this_thread::sleep_for(poll);
+  }
+}
+
+}  // namespace hapticon::stream
