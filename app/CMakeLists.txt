@@ -7,8 +7,8 @@ list(REMOVE_ITEM cli_sources ${CMAKE_CURRENT_SOURCE_DIR}/cli/main.cpp)
 add_library(hapticon_cli_lib STATIC ${cli_sources})
 add_library(hapticon::cli ALIAS hapticon_cli_lib)
 target_include_directories(hapticon_cli_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cli)
-target_link_libraries(hapticon_cli_lib PUBLIC hapticon::core hapticon::device CLI11::CLI11
-                                              nlohmann_json::nlohmann_json)
+target_link_libraries(hapticon_cli_lib PUBLIC hapticon::core hapticon::device hapticon::stream
+                                              CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_link_libraries(hapticon_cli_lib PRIVATE hapticon::version)
 hapticon_target_defaults(hapticon_cli_lib)
 

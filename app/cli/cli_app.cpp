@@ -166,6 +166,7 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
   registerRunCommands(app, ctx);
   registerCalibrateCommands(app, ctx);
   registerCanCommands(app, ctx);
+  registerStreamCommands(app, ctx);
 
   try {
     app.parse(argc, argv);

@@ -130,6 +130,7 @@ void registerAnalysisCommands(CLI::App& app, CliContext& ctx);    // workspace, 
 void registerRunCommands(CLI::App& app, CliContext& ctx);
 void registerCalibrateCommands(CLI::App& app, CliContext& ctx);         // run (the real-time engine)
 void registerCanCommands(CLI::App& app, CliContext& ctx);         // busload, can-interfaces
+void registerStreamCommands(CLI::App& app, CliContext& ctx);      // stream-echo
 
 // Runs the command line; returns the exit status.
 int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& err);

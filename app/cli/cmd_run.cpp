@@ -22,6 +22,7 @@
 #include "hapticon/core/recording/recorder.hpp"
 #include "hapticon/device/backends.hpp"
 #include "hapticon/device/canopen/canopen_device.hpp"
+#include "stream_options.hpp"
 
 namespace hapticon::cli {
 namespace {
@@ -43,6 +44,7 @@ struct RunOptions {
   int priority = 80;
   double spin_us = 0.0;
   BackendOptions dev;  // --plant-device and the canopen options
+  StreamOptions streams;  // --stream, --stream-rate, --allow-remote
 };
 
 // The soft joint spring of --enable-force. Joints 1-6: 1 N*m/rad, 0.02 N*m*s/rad (damping rate
@@ -128,6 +130,7 @@ void runEngine(CliContext& ctx, const RunOptions& o) {
   }
   const auto cycles = static_cast<std::uint64_t>(std::llround(o.duration_s * o.rate_hz));
   if (cycles < 1) throw CliError("--duration: shorter than one period at --rate");
+  const std::vector<stream::Endpoint> stream_to = parseStreamOptions(o.streams);
 
   const core::DeviceModel& model = ctx.model();
   BackendOptions bo = o.dev;
@@ -210,12 +213,16 @@ void runEngine(CliContext& ctx, const RunOptions& o) {
     }
   }
 
+  const std::unique_ptr<stream::StateStreamer> streamer =
+      startStreams(*engine, stream_to, o.streams.rate_hz);
+
   const auto wall_start = std::chrono::steady_clock::now();
   engine->start();
   engine->wait();
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   if (recorder) recorder->stop();
+  if (streamer) streamer->stop();
 
   const core::EngineStatus st = engine->status();
   nlohmann::json faults = nlohmann::json::array();
@@ -322,6 +329,7 @@ void runEngine(CliContext& ctx, const RunOptions& o) {
         {"file", o.record}, {"rows", recorder->rowsWritten()}, {"dropped", recorder->dropped()}};
     if (!recorder->error().empty()) doc["record"]["error"] = recorder->error();
   }
+  if (streamer) doc["streams"] = streamsJson(*streamer);
   ctx.print(doc);
 }
 
@@ -375,6 +383,7 @@ void registerRunCommands(CLI::App& app, CliContext& ctx) {
                   "Sleep until this many µs before each deadline, then spin to it (0: sleep "
                   "only; at most half a period)");
   addBackendOptions(sub, o->dev);
+  addStreamOptions(sub, o->streams);
   sub->callback([&ctx, o] { ctx.action = [&ctx, o] { runEngine(ctx, *o); }; });
 }
 

@@ -1,0 +1,73 @@
+// SPDX-License-Identifier: MIT
+#include "stream_options.hpp"
+
+#include <cmath>
+
+#include "cli_app.hpp"
+
+namespace hapticon::cli {
+
+void addStreamOptions(CLI::App* sub, StreamOptions& o) {
+  sub->add_option("--stream", o.specs,
+                  "Send the device's state to FORMAT:HOST:PORT over UDP, one datagram per cycle "
+                  "(repeatable): json (one JSON object, e.g. for PlotJuggler's UDP server) or bin "
+                  "(the binary packet of docs/streams.md); HOST 127.0.0.1 or localhost unless "
+                  "--allow-remote")
+      ->type_name("SPEC");
+  sub->add_option("--stream-rate", o.rate_hz,
+                  "Send at most this many datagrams per second per stream, decimating by device "
+                  "time [Hz] (0: every cycle)");
+  sub->add_flag("--allow-remote", o.allow_remote,
+                "Allow stream addresses outside 127.0.0.0/8 (the state then leaves this machine)");
+}
+
+std::vector<stream::Endpoint> parseStreamOptions(const StreamOptions& o) {
+  if (!(std::isfinite(o.rate_hz) && o.rate_hz >= 0.0)) {
+    throw CliError("--stream-rate: expected 0 (every cycle) or a positive rate in Hz, got " +
+                   std::to_string(o.rate_hz));
+  }
+  std::vector<stream::Endpoint> out;
+  for (const std::string& spec : o.specs) {
+    try {
+      out.push_back(stream::parseEndpoint(spec, o.allow_remote));
+    } catch (const stream::EndpointError& e) {
+      throw CliError(std::string("--stream: ") + e.what());
+    }
+  }
+  return out;
+}
+
+std::unique_ptr<stream::StateStreamer> startStreams(core::Engine& engine,
+                                                    const std::vector<stream::Endpoint>& to,
+                                                    double rate_hz) {
+  if (to.empty()) return nullptr;
+  auto sub = engine.subscribe();
+  if (!sub) throw std::runtime_error("--stream: no telemetry subscription left for the streams");
+  auto streamer = std::make_unique<stream::StateStreamer>(std::move(sub));
+  for (const stream::Endpoint& e : to) {
+    try {
+      streamer->addStream(e, rate_hz);
+    } catch (const stream::SocketError& err) {
+      throw std::runtime_error(std::string("--stream: ") + err.what());
+    }
+  }
+  return streamer;
+}
+
+nlohmann::json streamsJson(const stream::StateStreamer& streamer) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const stream::StreamStatus& s : streamer.streams()) {
+    nlohmann::json j{{"endpoint", s.endpoint.toString()},
+                     {"format", std::string(stream::toString(s.endpoint.format))},
+                     {"rate_hz", s.rate_hz},
+                     {"sent", s.sent},
+                     {"failed", s.failed},
+                     {"skipped", s.skipped},
+                     {"dropped", s.dropped}};
+    j["last_error"] = s.last_error.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.last_error);
+    out.push_back(j);
+  }
+  return out;
+}
+
+}  // namespace hapticon::cli
