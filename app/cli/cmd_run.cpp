@@ -214,7 +214,7 @@ void runEngine(CliContext& ctx, const RunOptions& o) {
   }
 
   const std::unique_ptr<stream::StateStreamer> streamer =
-      startStreams(*engine, stream_to, o.streams.rate_hz);
+      startStreams(*engine, stream_to, o.streams);
 
   const auto wall_start = std::chrono::steady_clock::now();
   engine->start();

@@ -19,12 +19,19 @@ void addStreamOptions(CLI::App* sub, StreamOptions& o) {
                   "time [Hz] (0: every cycle)");
   sub->add_flag("--allow-remote", o.allow_remote,
                 "Allow stream addresses outside 127.0.0.0/8 (the state then leaves this machine)");
+  sub->add_option("--stream-priority", o.priority,
+                  "SCHED_FIFO priority of the streams' thread, below the engine's (0: normal "
+                  "scheduling; refused without the permission, then normal)");
 }
 
 std::vector<stream::Endpoint> parseStreamOptions(const StreamOptions& o) {
   if (!(std::isfinite(o.rate_hz) && o.rate_hz >= 0.0)) {
     throw CliError("--stream-rate: expected 0 (every cycle) or a positive rate in Hz, got " +
                    std::to_string(o.rate_hz));
+  }
+  if (o.priority < 0 || o.priority > 99) {
+    throw CliError("--stream-priority: expected 0 (normal scheduling) or 1 to 99, got " +
+                   std::to_string(o.priority));
   }
   std::vector<stream::Endpoint> out;
   for (const std::string& spec : o.specs) {
@@ -39,14 +46,16 @@ std::vector<stream::Endpoint> parseStreamOptions(const StreamOptions& o) {
 
 std::unique_ptr<stream::StateStreamer> startStreams(core::Engine& engine,
                                                     const std::vector<stream::Endpoint>& to,
-                                                    double rate_hz) {
+                                                    const StreamOptions& o) {
   if (to.empty()) return nullptr;
   auto sub = engine.subscribe();
   if (!sub) throw std::runtime_error("--stream: no telemetry subscription left for the streams");
-  auto streamer = std::make_unique<stream::StateStreamer>(std::move(sub));
+  stream::StreamerOptions so;
+  so.rt_priority = o.priority;
+  auto streamer = std::make_unique<stream::StateStreamer>(std::move(sub), so);
   for (const stream::Endpoint& e : to) {
     try {
-      streamer->addStream(e, rate_hz);
+      streamer->addStream(e, o.rate_hz);
     } catch (const stream::SocketError& err) {
       throw std::runtime_error(std::string("--stream: ") + err.what());
     }
@@ -65,6 +74,7 @@ nlohmann::json streamsJson(const stream::StateStreamer& streamer) {
                      {"skipped", s.skipped},
                      {"dropped", s.dropped}};
     j["last_error"] = s.last_error.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.last_error);
+    j["scheduler"] = streamer.scheduler();
     out.push_back(j);
   }
   return out;

@@ -20,6 +20,7 @@ struct StreamOptions {
   std::vector<std::string> specs;  // --stream
   double rate_hz = 0.0;            // --stream-rate (0: every cycle)
   bool allow_remote = false;       // --allow-remote
+  int priority = 0;                // --stream-priority (0: normal scheduling)
 };
 
 void addStreamOptions(CLI::App* sub, StreamOptions& o);
@@ -31,9 +32,10 @@ std::vector<stream::Endpoint> parseStreamOptions(const StreamOptions& o);
 // is none); std::runtime_error when a socket cannot be opened.
 std::unique_ptr<stream::StateStreamer> startStreams(core::Engine& engine,
                                                     const std::vector<stream::Endpoint>& to,
-                                                    double rate_hz);
+                                                    const StreamOptions& o);
 
-// [{"endpoint", "format", "rate_hz", "sent", "failed", "skipped", "dropped", "last_error"}].
+// [{"endpoint", "format", "rate_hz", "sent", "failed", "skipped", "dropped", "last_error",
+//   "scheduler"}].
 nlohmann::json streamsJson(const stream::StateStreamer& streamer);
 
 }  // namespace hapticon::cli

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
 #include "hapticon/stream/state_streamer.hpp"
 
+#include <pthread.h>
+#include <sched.h>
 #include <sys/prctl.h>
 
 #include <chrono>
@@ -34,7 +36,13 @@ StateStreamer::StateStreamer(std::unique_ptr<core::TelemetrySubscription> subscr
     throw std::invalid_argument("streamer: poll_interval_s must be in (0, 0.1] s, got " +
                                 std::to_string(options_.poll_interval_s));
   }
+  if (options_.rt_priority < 0 || options_.rt_priority > 99) {
+    throw std::invalid_argument("streamer: rt_priority must be 0 (normal) or 1 to 99, got " +
+                                std::to_string(options_.rt_priority));
+  }
   thread_ = std::thread([this] { threadMain(); });
+  while (!started_.load())
+    std::this_thread::yield();
 }
 
 StateStreamer::~StateStreamer() {
@@ -129,9 +137,24 @@ void StateStreamer::sendSample(Stream& s, const core::TelemetrySample& sample) {
   }
 }
 
+std::string StateStreamer::scheduler() const {
+  return scheduler_;
+}
+
 void StateStreamer::threadMain() {
   // Wake close to the asked interval (the default slack is 50 µs).
   ::prctl(PR_SET_TIMERSLACK, 1000UL, 0UL, 0UL, 0UL);
+  if (options_.rt_priority > 0) {
+    sched_param sp{};
+    sp.sched_priority = options_.rt_priority;
+    const int err = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
+    scheduler_ = err == 0
+                     ? "SCHED_FIFO " + std::to_string(options_.rt_priority)
+                     : std::string("SCHED_OTHER (SCHED_FIFO refused: ") + std::strerror(err) + ")";
+  } else {
+    scheduler_ = "SCHED_OTHER (not requested)";
+  }
+  started_.store(true);
   const auto poll = std::chrono::duration<double>(options_.poll_interval_s);
   for (;;) {
     const bool stopping = stop_.load();

@@ -177,6 +177,9 @@ TEST(CliStream, BadEndpointsAndRatesAreRefused) {
   refused({"run", "--free-run", "--duration", "0.01", "--stream", "json:127.0.0.1:9870",
            "--stream-rate", "-5"},
           "--stream-rate: expected 0 (every cycle) or a positive rate");
+  refused({"run", "--free-run", "--duration", "0.01", "--stream", "json:127.0.0.1:9870",
+           "--stream-priority", "100"},
+          "--stream-priority: expected 0 (normal scheduling) or 1 to 99, got 100");
   refused({"stream-echo", "--listen", "bin:10.1.2.3:9870"}, "--listen: stream endpoint");
   refused({"stream-echo", "--listen", "bin:127.0.0.1:0"}, "port '0'");
   refused({"stream-echo"}, "--listen");

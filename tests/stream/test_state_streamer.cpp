@@ -174,7 +174,11 @@ TEST(StateStreamer, RefusesBadArguments) {
   EXPECT_THROW(StateStreamer(nullptr), std::invalid_argument);
   auto hub = std::make_shared<core::TelemetryHub>();
   EXPECT_THROW(StateStreamer(hub->subscribe(), StreamerOptions{0.0}), std::invalid_argument);
+  EXPECT_THROW(StateStreamer(hub->subscribe(), StreamerOptions{200e-6, 100}),
+               std::invalid_argument);
+  EXPECT_THROW(StateStreamer(hub->subscribe(), StreamerOptions{200e-6, -1}), std::invalid_argument);
   StateStreamer s(hub->subscribe());
+  EXPECT_EQ(s.scheduler(), "SCHED_OTHER (not requested)");
   const Endpoint e = loopback(StreamFormat::Json);
   EXPECT_THROW(s.addStream(e, -1.0), std::invalid_argument);
   EXPECT_THROW(s.addStream(e, std::numeric_limits<double>::quiet_NaN()), std::invalid_argument);

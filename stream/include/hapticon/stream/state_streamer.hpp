@@ -37,6 +37,10 @@ namespace hapticon::stream {
 
 struct StreamerOptions {
   double poll_interval_s = 200e-6;  // (0, 0.1] [s]
+  // 0: the thread keeps normal scheduling. 1..99: it asks for SCHED_FIFO at this priority (below
+  // the engine's, e.g. 10 under its 80), so that other work on the machine does not delay the
+  // datagrams; refused without the permission, then normal scheduling (scheduler() says which).
+  int rt_priority = 0;
 };
 
 // One stream's state, a snapshot.
@@ -73,6 +77,9 @@ class StateStreamer {
   void stop();
 
   std::uint64_t dropped() const { return subscription_->dropped(); }
+  // The thread's scheduling once it has started: "SCHED_FIFO 10", "SCHED_OTHER (not requested)"
+  // or "SCHED_OTHER (SCHED_FIFO refused: ...)".
+  std::string scheduler() const;
 
  private:
   struct Stream;
@@ -88,6 +95,8 @@ class StateStreamer {
   JsonBuffer json_;
   BinaryBuffer binary_;
   std::atomic<bool> stop_{false};
+  std::atomic<bool> started_{false};
+  std::string scheduler_;  // written by the thread before started_
   std::thread thread_;
 };
 
