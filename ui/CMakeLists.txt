@@ -6,7 +6,8 @@ file(GLOB_RECURSE ui_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*
      ${CMAKE_CURRENT_SOURCE_DIR}/include/hapticon/ui/*.hpp)
 hapticon_library(hapticon_ui ALIAS hapticon::ui
   SOURCES ${ui_sources} ${HAPTICON_RESOURCE_DIR}/hapticon.qrc
-  DEPS hapticon::core hapticon::device Qt6::Widgets Qt6::Charts Qt6::Concurrent)
+  DEPS hapticon::core hapticon::device hapticon::stream Qt6::Widgets Qt6::Charts
+       Qt6::Concurrent)
 if(TARGET Qt6::DataVisualization)
   target_link_libraries(hapticon_ui PUBLIC Qt6::DataVisualization)
   target_compile_definitions(hapticon_ui PUBLIC HAPTICON_HAVE_DATAVIS=1)

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
 #include "hapticon/stream/state_packet.hpp"
 
+#include <time.h>
+
 #include <Eigen/Geometry>
 
 namespace hapticon::stream {
@@ -56,6 +58,12 @@ void makeStatePacket(const core::TelemetrySample& s, std::uint64_t seq, StatePac
   } else {
     out.wrench_applied.fill(0.0);
   }
+}
+
+double monotonicSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
 std::string_view toString(DecodeError e) {

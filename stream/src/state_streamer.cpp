@@ -4,7 +4,9 @@
 #include <pthread.h>
 #include <sched.h>
 #include <sys/prctl.h>
+#include <time.h>
 
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -155,18 +157,55 @@ void StateStreamer::threadMain() {
     scheduler_ = "SCHED_OTHER (not requested)";
   }
   started_.store(true);
-  const auto poll = std::chrono::duration<double>(options_.poll_interval_s);
+
+  // Wake-up: a poll interval after the last one at the latest, and earlier when the engine's next
+  // publication is due, predicted from the last sample: its cycle start (t_mono) plus one device
+  // period plus its compute time, plus a margin. A sample not there yet by then is polled for
+  // every kRetry until a poll interval after the prediction. So in real time the streamer wakes
+  // about once per cycle just after the sample is out, and a sample waits for the streamer
+  // about the margin rather than half a poll interval.
+  constexpr double kMargin = 10e-6;  // [s]
+  constexpr double kRetry = 20e-6;   // [s]
+  const double poll = options_.poll_interval_s;
+  double period = 0.0;  // device period, from consecutive samples [s]
+  double prev_t = 0.0;
+  bool have_prev = false;
+  double expect = 0.0;  // predicted time of the next publication [s, CLOCK_MONOTONIC]
   for (;;) {
     const bool stopping = stop_.load();
+    std::size_t n = 0;
+    double last_t_mono = 0.0;
+    double last_compute = 0.0;
     {
       std::lock_guard lock(mutex_);
-      subscription_->drain([this](const core::TelemetrySample& sample) {
+      n = subscription_->drain([&](const core::TelemetrySample& sample) {
         for (auto& s : streams_)
           sendSample(*s, sample);
+        if (have_prev && sample.t > prev_t) period = sample.t - prev_t;
+        prev_t = sample.t;
+        have_prev = true;
+        last_t_mono = sample.t_mono;
+        last_compute = sample.compute;
       });
     }
     if (stopping) return;
-    std::this_thread::sleep_for(poll);
+    const double now = monotonicSeconds();
+    if (n > 0 && period > 0.0) expect = last_t_mono + period + last_compute + kMargin;
+    double wake = now + poll;
+    if (n == 0 && expect > 0.0 && now >= expect && now < expect + poll) {
+      wake = now + kRetry;  // the sample is due: look again soon
+    } else if (expect > now && expect < wake) {
+      wake = expect;
+    }
+    timespec ts{};
+    ts.tv_sec = static_cast<time_t>(wake);
+    ts.tv_nsec = static_cast<long>((wake - static_cast<double>(ts.tv_sec)) * 1e9);
+    if (ts.tv_nsec >= 1000000000L) {
+      ts.tv_sec += 1;
+      ts.tv_nsec -= 1000000000L;
+    }
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+    }
   }
 }
 

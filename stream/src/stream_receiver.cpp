@@ -1,8 +1,6 @@
 // SPDX-License-Identifier: MIT
 #include "hapticon/stream/stream_receiver.hpp"
 
-#include <time.h>
-
 #include <numeric>
 #include <string_view>
 
@@ -12,12 +10,6 @@ namespace {
 constexpr std::size_t kBufferSize = 65536;  // the largest UDP datagram
 constexpr int kReceiveBuffer = 4 << 20;
 }  // namespace
-
-double monotonicSeconds() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
 
 std::uint64_t ReceiverCounts::rejectedTotal() const {
   return std::accumulate(rejected.begin(), rejected.end(), std::uint64_t{0});

@@ -22,6 +22,7 @@
 #include "hapticon/ui/shell/panel_busy.hpp"
 #include "hapticon/ui/analysis/springs_panel.hpp"
 #include "hapticon/ui/shell/style.hpp"
+#include "hapticon/ui/streams/streams_panel.hpp"
 #include "hapticon/ui/tuning/tuning_panel.hpp"
 #include "hapticon/ui/analysis/workspace_panel.hpp"
 #include "hapticon/version.hpp"
@@ -230,6 +231,7 @@ void addStandardPanels(MainWindow& window, DeviceSession& session) {
   addCanMonitor(window, controller);
   addTuningPanel(window, controller);
   addCalibrationPanel(window, session, controller);
+  addStreamsPanel(window, controller);
 }
 
 int runConsole(QApplication& app, const QStringList& arguments) {

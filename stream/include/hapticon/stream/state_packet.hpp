@@ -98,6 +98,9 @@ struct StatePacket {
   bool operator==(const StatePacket&) const = default;
 };
 
+// CLOCK_MONOTONIC [s], the clock of StatePacket::t_mono.
+double monotonicSeconds();
+
 // The packet of sample `s` as datagram `seq` of a stream. wrench_applied is the control law's
 // environment wrench when the torque written this cycle carried it (force enabled, device
 // enabled, no torque program), else zero.

@@ -13,8 +13,10 @@
 // the subscription's count, shared by the streams), or sent ("sent") or refused by the kernel
 // ("failed", with the last errno: no receiver on a loopback port, a full send buffer...).
 //
-// Latency: the streamer's thread sleeps poll_interval_s between drains of its ring; a sample
-// waits at most that long before it is sent. Its per-packet path (encode, send) allocates
+// Latency: the streamer's thread wakes just after the engine's next publication, predicted from
+// the last sample (its t_mono, the device period and its compute time, plus 10 µs), looks again
+// every 20 µs when the sample is not there yet, and otherwise sleeps poll_interval_s at most. So
+// in real time it wakes about once per cycle. Its per-packet path (encode, send) allocates
 // nothing.
 //
 // Threads: construct, addStream, removeStream, streams(), stop() from control threads (any,

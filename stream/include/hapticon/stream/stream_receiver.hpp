@@ -59,7 +59,4 @@ class StreamReceiver {
   std::vector<double> latencies_;
 };
 
-// CLOCK_MONOTONIC [s], the clock of StatePacket::t_mono.
-double monotonicSeconds();
-
 }  // namespace hapticon::stream

@@ -1,0 +1,66 @@
+// SPDX-License-Identifier: MIT
+#pragma once
+// StreamsPanel ("Streams" tab, id "streams"): the device's state sent over UDP to other programs
+// (docs/streams.md). A form adds a stream (format, host, port, rate; "Allow remote" for an
+// address outside 127.0.0.0/8), a table shows each stream with its counters (sent, failed,
+// skipped, dropped, last error), and a warning stays visible while a remote stream is in the
+// list or the host typed is not loopback.
+//
+// Threads: GUI thread only; the StreamsController does the work.
+
+#include <QWidget>
+
+class QCheckBox;
+class QComboBox;
+class QDoubleSpinBox;
+class QLabel;
+class QLineEdit;
+class QPushButton;
+class QSpinBox;
+class QTableWidget;
+
+namespace hapticon::ui {
+
+class EngineController;
+class MainWindow;
+class StreamsController;
+
+class StreamsPanel : public QWidget {
+  Q_OBJECT
+
+ public:
+  static constexpr const char* kId = "streams";
+
+  explicit StreamsPanel(StreamsController& streams, QWidget* parent = nullptr);
+
+  // The form's values as the operator would enter them; add() presses Add.
+  void setForm(const QString& format, const QString& host, int port, double rate_hz,
+               bool allow_remote);
+  QString add();  // "" or the error shown
+  QTableWidget* table() const { return table_; }
+  QLabel* warning() const { return warning_; }
+  QLabel* message() const { return message_; }
+
+ private:
+  void refreshTable();
+  void refreshWarning();
+  QString spec() const;
+
+  StreamsController& streams_;
+  QComboBox* format_ = nullptr;
+  QLineEdit* host_ = nullptr;
+  QSpinBox* port_ = nullptr;
+  QDoubleSpinBox* rate_ = nullptr;
+  QCheckBox* allow_remote_ = nullptr;
+  QPushButton* add_ = nullptr;
+  QPushButton* remove_ = nullptr;
+  QLabel* message_ = nullptr;
+  QLabel* warning_ = nullptr;
+  QLabel* status_ = nullptr;
+  QTableWidget* table_ = nullptr;
+};
+
+// Registers the Streams tab on `window` for `controller`.
+void addStreamsPanel(MainWindow& window, EngineController& controller);
+
+}  // namespace hapticon::ui
