@@ -103,10 +103,15 @@ ParsedOptions parseConsoleOptions(const QStringList& arguments) {
       QStringLiteral("Start this comparison estimator after --connect, as the Tuning tab's "
                      "check box does (e.g. ekf)."),
       QStringLiteral("NAME"));
+  const QCommandLineOption stream_option(
+      QStringLiteral("stream"),
+      QStringLiteral("Add a stream of the device's state to the Streams tab, e.g. "
+                     "json:127.0.0.1:9870 (repeatable; loopback only, docs/streams.md)."),
+      QStringLiteral("SPEC"));
   parser.addOptions({help_option, version_option, device_option, shot_option, tab_option,
                      after_option, connect_option, size_option, rate_option, scenario_option,
                      stats_option, stats_from_option, compare_option, can_option,
-                     can_lockstep_option});
+                     can_lockstep_option, stream_option});
 
   auto fail = [&](const QString& message) {
     parsed.action = ParsedOptions::Action::Error;
@@ -138,6 +143,7 @@ ParsedOptions parseConsoleOptions(const QStringList& arguments) {
     return fail(QStringLiteral("--screenshot: expected a file name, got an empty string"));
   }
   o.tab = parser.value(tab_option);
+  o.streams = parser.values(stream_option);
   bool ok = false;
   const QString after = parser.value(after_option);
   o.after_ms = after.toInt(&ok);
@@ -266,6 +272,16 @@ int runConsole(QApplication& app, const QStringList& arguments) {
     printLine(stderr, QStringLiteral("hapticon: --tab: unknown panel '%1' (known: %2)")
                           .arg(o.tab, window.panelIds().join(QStringLiteral(", "))));
     return 2;
+  }
+  for (const QString& spec : o.streams) {
+    auto* streams =
+        qobject_cast<StreamsPanel*>(window.panel(QString::fromLatin1(StreamsPanel::kId)));
+    const QString error = streams == nullptr ? QStringLiteral("the Streams panel is missing")
+                                             : streams->addSpec(spec);
+    if (!error.isEmpty()) {
+      printLine(stderr, QStringLiteral("hapticon: --stream: ") + error);
+      return 2;
+    }
   }
   if (!o.connect.isEmpty()) {
     const QString error =

@@ -14,6 +14,7 @@
 #include <QSpinBox>
 #include <QTableWidget>
 #include <QVBoxLayout>
+#include <cerrno>
 
 #include "hapticon/ui/shell/main_window.hpp"
 #include "hapticon/ui/shell/style.hpp"
@@ -43,6 +44,7 @@ StreamsPanel::StreamsPanel(StreamsController& streams, QWidget* parent)
 
   auto* form_box = new QGroupBox(QStringLiteral("New stream"), this);
   auto* form = new QFormLayout(form_box);
+  form->setFieldGrowthPolicy(QFormLayout::FieldsStayAtSizeHint);
   format_ = new QComboBox(form_box);
   format_->addItem(QStringLiteral("JSON (one object per datagram; PlotJuggler)"),
                    QStringLiteral("json"));
@@ -51,10 +53,12 @@ StreamsPanel::StreamsPanel(StreamsController& streams, QWidget* parent)
   form->addRow(QStringLiteral("Format"), format_);
   host_ = new QLineEdit(QStringLiteral("127.0.0.1"), form_box);
   host_->setToolTip(QStringLiteral("An IPv4 address or localhost"));
+  host_->setMinimumWidth(220);
   form->addRow(QStringLiteral("Host"), host_);
   port_ = new QSpinBox(form_box);
   port_->setRange(1, 65535);
   port_->setValue(9870);
+  port_->setMinimumWidth(110);
   form->addRow(QStringLiteral("Port"), port_);
   rate_ = new QDoubleSpinBox(form_box);
   rate_->setRange(0.0, 4000.0);
@@ -62,6 +66,7 @@ StreamsPanel::StreamsPanel(StreamsController& streams, QWidget* parent)
   rate_->setSuffix(QStringLiteral(" Hz"));
   rate_->setSpecialValueText(QStringLiteral("every cycle"));
   rate_->setValue(0.0);
+  rate_->setMinimumWidth(140);
   form->addRow(QStringLiteral("Rate"), rate_);
   allow_remote_ = new QCheckBox(
       QStringLiteral("Allow remote (an address outside 127.0.0.0/8: the state leaves this "
@@ -154,6 +159,10 @@ QString StreamsPanel::add() {
   return error;
 }
 
+QString StreamsPanel::addSpec(const QString& spec) {
+  return streams_.addStream(spec, 0.0, false);
+}
+
 void StreamsPanel::refreshWarning() {
   QStringList lines;
   // The host typed in the form.
@@ -217,7 +226,9 @@ void StreamsPanel::refreshTable() {
     set(kFailed, QString::number(c.failed), true);
     set(kSkipped, QString::number(c.skipped), true);
     set(kDropped, QString::number(c.dropped), true);
-    set(kError, QString::fromStdString(c.last_error), false);
+    QString error = QString::fromStdString(c.last_error);
+    if (c.last_errno == ECONNREFUSED) error += QStringLiteral(": nothing listens on that port");
+    set(kError, error, false);
   }
   if (selected >= 0 && selected < table_->rowCount()) table_->selectRow(selected);
   remove_->setEnabled(!rows.empty());
@@ -225,7 +236,7 @@ void StreamsPanel::refreshTable() {
   QString status;
   if (!streams_.problem().isEmpty()) {
     status = QStringLiteral("Not sending: ") + streams_.problem();
-  } else if (streams_.active()) {
+  } else if (streams_.active() && !rows.empty()) {
     status =
         QStringLiteral("Sending on the streams' own thread (%1).").arg(streams_.schedulerText());
   } else if (rows.empty()) {

@@ -31,6 +31,7 @@ struct ConsoleOptions {
   int stats_from_ms = 0;    // --stats-from-ms N: the counters start N ms after the start
   QString compare;          // --compare NAME: a comparison estimator started after --connect
   QSize size{1600, 1000};   // --size WxH [px]
+  QStringList streams;      // --stream SPEC (repeatable): Streams tab entries, loopback only
 };
 
 struct ParsedOptions {

@@ -37,6 +37,8 @@ class StreamsPanel : public QWidget {
   void setForm(const QString& format, const QString& host, int port, double rate_hz,
                bool allow_remote);
   QString add();  // "" or the error shown
+  // Adds "FORMAT:HOST:PORT" at every cycle, loopback only (the console's --stream).
+  QString addSpec(const QString& spec);
   QTableWidget* table() const { return table_; }
   QLabel* warning() const { return warning_; }
   QLabel* message() const { return message_; }
