@@ -76,9 +76,11 @@ Endpoint parseEndpoint(std::string_view spec, bool allow_remote) {
   e.port = static_cast<std::uint16_t>(value);
 
   if (!e.loopback && !allow_remote) {
-    throw EndpointError("stream endpoint '" + std::string(spec) + "': " + dotted(e.address) +
-                        " is not a loopback address; streams stay on 127.0.0.0/8 unless remote "
-                        "endpoints are allowed explicitly (--allow-remote)");
+    throw EndpointError(
+        "stream endpoint '" + std::string(spec) + "': " + dotted(e.address) +
+        " is not a loopback address; streams stay on 127.0.0.0/8 unless remote "
+        "endpoints are allowed explicitly (--allow-remote; in the console, the Streams "
+        "tab's Allow remote)");
   }
   return e;
 }
