@@ -26,6 +26,12 @@ void addBackendOptions(CLI::App* sub, BackendOptions& o) {
   sub->add_option("--tpdo-wait-ms", o.tpdo_wait_ms,
                   "canopen: wait for the drives' TPDOs after each SYNC [ms] (default 0.6 period; "
                   "lock-step 300)");
+  sub->add_option("--max-missed", o.max_missed,
+                  "canopen: consecutive SYNCs a drive may miss (late samples: the engine runs on "
+                  "its prediction and ramps the torque toward zero) before the fault 'TPDO "
+                  "missing' (default: the count within 2 ms, 2 at 1 kHz, 4 at 2 kHz; 0: fault at "
+                  "the first)")
+      ->check(CLI::Range(0, 1000));
 }
 
 Backend makeBackendOrFail(const core::DeviceModel& model, double rate_hz, std::uint64_t seed,
@@ -49,6 +55,7 @@ Backend makeBackendOrFail(const core::DeviceModel& model, double rate_hz, std::u
     if (!o.can.empty()) cfg.options["can"] = o.can;
     if (o.can_lockstep) cfg.options["lockstep"] = "1";
     if (o.tpdo_wait_ms > 0.0) cfg.options["tpdo_wait_ms"] = std::to_string(o.tpdo_wait_ms);
+    if (o.max_missed >= 0) cfg.options["max_missed"] = std::to_string(o.max_missed);
     out.can_mapping = o.can_mapping;
     if (out.can_mapping.empty() && model.can.json.empty()) {
       out.can_mapping = (std::filesystem::path(core::referenceDevicePath()).parent_path() /

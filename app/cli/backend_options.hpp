@@ -21,6 +21,7 @@ struct BackendOptions {
   std::string can;                  // canopen: endpoints, one per bus
   bool can_lockstep = false;        // canopen: time by SYNC count, long TPDO wait
   double tpdo_wait_ms = -1.0;       // canopen: TPDO wait budget (< 0: the backend's default)
+  int max_missed = -1;              // canopen: missed-sample tolerance (< 0: the backend's, 2 ms)
   std::string can_mapping;          // canopen: mapping file (default: description's, else reference)
 };
 
@@ -30,7 +31,7 @@ struct Backend {
 };
 
 // Adds --plant-device and the canopen options (--can, --can-mapping, --can-lockstep,
-// --tpdo-wait-ms) to a subcommand; the backend and scenario options stay the command's own.
+// --tpdo-wait-ms, --max-missed) to a subcommand; the backend and scenario options stay the command's own.
 void addBackendOptions(CLI::App* sub, BackendOptions& o);
 
 // Builds the backend; CliError ("<command>: ...", "--plant-device: ...") on bad input.

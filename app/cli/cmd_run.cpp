@@ -244,6 +244,15 @@ void runEngine(CliContext& ctx, const RunOptions& o) {
       {"scheduler", st.scheduler}, {"memory_locked", st.memory_locked}, {"free_run", o.free_run}};
   if (!st.memory_lock_error.empty()) doc["realtime"]["memory_lock_error"] = st.memory_lock_error;
   doc["faults"] = faults;
+  // Cycles without a fresh sample (run on the prediction), late samples used, the longest gap.
+  doc["missed_samples"] = {{"total", st.missed_samples},
+                           {"per_10k_cycles", st.cycles ? 1e4 * double(st.missed_samples) /
+                                                              double(st.cycles)
+                                                        : 0.0},
+                           {"late_used", st.late_samples},
+                           {"longest_gap_cycles", st.longest_gap_cycles},
+                           {"longest_gap_s", st.longest_gap_cycles / o.rate_hz},
+                           {"tolerated", st.miss_tolerance}};
   doc["final_state"] = std::string(core::toString(st.state));
   doc["force_enabled"] = st.force_enabled;
   doc["sim_time_s"] = st.sim_time;
@@ -290,7 +299,10 @@ void runEngine(CliContext& ctx, const RunOptions& o) {
              {"last_emcy", d.emcy_count > 0 ? nlohmann::json({{"code", d.last_emcy_code},
                                                               {"text", d.last_emcy_text}})
                                             : nlohmann::json(nullptr)},
-             {"missed_tpdos", d.missed_tpdos}});
+             {"missed_tpdos", d.missed_tpdos},
+             {"late_tpdos", d.late_tpdos},
+             {"longest_gap_cycles", d.longest_gap},
+             {"longest_gap_s", d.longest_gap_s}});
       }
     }
     const device::ProtocolStats ps = canopen->protocolStats();
@@ -302,7 +314,9 @@ void runEngine(CliContext& ctx, const RunOptions& o) {
           {"cpu_us", {{"p50", ps.cpu_p50_us}, {"p99", ps.cpu_p99_us}, {"max", ps.cpu_max_us}}},
           {"tpdo_wait_us",
            {{"p50", ps.wait_p50_us}, {"p99", ps.wait_p99_us}, {"max", ps.wait_max_us}}},
-          {"late_cycles", ps.late_cycles}}}};
+          {"late_cycles", ps.late_cycles},
+          {"late_samples", ps.late_samples},
+          {"max_missed", ps.max_missed}}}};
     if (!can_mapping.empty()) doc["can"]["mapping"] = can_mapping;
     if (have && cs.fault) doc["can"]["fault"] = std::string(cs.fault_detail.data());
   }
@@ -334,7 +348,8 @@ void registerRunCommands(CLI::App& app, CliContext& ctx) {
       "Run the real-time engine headless with a device backend and print a JSON report:\n"
       "{\"cycles\", \"rate_hz\", \"missed_deadlines\", \"period_jitter_us\": {\"p50\",\"p99\","
       "\"max\"}, \"compute_us\": {...}, \"realtime\": {\"scheduler\", \"memory_locked\"}, "
-      "\"faults\": [...], \"final_state\", \"self_tune\": {\"tunes\", \"late\", \"skipped\", "
+      "\"faults\": [...], \"missed_samples\": {\"total\", \"per_10k_cycles\", \"late_used\", "
+      "\"longest_gap_cycles\", \"longest_gap_s\", \"tolerated\"}, \"final_state\", \"self_tune\": {\"tunes\", \"late\", \"skipped\", "
       "\"last_tune_t\", \"held\", \"values\", ...}, ...}.\n"
       "Deadline miss: a cycle whose compute time exceeds the period, or that woke more than one "
       "period late. Jitter: |period - 1/rate| between consecutive wake-ups.");

@@ -9,8 +9,17 @@
 // Times count from the first master connection; joints are 1-based (q1..q7).
 // --plant-device FILE: the plant and its encoders follow the as-built unit FILE (the drives
 // report its readings, offsets included); the mapping and the drives' objects come from --device.
+// Timing: like the engine, it asks for SCHED_FIFO (--priority, default 70: below the engine's 80
+// on a shared machine) and mlockall, and says on stderr what it got and why not;
+// --no-realtime skips both.
+#include <pthread.h>
+#include <sched.h>
+#include <sys/mman.h>
+
 #include <CLI/CLI.hpp>
 #include <atomic>
+#include <cerrno>
+#include <cstring>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
@@ -77,6 +86,32 @@ Timed parseTimed(const std::string& text, const std::string& option, bool with_c
   return t;
 }
 
+// SCHED_FIFO for the emulator's (this) thread and locked memory, as the engine asks for
+// (core/engine); the line printed says what was obtained and why not.
+void setupRealtime(bool requested, int priority) {
+  if (!requested) {
+    std::fprintf(stderr, "hapticon-devsim: real-time not requested (--no-realtime): SCHED_OTHER, "
+                         "memory not locked\n");
+    return;
+  }
+  std::string memory = "memory locked";
+  if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
+    const int e = errno;
+    memory = std::string("memory not locked (mlockall: ") + std::strerror(e) +
+             (e == ENOMEM || e == EPERM ? "; raise RLIMIT_MEMLOCK or grant CAP_IPC_LOCK" : "") +
+             ")";
+  }
+  sched_param sp{};
+  sp.sched_priority = priority;
+  const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
+  std::string sched = "SCHED_FIFO " + std::to_string(priority);
+  if (rc != 0) {
+    sched = std::string("SCHED_OTHER (SCHED_FIFO refused: ") + std::strerror(rc) +
+            (rc == EPERM ? "; raise RLIMIT_RTPRIO or grant CAP_SYS_NICE" : "") + ")";
+  }
+  std::fprintf(stderr, "hapticon-devsim: %s, %s\n", sched.c_str(), memory.c_str());
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -84,7 +119,8 @@ int main(int argc, char** argv) {
   CLI::App app{"hapticon-devsim: CANopen drive emulator backed by the plant simulator"};
   std::string listen, can, device_file, scenario = "operator", mapping_file, plant_file;
   double rate = 1000.0, drop = 0.0, delay_ms = 0.0, exit_after = -1.0;
-  bool lockstep = false;
+  bool lockstep = false, no_realtime = false, persist = false;
+  int priority = 70;
   std::uint64_t seed = 1;
   std::vector<std::string> stop_hb, emcy, bus_off, leave, corrupt;
   app.add_option("--listen", listen, "unix:PATH[,unix:PATH...]: one listening endpoint per bus");
@@ -115,6 +151,14 @@ int main(int argc, char** argv) {
   app.add_option("--exit-after", exit_after, "Exit (close every channel) after SECONDS");
   app.add_flag("--lockstep", lockstep,
                "Heartbeats by SYNC count instead of the wall clock (for a master in lock-step)");
+  app.add_flag("--persist", persist,
+               "The drives stay powered across masters: a new connection finds them as the last "
+               "master left them (a master that vanishes faults the enabled drives), as real "
+               "drives; default: every connection is a power-on");
+  app.add_flag("--no-realtime", no_realtime, "Do not request SCHED_FIFO or mlockall");
+  app.add_option("--priority", priority, "SCHED_FIFO priority, 1 to 99")
+      ->check(CLI::Range(1, 99))
+      ->capture_default_str();
   app.set_version_flag("--version", std::string("hapticon-devsim ") + kVersionLine,
                        "Print the version and the git commit built, then exit");
   CLI11_PARSE(app, argc, argv);
@@ -154,6 +198,7 @@ int main(int argc, char** argv) {
     eo.seed = seed;
     eo.rate_hz = rate;
     eo.lockstep = lockstep;
+    eo.persist = persist;
     eo.drop_fraction = drop;
     eo.delay_s = 1e-3 * delay_ms;
     if (!plant_file.empty()) {
@@ -165,6 +210,7 @@ int main(int argc, char** argv) {
       }
     }
     device::DriveEmulator emu(model, mapping, eo);
+    setupRealtime(!no_realtime, priority);
     std::signal(SIGINT, onSignal);
     std::signal(SIGTERM, onSignal);
 
@@ -186,12 +232,14 @@ int main(int argc, char** argv) {
       }
     }
     bool connected = listen.empty();
+    bool open_channels = false;
     auto t0 = std::chrono::steady_clock::now();
     while (!g_stop.load()) {
       if (!listeners.empty()) {
-        // (Re)connections: a master connecting to every endpoint starts a fresh emulation.
+        // (Re)connections: a master connecting to every endpoint starts a fresh emulation
+        // (--persist: the drives keep their state). No master: wait in accept, not a spin.
         for (std::size_t b = 0; b < listeners.size(); ++b) {
-          if (auto ch = listeners[b]->accept(0.0)) {
+          if (auto ch = listeners[b]->accept(open_channels || b > 0 ? 0.0 : 0.002)) {
             emu.attach(b, std::move(ch));
             if (!connected) t0 = std::chrono::steady_clock::now();
             connected = true;
@@ -199,7 +247,8 @@ int main(int argc, char** argv) {
           }
         }
       }
-      if (!emu.poll(0.0002) && listeners.empty()) break;
+      open_channels = emu.poll(0.0002);
+      if (!open_channels && listeners.empty()) break;
       if (!connected) continue;
       const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       for (auto& e : hb_events) {

@@ -221,6 +221,7 @@ struct FaultCase {
   std::function<void(DriveEmulator&)> inject;
   std::function<void(DriveEmulator&)> clear;
   int max_detect_cycles;
+  core::FaultCode code = core::FaultCode::DeviceError;
 };
 
 class CanopenFault : public ::testing::TestWithParam<int> {};
@@ -232,8 +233,12 @@ std::vector<FaultCase> faultCases() {
        [](DriveEmulator& e) { e.setHeartbeatStopped(1, false); }, 60},
       {"emcy", "canopen: EMCY from a drive", [](DriveEmulator& e) { e.raiseEmcy(4, 0x4310); },
        [](DriveEmulator&) {}, 2},
-      {"missing_pdo", "canopen: TPDO missing (a drive did not answer the SYNC)",
-       [](DriveEmulator& e) { e.dropTpdos(2, 1); }, [](DriveEmulator&) {}, 2},
+      // Two missed SYNCs are tolerated at 1 kHz (late samples); the third trips the engine's
+      // watchdog and latches the drive's fault in the same cycle.
+      {"missing_pdo",
+       "canopen: TPDO missing (a drive did not answer more SYNCs in a row than tolerated)",
+       [](DriveEmulator& e) { e.dropTpdos(2, 3); }, [](DriveEmulator&) {}, 4,
+       core::FaultCode::MissingSample},
       {"pdo_length", "canopen: TPDO of the wrong length",
        [](DriveEmulator& e) { e.corruptTpdoLength(5, 1); }, [](DriveEmulator&) {}, 2},
       {"bus_off", "canopen: bus-off", [](DriveEmulator& e) { e.setBusOff(1, true); },
@@ -281,7 +286,7 @@ TEST_P(CanopenFault, TripsWithZeroTorqueAndRecoversByReset) {
               static_cast<int>(trip_cycle - injected_after));
   const auto faults = engine->faults();
   ASSERT_FALSE(faults.empty());
-  EXPECT_EQ(faults.back().code, core::FaultCode::DeviceError);
+  EXPECT_EQ(faults.back().code, fc.code);
   EXPECT_STREQ(faults.back().text, fc.reason);
   // The emulator applies zero torque from the next SYNC on.
   engine->runCycles(2);

@@ -95,6 +95,8 @@ Engine::Engine(const DeviceModel& model, std::unique_ptr<DeviceIo> device,
     throw std::invalid_argument(std::string("safety limits: ") + why);
   }
   control_params_ = options_.control;
+  safety_.setMissTolerance(device_.backend().missTolerance());
+  miss_tolerance_.store(safety_.missingTrip() - 1);
   adapt_with_force_ = options_.adapt_with_force;
   adapt_with_force_flag_.store(adapt_with_force_);
   async_tuning_ = !options_.free_run;
@@ -141,6 +143,11 @@ void Engine::connect() {
   have_q_ = false;
   estimators_started_ = false;
   tau_prev_.setZero();
+  tau_hold_.setZero();
+  missed_run_ = 0;
+  missed_samples_.store(0);
+  late_samples_.store(0);
+  longest_gap_.store(0);
 }
 
 void Engine::disconnect() {
@@ -300,6 +307,10 @@ EngineStatus Engine::status() {
   s.adapt_with_force = adapt_with_force_flag_.load(std::memory_order_relaxed);
   s.tuning_thread = tuner_.joinable();
   s.tuning_searches = tune_searches_.load(std::memory_order_relaxed);
+  s.missed_samples = missed_samples_.load(std::memory_order_relaxed);
+  s.late_samples = late_samples_.load(std::memory_order_relaxed);
+  s.longest_gap_cycles = longest_gap_.load(std::memory_order_relaxed);
+  s.miss_tolerance = miss_tolerance_.load(std::memory_order_relaxed);
   return s;
 }
 

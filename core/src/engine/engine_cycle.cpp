@@ -2,6 +2,7 @@
 // One engine cycle, the real-time step (docs/architecture.md, "One engine cycle"): read,
 // check, estimate, handle kinematics, control law, check, write, publish. Runs on the worker
 // (or on the caller in stepped mode): no allocation, lock or I/O beyond the device's transfer.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 
@@ -84,9 +85,32 @@ void Engine::cycle(double period, double wake_latency, double wake_time) {
   [[maybe_unused]] const EigenNoMalloc no_malloc{};
   const double t_start = monotonicNow();
   ++cycle_;
+  sample_.has_late = false;
   const IoResult read = device_.read(sample_);
   // The description's encoder zeros come off every reading before anything else sees it.
   if (read.ok()) sample_.q -= model_.encoders.zero_offset;
+  // A late sample (the previous cycle's, in after its wait budget) steps the estimators at its
+  // own time before this cycle's sample.
+  bool late_used = false;
+  if (sample_.has_late && estimators_started_) {
+    sample_.late_q -= model_.encoders.zero_offset;
+    if (safety_.checkLate(sample_.late_t, sample_.late_q)) {
+      holdAdaptation();
+      EstimatorInput in;
+      in.t = sample_.late_t;
+      in.q_meas = sample_.late_q;
+      in.tau_m = tau_prev_;
+      primary_->step(in, primary_out_);
+      for (std::size_t i = 0; i < comparison_.size(); ++i) {
+        if (comparison_[i]) comparison_[i]->step(in, comparison_out_[i]);
+      }
+      last_q_ = sample_.late_q;
+      est_cycle_ = cycle_ - 1;
+      late_used = true;
+      late_samples_.store(late_samples_.load(std::memory_order_relaxed) + 1,
+                          std::memory_order_relaxed);
+    }
+  }
   bool usable = false;
   const FaultInfo measurement_fault = safety_.checkMeasurement(read, sample_, usable);
 
@@ -109,14 +133,33 @@ void Engine::cycle(double period, double wake_latency, double wake_time) {
     }
     last_q_ = sample_.q;
     have_q_ = true;
+    est_cycle_ = cycle_;
+  }
+  // A missing sample the watchdog tolerates is a late sample, not a fault: this cycle runs on
+  // the primary estimate predicted to now and writes the last fresh torque scaled toward zero.
+  const int missing = safety_.missingCount();
+  const bool predicted = missing > 0 && !measurement_fault.tripped() && have_q_;
+  if (missing > 0) {
+    ++missed_run_;
+    missed_samples_.store(missed_samples_.load(std::memory_order_relaxed) + 1,
+                          std::memory_order_relaxed);
+    if (missed_run_ > longest_gap_.load(std::memory_order_relaxed))
+      longest_gap_.store(missed_run_, std::memory_order_relaxed);
+  } else {
+    missed_run_ = 0;
   }
 
-  // The state the control law and the checks act on: the primary estimate, else the last
-  // usable measurement at rest.
+  // The state the control law and the checks act on: the primary estimate (predicted over a
+  // gap: q + qd dt + qdd dt^2 / 2, qd + qdd dt), else the last usable measurement at rest.
   const bool est_valid = primary_out_.valid;
-  const Vec7 q = est_valid ? primary_out_.q : last_q_;
-  const Vec7 qd = est_valid ? primary_out_.qd : Vec7::Zero();
+  Vec7 q = est_valid ? primary_out_.q : last_q_;
+  Vec7 qd = est_valid ? primary_out_.qd : Vec7::Zero();
   const Vec7 qdd = est_valid ? primary_out_.qdd : Vec7::Zero();
+  if (predicted && est_valid && cycle_ > est_cycle_) {
+    const double dt = static_cast<double>(cycle_ - est_cycle_) * period_;
+    q += qd * dt + qdd * (0.5 * dt * dt);
+    qd += qdd * dt;
+  }
   computeHandle(q, qd, qdd, est_valid);
 
   ControlInput cin;
@@ -137,6 +180,14 @@ void Engine::cycle(double period, double wake_latency, double wake_time) {
     pin.qd_valid = est_valid;
     const ProgramState ps = program_->step(pin, tau);
     if (ps == ProgramState::Done || ps == ProgramState::Aborted) endProgram(nullptr);
+  }
+
+  if (predicted) {
+    // Linearly toward zero, reaching it in the cycle that would trip: (N + 1 - k) / (N + 1) at
+    // the k-th of N tolerated misses (N = 2: 2/3, 1/3, then the fault's zero).
+    const int tolerated = safety_.missingTrip() - 1;
+    const double scale = std::max(0.0, 1.0 - static_cast<double>(missing) / (tolerated + 1));
+    tau = tau_hold_ * scale;
   }
 
   // Safety: the first failing check is this cycle's violation.
@@ -171,6 +222,7 @@ void Engine::cycle(double period, double wake_latency, double wake_time) {
     if (state == DeviceState::Fault) device_.writeZero();
   }
   tau_prev_ = tau;
+  if (!predicted) tau_hold_ = tau;
   if (sample_.has_truth) device_.backend().completeTruth(tau, sample_.truth);
 
   // Telemetry.
@@ -180,7 +232,16 @@ void Engine::cycle(double period, double wake_latency, double wake_time) {
   s.q_meas = sample_.q;
   s.measurement_usable = usable;
   s.read_status = static_cast<std::uint8_t>(read.status);
+  s.predicted = predicted;
+  s.late_used = late_used;
+  s.missed_run = missed_run_;
+  s.missed_total = missed_samples_.load(std::memory_order_relaxed);
+  s.longest_gap = longest_gap_.load(std::memory_order_relaxed);
   fillEstimate(s.primary, primary_out_, true);
+  if (predicted && est_valid) {
+    s.primary.q = q;  // what the control law and the checks used: the prediction
+    s.primary.qd = qd;
+  }
   for (std::size_t i = 0; i < comparison_.size(); ++i) {
     fillEstimate(s.comparison[i], comparison_out_[i], comparison_[i] != nullptr);
   }

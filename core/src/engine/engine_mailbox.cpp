@@ -220,6 +220,7 @@ void Engine::applyCommand(Command& cmd) {
       return;
     case CommandType::SetSafetyLimits:
       safety_.setLimits(cmd.safety);
+      miss_tolerance_.store(safety_.missingTrip() - 1, std::memory_order_relaxed);
       ack(cmd, true, "ok");
       return;
     case CommandType::StartProgram: {

@@ -109,8 +109,10 @@ FaultInfo SafetySupervisor::checkMeasurement(const IoResult& read, const DeviceS
     all_valid = all_valid && v;
   if (!all_valid) {
     ++missing_;
-    if (missing_ >= limits_.watchdog_cycles) {
-      return makeFault(FaultCode::MissingSample, -1, missing_, limits_.watchdog_cycles);
+    if (missing_ >= missingTrip()) {
+      FaultInfo f = makeFault(FaultCode::MissingSample, -1, missing_, missingTrip());
+      if (!read.ok()) f.text = read.reason;  // the backend's own words (a literal)
+      return f;
     }
     return {};
   }
@@ -153,6 +155,22 @@ FaultInfo SafetySupervisor::checkMeasurement(const IoResult& read, const DeviceS
   }
   usable = advancing && !jumped;
   return result;
+}
+
+bool SafetySupervisor::checkLate(double t, const Vec7& q) {
+  if (!q.allFinite()) return false;
+  if (have_time_ && !(t > last_t_)) return false;
+  for (int i = 0; i < kAllJoints; ++i) {
+    if (!have_ref_[static_cast<std::size_t>(i)]) continue;
+    if (std::abs(q(i) - ref_q_(i)) > limits_.jump_threshold * std::max(1, ref_age_(i)))
+      return false;
+  }
+  have_time_ = true;
+  last_t_ = t;
+  ref_q_ = q;
+  ref_age_.setZero();
+  have_ref_.fill(true);
+  return true;
 }
 
 FaultInfo SafetySupervisor::checkOutput(const Vec7& q, const Vec7& qd, bool have_velocity,

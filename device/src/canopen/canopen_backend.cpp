@@ -54,6 +54,16 @@ void registerCanopenBackend() {
           throw std::invalid_argument("canopen: option lockstep='" + value + "' (expected 0 or 1)");
         }
         o.lockstep = value == "1";
+      } else if (key == "max_missed") {
+        try {
+          std::size_t used = 0;
+          const int v = std::stoi(value, &used);
+          if (used != value.size() || v < 0 || v > 1000) throw std::invalid_argument("range");
+          o.max_missed = v;
+        } catch (const std::exception&) {
+          throw std::invalid_argument("canopen: option max_missed='" + value +
+                                      "' is not a whole number from 0 to 1000");
+        }
       } else if (key == "tpdo_wait_ms" || key == "load_limit_percent") {
         double v = 0.0;
         try {
@@ -72,7 +82,7 @@ void registerCanopenBackend() {
       } else {
         throw std::invalid_argument("canopen: unknown option '" + key +
                                     "' (known: can, mapping, mapping_json, lockstep, "
-                                    "tpdo_wait_ms, load_limit_percent)");
+                                    "tpdo_wait_ms, load_limit_percent, max_missed)");
       }
     }
     if (!mapping_file.empty() && !mapping_json.empty()) {

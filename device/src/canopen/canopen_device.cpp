@@ -19,6 +19,12 @@ using namespace detail;
 using core::IoResult;
 using core::IoStatus;
 
+int resolveMaxMissed(int max_missed, double rate_hz) {
+  if (max_missed >= 0) return max_missed;
+  // floor(span x rate), with a hair of slack so 2 ms x 1 kHz is 2 and not 1.999...
+  return static_cast<int>(std::floor(kDefaultMissSpan * rate_hz + 1e-9));
+}
+
 CanopenDevice::CanopenDevice(const core::DeviceModel& model, CanopenMapping mapping,
                              CanopenOptions options)
     : model_(&model),
@@ -47,6 +53,7 @@ CanopenDevice::CanopenDevice(const core::DeviceModel& model, CanopenMapping mapp
   }
   if (options_.load_limit > 0.0) mapping_.load_limit = options_.load_limit;
   period_ = 1.0 / options_.rate_hz;
+  max_missed_ = resolveMaxMissed(options_.max_missed, options_.rate_hz);
   wait_budget_ = options_.tpdo_wait_s >= 0.0 ? options_.tpdo_wait_s
                                              : (options_.lockstep ? 0.3 : 0.6 * period_);
   loads_ = computeBusLoad(mapping_, options_.rate_hz);

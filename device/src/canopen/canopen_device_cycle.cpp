@@ -86,11 +86,35 @@ IoResult CanopenDevice::read(core::DeviceSample& sample) {
   if (!configured_) return {IoStatus::NotReady, "canopen: read before configure"};
   const double cpu0 = threadCpu();
   ++cycle_;
+  // Frames in before this SYNC answer earlier ones: a drive that missed the last cycle and
+  // completes its TPDOs now hands in that cycle's positions late (at that cycle's time).
+  sample.has_late = false;
+  bool late_complete = false;
   for (auto& b : buses_) {
     drain(*b);
     for (Node& n : b->nodes) {
+      const auto j = static_cast<std::size_t>(n.drive.joint);
+      if (n.missed_run > 0 && !prev_valid_[j] && !n.length_error &&
+          (n.received & n.expected) == n.expected) {
+        prev_q_(n.drive.joint) = n.drive.toRadians(n.position);
+        prev_valid_[j] = true;
+        ++n.late;
+        late_complete = true;
+      }
       n.received = 0;
       n.length_error = false;
+    }
+  }
+  if (late_complete) {
+    bool all = true;
+    for (const Node* n : by_joint_) {
+      if (n != nullptr) all = all && prev_valid_[static_cast<std::size_t>(n->drive.joint)];
+    }
+    if (all) {
+      sample.has_late = true;
+      sample.late_t = prev_t_;
+      sample.late_q = prev_q_;
+      ++late_samples_;
     }
   }
   for (auto& b : buses_) {
@@ -108,7 +132,8 @@ IoResult CanopenDevice::read(core::DeviceSample& sample) {
       if (!b->channel || b->channel->closed() || b->bus_off) continue;
       bool complete = true;
       for (const Node& n : b->nodes) {
-        if (n.silent_cycles < 2 && (n.received & n.expected) != n.expected && !n.length_error)
+        if (n.silent_cycles <= max_missed_ && (n.received & n.expected) != n.expected &&
+            !n.length_error)
           complete = false;
       }
       if (complete) continue;
@@ -172,15 +197,25 @@ IoResult CanopenDevice::read(core::DeviceSample& sample) {
       const bool got = (n.received & n.expected) == n.expected;
       if (got) {
         n.silent_cycles = 0;
+        n.missed_run = 0;
         sample.q(n.drive.joint) = n.drive.toRadians(n.position);
         sample.valid[j] = true;
+        prev_q_(n.drive.joint) = sample.q(n.drive.joint);
       } else {
+        // A late sample within the tolerance; beyond it (or a wrong length) a fault.
         ++n.silent_cycles;
         ++n.missed;
+        ++n.missed_run;
+        n.longest_gap = std::max(n.longest_gap, n.missed_run);
         sample.valid[j] = false;
         all_positions = false;
-        note(n.length_error ? kReasonLength : kReasonMissing, n.drive.joint);
+        if (n.length_error) {
+          note(kReasonLength, n.drive.joint);
+        } else if (n.missed_run > max_missed_) {
+          note(kReasonMissing, n.drive.joint);
+        }
       }
+      prev_valid_[j] = got;
       if (n.emcy_pending) note(kReasonEmcy, n.drive.joint);
       if (t_ - n.last_heartbeat > 1e-3 * mapping_.heartbeat_timeout_ms)
         note(kReasonHeartbeat, n.drive.joint);
@@ -209,8 +244,9 @@ IoResult CanopenDevice::read(core::DeviceSample& sample) {
   }
   if (cause != nullptr) latch(cause, cause_joint);
   positions_missing_ = !all_positions;
+  prev_t_ = t_;
   if (cycle_ % 10 == 0) publish();
-  if (!all_positions) return {IoStatus::NoData, cause != nullptr ? cause : kReasonMissing};
+  if (!all_positions) return {IoStatus::NoData, cause != nullptr ? cause : kReasonLate};
   if (cause == kReasonLost || cause == kReasonBusOff) return {IoStatus::Failed, cause};
   return IoResult::success();
 }

@@ -36,7 +36,10 @@ class SetupError : public std::runtime_error {
 
 // Latched fault reasons. Arrays, not pointers to literals: latch() tells them apart by address,
 // and an inline array has one address in every source.
-inline constexpr char kReasonMissing[] = "canopen: TPDO missing (a drive did not answer the SYNC)";
+inline constexpr char kReasonMissing[] =
+    "canopen: TPDO missing (a drive did not answer more SYNCs in a row than tolerated)";
+// Not latched: a missed SYNC within the tolerance (read() returns NoData with it).
+inline constexpr char kReasonLate[] = "canopen: TPDO late (a drive missed the SYNC's wait budget)";
 inline constexpr char kReasonLength[] = "canopen: TPDO of the wrong length";
 inline constexpr char kReasonHeartbeat[] = "canopen: heartbeat lost";
 inline constexpr char kReasonEmcy[] = "canopen: EMCY from a drive";
@@ -68,6 +71,9 @@ struct CanopenDevice::Node {
   bool length_error = false;
   int silent_cycles = 0;
   std::uint64_t missed = 0;
+  std::uint64_t late = 0;  // missed SYNCs answered before the next one
+  int missed_run = 0;      // consecutive missed SYNCs
+  int longest_gap = 0;
   double last_heartbeat = 0.0;
   bool heartbeat_seen = false;
   bool was_enabled = false;

@@ -74,6 +74,11 @@ void CanopenDevice::latch(const char* reason, int node_index) {
       std::snprintf(fault_detail_.data(), fault_detail_.size(),
                     "%s: node %d (joint %d) on %s is %s", reason, n->drive.node_id,
                     n->drive.joint + 1, b.spec.c_str(), toString(n->nmt));
+    } else if (reason == kReasonMissing) {
+      std::snprintf(fault_detail_.data(), fault_detail_.size(),
+                    "%s: node %d (joint %d) on %s: no TPDO for %d SYNCs in a row (tolerated %d)",
+                    reason, n->drive.node_id, n->drive.joint + 1, b.spec.c_str(), n->missed_run,
+                    max_missed_);
     } else {
       std::snprintf(fault_detail_.data(), fault_detail_.size(), "%s: node %d (joint %d) on %s",
                     reason, n->drive.node_id, n->drive.joint + 1, b.spec.c_str());

@@ -198,6 +198,10 @@ void CanopenDevice::setupNode(Bus& bus, Node& n) {
   if (s == DriveState::Fault || s == DriveState::FaultReactionActive) {
     sdoWrite(bus, n, kObjControlword, 0, kCwDisableVoltage, 2);
     sdoWrite(bus, n, kObjControlword, 0, kCwFaultReset, 2);
+  } else if (s != DriveState::SwitchOnDisabled && s != DriveState::ReadyToSwitchOn &&
+             s != DriveState::SwitchedOn) {
+    // Left enabled or in quick stop by the last master: disable voltage first (no torque).
+    sdoWrite(bus, n, kObjControlword, 0, kCwDisableVoltage, 2);
   }
   sdoWrite(bus, n, kObjControlword, 0, kCwShutdown, 2);
   sdoWrite(bus, n, kObjControlword, 0, kCwSwitchOn, 2);
@@ -278,8 +282,16 @@ IoResult CanopenDevice::configure() {
       for (Node& n : b->nodes)
         setupNode(*b, n);
     }
-    for (auto& b : buses_) {
+    for (auto& b : buses_)
       sendFrame(*b, makeFrame(kNmt, {static_cast<std::uint8_t>(NmtCommand::Start), 0}));
+    // One SDO round trip per node after the start: a node answers in order, so a heartbeat it
+    // sent before it started (pre-operational) is in before the reply and is not taken for a
+    // node that left operational at the first cycle.
+    for (auto& b : buses_) {
+      for (Node& n : b->nodes)
+        sdoRead(*b, n, kObjStatusword, 0);
+    }
+    for (auto& b : buses_) {
       for (Node& n : b->nodes) {
         n.nmt = NmtState::Operational;  // until a heartbeat says otherwise
         n.last_heartbeat = now();
@@ -300,7 +312,9 @@ IoResult CanopenDevice::configure() {
   std::fill(cpu_hist_.begin(), cpu_hist_.end(), 0u);
   std::fill(wait_hist_.begin(), wait_hist_.end(), 0u);
   cpu_max_ = wait_max_ = cycle_cpu_ = 0.0;
-  stat_cycles_ = late_cycles_ = 0;
+  stat_cycles_ = late_cycles_ = late_samples_ = 0;
+  prev_valid_.fill(false);
+  prev_t_ = 0.0;
   configured_ = true;
   publish();
   return IoResult::success();

@@ -45,6 +45,7 @@ void CanopenDevice::publish() {
   s.fault_detail = fault_detail_;
   if (fault_reason_ == nullptr) s.fault_detail[0] = '\0';
   s.fault_cycle = fault_cycle_;
+  s.max_missed = max_missed_;
   s.drive_count = 0;
   for (const auto& b : buses_) {
     for (const Node& n : b->nodes) {
@@ -66,6 +67,10 @@ void CanopenDevice::publish() {
       d.position_inc = n.position;
       d.position_rad = n.drive.toRadians(n.position);
       d.missed_tpdos = n.missed;
+      d.late_tpdos = n.late;
+      d.missed_run = n.missed_run;
+      d.longest_gap = n.longest_gap;
+      d.longest_gap_s = n.longest_gap * period_;
       ++s.drive_count;
     }
   }
@@ -93,6 +98,8 @@ ProtocolStats CanopenDevice::protocolStats() const {
   ProtocolStats st;
   st.cycles = stat_cycles_;
   st.late_cycles = late_cycles_;
+  st.late_samples = late_samples_;
+  st.max_missed = max_missed_;
   auto pct = [&](const std::vector<std::uint32_t>& h, double q) {
     const auto target =
         static_cast<std::uint64_t>(std::ceil(q * static_cast<double>(stat_cycles_)));

@@ -7,6 +7,7 @@
 #include "hapticon/device/canopen/drive_emulator.hpp"
 
 #include <poll.h>
+#include <time.h>
 
 #include <algorithm>
 #include <cmath>
@@ -71,6 +72,13 @@ void DriveEmulator::attach(std::size_t bus, std::unique_ptr<CanChannel> channel)
   }
   Bus& b = *buses_[bus];
   b.channel = std::move(channel);
+  b.lost_handled = false;
+  if (options_.persist && b.powered) {
+    // Still powered: the new master finds the drives as the last one left them.
+    b.bus_off = false;
+    return;
+  }
+  b.powered = true;
   b.syncs = 0;
   b.bus_off = false;
   bool all_fresh = true;
@@ -183,9 +191,16 @@ bool DriveEmulator::poll(double timeout_s) {
     }
   }
   if (fds.empty()) return false;
-  const int ms = static_cast<int>(std::lround(timeout_s * 1000.0));
-  const int r = ::poll(fds.data(), fds.size(), ms);
+  // ppoll: a sub-millisecond timeout sleeps that long instead of rounding to a busy poll.
+  const double wait = std::max(0.0, timeout_s);
+  timespec ts{};
+  ts.tv_sec = static_cast<time_t>(wait);
+  ts.tv_nsec = static_cast<long>((wait - static_cast<double>(ts.tv_sec)) * 1e9);
+  const int r = ::ppoll(fds.data(), fds.size(), &ts, nullptr);
   std::lock_guard lock(mutex_);
+  for (auto& b : buses_) {
+    if (b->channel && b->channel->closed() && !b->lost_handled) masterLost(*b);
+  }
   if (r > 0) {
     for (std::size_t i = 0; i < fds.size(); ++i) {
       if (fds[i].revents == 0) continue;
@@ -220,6 +235,21 @@ bool DriveEmulator::poll(double timeout_s) {
     if (b->channel && !b->channel->closed()) return true;
   }
   return false;
+}
+
+void DriveEmulator::masterLost(Bus& bus) {
+  bus.lost_handled = true;
+  if (!options_.persist) return;  // the next connection is a power-on anyway
+  for (Node& n : bus.nodes) {
+    n.target = 0;
+    n.latched = 0;
+    n.pending_has.fill(false);
+    if (n.state == DriveState::OperationEnabled || n.state == DriveState::QuickStopActive) {
+      n.state = DriveState::Fault;
+      n.error_register |= 0x10;  // communication error
+    }
+    n.nmt = NmtState::PreOperational;
+  }
 }
 
 void DriveEmulator::handleFrame(Bus& bus, const CanFrame& f) {

@@ -75,6 +75,12 @@ QString CanDriveTableModel::text(int row, int column) const {
       return QString::number(d.torque_nm, 'f', 4);
     case ColPosition:
       return QString::number(core::radToDeg(d.position_rad), 'f', 2);
+    case ColMissed:
+      if (d.missed_tpdos == 0) return QStringLiteral("0");
+      return QStringLiteral("%1 (gap %2, %3 ms)")
+          .arg(d.missed_tpdos)
+          .arg(d.longest_gap)
+          .arg(1000.0 * d.longest_gap_s, 0, 'f', 1);
     default:
       return {};
   }
@@ -104,6 +110,17 @@ QVariant CanDriveTableModel::data(const QModelIndex& index, int role) const {
       return QStringLiteral("%1 increments, %2 TPDOs missed")
           .arg(d.position_inc)
           .arg(d.missed_tpdos);
+    if (index.column() == ColMissed)
+      return QStringLiteral(
+                 "%1 SYNCs missed (late samples, the engine ran on its prediction), %2 of them "
+                 "answered late and used; longest gap %3 in a row (%4 ms); now %5 in a row; "
+                 "tolerated %6")
+          .arg(d.missed_tpdos)
+          .arg(d.late_tpdos)
+          .arg(d.longest_gap)
+          .arg(1000.0 * d.longest_gap_s, 0, 'f', 1)
+          .arg(d.missed_run)
+          .arg(status_.max_missed);
     return {};
   }
   if (role == Qt::ForegroundRole) {
@@ -120,6 +137,8 @@ QVariant CanDriveTableModel::data(const QModelIndex& index, int role) const {
         return QBrush(amber);
       case ColEmcy:
         return d.emcy_count > 0 ? QBrush(red) : QVariant();
+      case ColMissed:
+        return d.missed_run > 0 ? QBrush(amber) : QVariant();
       default:
         return {};
     }
@@ -146,6 +165,8 @@ QVariant CanDriveTableModel::headerData(int section, Qt::Orientation orientation
       return QStringLiteral("Torque [N\u00b7m]");
     case ColPosition:
       return QStringLiteral("Position [\u00b0]");
+    case ColMissed:
+      return QStringLiteral("Missed SYNCs");
     default:
       return {};
   }

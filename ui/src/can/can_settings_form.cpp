@@ -168,7 +168,17 @@ CanopenSettingsForm::CanopenSettingsForm(const core::DeviceModel& model, QWidget
   lockstep_->setToolTip(QStringLiteral(
       "Time by SYNC count and a long TPDO wait: deterministic against hapticon-devsim "
       "--lockstep; off for real drives"));
+  max_missed_ = new QSpinBox;
+  max_missed_->setObjectName(QStringLiteral("canMaxMissed"));
+  max_missed_->setRange(-1, 1000);
+  max_missed_->setValue(-1);
+  max_missed_->setSpecialValueText(QStringLiteral("within 2 ms (2 at 1 kHz, 4 at 2 kHz)"));
+  max_missed_->setToolTip(QStringLiteral(
+      "Consecutive SYNCs a drive may miss before the fault 'TPDO missing': a missed one is a "
+      "late sample, the engine runs on its prediction and ramps the torque toward zero; 0: fault "
+      "at the first"));
   form2->addRow(QStringLiteral("Loop rate:"), rate_);
+  form2->addRow(QStringLiteral("Missed SYNCs tolerated:"), max_missed_);
   form2->addRow(QStringLiteral("PDO layout:"), layout_);
   form2->addRow(QStringLiteral("Load limit:"), limit_);
   form2->addRow(QString(), lockstep_);
@@ -513,6 +523,7 @@ QString CanopenSettingsForm::fill(ConnectionSettings& out) const {
       {"can", ends.join(QLatin1Char(',')).toStdString()},
       {"mapping_json", json},
       {"lockstep", std::string(1, lockstep_->isChecked() ? '1' : '0')}};
+  if (max_missed_->value() >= 0) options["max_missed"] = std::to_string(max_missed_->value());
   out.backend = backendName().toStdString();
   out.config.rate_hz = rate;
   out.config.options = std::move(options);

@@ -56,6 +56,12 @@ struct DeviceSample {
   std::array<bool, kAllJoints> valid{};  // per-joint validity flag from the backend
   bool has_truth = false;                // ground truth present (simulated device)
   PlantTruth truth;                      // ground truth at t (state; see completeTruth)
+  // A late sample: the positions of an earlier cycle that missed its own read() (it came in
+  // after that cycle's wait budget), at its own time late_t [s] < t. The engine feeds it to the
+  // estimators before this cycle's sample (or instead of it, when this read is NoData too).
+  bool has_late = false;
+  double late_t = 0.0;
+  Vec7 late_q = Vec7::Zero();  // [rad], every joint valid
 };
 
 class DeviceIo {
@@ -89,6 +95,10 @@ class DeviceIo {
   // fault reset and re-enable, which may complete over the next cycles). Real-time safe.
   // Default: nothing to clear.
   virtual IoResult recover() { return IoResult::success(); }
+  // Consecutive missing samples (reads that are NoData or flag a joint invalid) the backend
+  // tolerates as late samples; it faults on the next one, and so does the engine's watchdog
+  // (one count for both). < 0: no count of its own (SafetyLimits::watchdog_cycles decides).
+  virtual int missTolerance() const { return -1; }
   // Simulated backends: completes the ground truth of the last sample (acceleration, external
   // torque and wrench) for the torque tau [N·m] just written. Default: nothing to add.
   virtual void completeTruth(const Vec7& tau, PlantTruth& truth) {

@@ -156,6 +156,13 @@ struct EngineStatus {
   bool adapt_with_force = false;       // EngineOptions::adapt_with_force, as last set
   bool tuning_thread = false;          // the tuning thread is running
   std::uint64_t tuning_searches = 0;   // self-tuning searches run off the worker (thread, stepped)
+  // Missing samples since connect (cycles run on the prediction; see TelemetrySample), late
+  // samples fed to the estimators, the longest run of consecutive missing samples [cycles] and
+  // the count tolerated before MissingSample trips (SafetySupervisor::missingTrip() - 1).
+  std::uint64_t missed_samples = 0;
+  std::uint64_t late_samples = 0;
+  std::uint32_t longest_gap_cycles = 0;
+  int miss_tolerance = 0;
 };
 
 // A slot's self-tuning and parameters, read when the worker is not running.
@@ -332,6 +339,9 @@ class Engine {
   HandleState handle_;
   Vec6 handle_accel_ = Vec6::Zero();
   Vec7 tau_prev_ = Vec7::Zero();
+  Vec7 tau_hold_ = Vec7::Zero();  // torque written in the last cycle with a fresh sample
+  std::uint64_t est_cycle_ = 0;   // cycle whose sample the primary estimate is at
+  std::uint32_t missed_run_ = 0;  // consecutive cycles without a fresh sample
   Vec7 last_q_ = Vec7::Zero();
   bool have_q_ = false;
   bool estimators_started_ = false;
@@ -357,6 +367,10 @@ class Engine {
   std::atomic<std::uint64_t> missed_{0};
   std::atomic<std::uint64_t> skipped_{0};
   std::atomic<std::uint64_t> fault_count_{0};
+  std::atomic<std::uint64_t> missed_samples_{0};
+  std::atomic<std::uint64_t> late_samples_{0};
+  std::atomic<std::uint32_t> longest_gap_{0};
+  std::atomic<int> miss_tolerance_{0};
   std::atomic<FaultCode> fault_code_{FaultCode::None};
   std::atomic<bool> force_flag_{false};
   std::atomic<double> sim_time_{0.0};

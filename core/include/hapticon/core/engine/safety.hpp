@@ -6,7 +6,9 @@
 // Measurement checks (after read, before estimation):
 //   - watchdog: a read that is not ok or has a joint flagged invalid is a missing sample; a sample
 //     whose time does not advance is stale; `watchdog_cycles` consecutive missing (or stale)
-//     samples trip MissingSample (StaleSample);
+//     samples trip MissingSample (StaleSample); a backend with its own count of tolerated
+//     missing samples (DeviceIo::missTolerance, setMissTolerance) sets the missing trip to that
+//     count + 1 (the engine rides out the tolerated ones on its prediction: docs/architecture.md);
 //   - NaN/Inf in any joint trips NonFinite at once;
 //   - |q_k - q_prev| over jump_threshold * (cycles since q_prev) trips Jump, where q_prev is the
 //     last finite sample of that joint (so a one-sample spike trips at the spike and the cause
@@ -75,6 +77,14 @@ class SafetySupervisor {
   SafetySupervisor(const DeviceModel& model, const SafetyLimits& limits);
 
   void setLimits(const SafetyLimits& limits) { limits_ = limits; }
+  // The device backend's own count of tolerated missing samples (DeviceIo::missTolerance): when
+  // >= 0 the watchdog trips on missing sample tolerance + 1 instead of watchdog_cycles, so the
+  // engine and the backend fault in the same cycle. < 0: watchdog_cycles.
+  void setMissTolerance(int tolerance) { miss_tolerance_ = tolerance; }
+  // Consecutive missing samples that trip MissingSample (stale samples keep watchdog_cycles).
+  int missingTrip() const {
+    return miss_tolerance_ >= 0 ? miss_tolerance_ + 1 : limits_.watchdog_cycles;
+  }
   const SafetyLimits& limits() const { return limits_; }
   // Forgets the watchdog counters and the jump reference (after reconnecting).
   void restart();
@@ -82,6 +92,11 @@ class SafetySupervisor {
   // Measurement checks. `usable` is set when the sample can be fed to the estimators
   // (read ok, all joints valid and finite, time advancing, no jump).
   FaultInfo checkMeasurement(const IoResult& read, const DeviceSample& sample, bool& usable);
+  // A late sample (DeviceSample::has_late), checked before this cycle's checkMeasurement: true
+  // when it can be fed to the estimators (finite, later than the last sample fed, no jump
+  // against the last finite sample of each joint); it then becomes the jump reference. Never
+  // trips: the late sample's cycle was counted missing already.
+  bool checkLate(double t, const Vec7& q);
   // Output checks on the state estimate (q [rad], q_dot [rad/s]; q_dot unchecked when
   // !have_velocity) and the commanded torque [N·m].
   FaultInfo checkOutput(const Vec7& q, const Vec7& qd, bool have_velocity, const Vec7& tau) const;
@@ -94,6 +109,7 @@ class SafetySupervisor {
   SafetyLimits limits_;
   int missing_ = 0;
   int stale_ = 0;
+  int miss_tolerance_ = -1;
   bool have_time_ = false;
   double last_t_ = 0.0;
   Vec7 ref_q_ = Vec7::Zero();

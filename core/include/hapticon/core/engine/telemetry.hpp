@@ -81,6 +81,15 @@ struct TelemetrySample {
   Vec7 q_meas = Vec7::Zero();       // [rad]
   bool measurement_usable = false;  // fed to the estimators this cycle
   std::uint8_t read_status = 0;     // IoStatus of the read
+  // Missed samples (a read that is NoData or flags a joint invalid, within the tolerated count):
+  // the cycle ran on the primary estimate predicted to its time and wrote the last fresh torque
+  // scaled toward zero. late_used: a late sample (an earlier cycle's, in after its wait) was fed
+  // to the estimators at its own time in this cycle.
+  bool predicted = false;
+  bool late_used = false;
+  std::uint32_t missed_run = 0;    // consecutive cycles without a fresh sample, this one included
+  std::uint64_t missed_total = 0;  // cycles without a fresh sample since connect
+  std::uint32_t longest_gap = 0;   // longest missed_run since connect [cycles] (x period: [s])
 
   // Estimates: the primary (feeds the control law) and the comparison slots; names in
   // Engine::estimatorTable(), valid for samples with the same estimator_epoch.

@@ -22,6 +22,11 @@
 //   write(): controlword per drive (the CiA 402 sequencer while enabling) and target torque in
 //            per-mille of the rated torque -> RPDOs. Synchronous RPDOs take effect at the next
 //            SYNC: the torque written in cycle k acts from cycle k+1 (one cycle of latency).
+// Missed samples: a drive whose TPDOs are not all in within the wait budget is a late sample,
+// not a fault: read() returns NoData (reason "TPDO late"), the engine runs that cycle on its
+// prediction; TPDOs of a missed SYNC that come in before the next SYNC are handed to the engine
+// as DeviceSample's late sample, at that cycle's time. More than max_missed consecutive misses
+// of one drive latch "TPDO missing"; missTolerance() tells the engine the same count.
 // Faults (latched, with a reason): TPDO missing or of the wrong length, heartbeat lost (older
 // than the consumer timeout), an EMCY with a non-zero code, bus-off, a drive leaving Operation
 // enabled (or its node leaving operational), the connection lost (emulator gone). From the cycle
@@ -70,7 +75,17 @@ struct CanopenOptions {
   // Opens a bus's channel (tests hand in socketpair ends); default CanChannel::open.
   std::function<std::unique_ptr<CanChannel>(std::size_t bus, const std::string& spec)> open;
   double load_limit = -1.0;  // worst-case load fraction; < 0: the mapping's
+  // Missed-sample tolerance: consecutive SYNCs a drive may leave unanswered within the wait
+  // budget (late samples: read() returns NoData, the engine runs on its prediction) before the
+  // fault "TPDO missing" latches. < 0: the count within kDefaultMissSpan (2 at 1 kHz, 4 at
+  // 2 kHz); 0: the first miss faults.
+  int max_missed = -1;
 };
+
+// The time span the default missed-sample tolerance covers [s]: floor(span x rate) SYNCs.
+inline constexpr double kDefaultMissSpan = 0.002;
+// The tolerance CanopenOptions::max_missed resolves to at rate_hz [Hz].
+int resolveMaxMissed(int max_missed, double rate_hz);
 
 // One drive as the console shows it.
 struct DriveStatusView {
@@ -90,7 +105,11 @@ struct DriveStatusView {
   double torque_cmd_nm = 0.0;    // last commanded [N·m]
   double position_rad = 0.0;
   std::int32_t position_inc = 0;
-  std::uint64_t missed_tpdos = 0;
+  std::uint64_t missed_tpdos = 0;  // SYNCs whose TPDOs were not all in within the wait budget
+  std::uint64_t late_tpdos = 0;    // of which came in before the next SYNC (used, at their time)
+  int missed_run = 0;              // consecutive missed SYNCs now
+  int longest_gap = 0;             // longest run of consecutive missed SYNCs [cycles]
+  double longest_gap_s = 0.0;      // the same [s] (x period)
 };
 
 struct BusStatusView {
@@ -112,6 +131,7 @@ struct CanopenStatus {
   const char* fault_reason = "";  // literal
   std::array<char, 192> fault_detail{};
   std::uint64_t fault_cycle = 0;
+  int max_missed = 0;  // the missed-sample tolerance (CanopenOptions::max_missed, resolved)
   int drive_count = 0;
   std::array<DriveStatusView, core::kAllJoints> drives{};  // by joint
   int bus_count = 0;
@@ -125,6 +145,8 @@ struct ProtocolStats {
   double cpu_p50_us = 0.0, cpu_p99_us = 0.0, cpu_max_us = 0.0;
   double wait_p50_us = 0.0, wait_p99_us = 0.0, wait_max_us = 0.0;
   std::uint64_t late_cycles = 0;  // cycles whose TPDOs were not all in within the budget
+  std::uint64_t late_samples = 0;  // cycles that handed the engine a late sample
+  int max_missed = 0;              // the missed-sample tolerance in force
 };
 
 class CanopenDevice final : public core::DeviceIo {
@@ -147,6 +169,7 @@ class CanopenDevice final : public core::DeviceIo {
   core::IoResult write(const core::Vec7& tau) override;
   core::IoResult shutdown() override;
   core::IoResult recover() override;
+  int missTolerance() const override { return max_missed_; }
 
   // View API (any thread).
   // Newest status snapshot (published every 10 cycles, on every fault and transition); false if
@@ -191,6 +214,7 @@ class CanopenDevice final : public core::DeviceIo {
   CanopenOptions options_;
   double period_;
   double wait_budget_;
+  int max_missed_ = 2;
   std::vector<BusLoad> loads_;
   std::vector<std::unique_ptr<Bus>> buses_;
   std::vector<Node*> by_joint_;  // joint -> node
@@ -215,6 +239,11 @@ class CanopenDevice final : public core::DeviceIo {
   std::uint64_t fault_cycle_ = 0;
   std::array<char, 192> fault_detail_{};
   bool positions_missing_ = false;
+  // The positions of the last cycle per joint (fresh, or completed by a late TPDO) [rad].
+  core::Vec7 prev_q_ = core::Vec7::Zero();
+  std::array<bool, core::kAllJoints> prev_valid_{};
+  double prev_t_ = 0.0;  // that cycle's device time [s]
+  std::uint64_t late_samples_ = 0;
   std::atomic<bool> quick_stop_{false};
 
   mutable std::mutex detail_mutex_;
@@ -227,7 +256,8 @@ class CanopenDevice final : public core::DeviceIo {
 //   or the "can" object itself
 //              (default: the description's own section); "mapping_json": the "can" object's
 //   JSON text itself (the console's form; not together with "mapping");
-//   "lockstep": 0/1; "tpdo_wait_ms": the TPDO wait budget; "load_limit_percent".
+//   "lockstep": 0/1; "tpdo_wait_ms": the TPDO wait budget; "load_limit_percent"; "max_missed":
+//   the missed-sample tolerance (CanopenOptions::max_missed).
 // The creator throws std::invalid_argument with the figure when a bus is over the load limit.
 void registerCanopenBackend();
 // The mapping named by a file (a description with "can", or a bare "can" object). Throws

@@ -56,6 +56,12 @@ struct EmulatorOptions {
   // drives report the unit's readings (true angle + its encoder zero offsets) in increments,
   // through the mapping's scaling; the master and the engine never see the unit.
   std::shared_ptr<const core::DeviceModel> plant_model;
+  // Drives that stay powered across masters (as real ones): a new connection neither restarts
+  // the nodes nor the plant (no power-on boot-up; the master's NMT reset brings them back), and
+  // a master that vanishes (its channel closes, e.g. killed) is a communication loss: torque
+  // off at once, an enabled drive (or one in quick stop) goes to fault (EMCY 0x8130 queued for
+  // the next master), the nodes to pre-operational. false: every connection is a power-on.
+  bool persist = false;
 };
 
 // What one emulated drive shows (tests, the devsim's status line).
@@ -80,7 +86,8 @@ class DriveEmulator {
   DriveEmulator& operator=(const DriveEmulator&) = delete;
 
   // Attaches the channel of bus `bus` (index in the mapping) and sends the boot-up of its nodes
-  // (a power-on). A re-attached bus restarts its nodes (and, when every bus is new, the plant).
+  // (a power-on). A re-attached bus restarts its nodes (and, when every bus is new, the plant);
+  // with EmulatorOptions::persist only the first attach of a bus is a power-on.
   void attach(std::size_t bus, std::unique_ptr<CanChannel> channel);
   // Handles every pending frame, waiting up to timeout_s [s] for the first one. Returns false
   // once every attached channel is closed.
@@ -126,6 +133,7 @@ class DriveEmulator {
   std::uint32_t writeObject(Node& n, std::uint16_t index, std::uint8_t sub, std::uint32_t value,
                             int size);
   void stepPlant();
+  void masterLost(Bus& bus);
   Node* findNode(int joint);
 
   const core::DeviceModel* model_;

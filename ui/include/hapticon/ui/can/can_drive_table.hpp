@@ -28,6 +28,7 @@ class CanDriveTableModel : public QAbstractTableModel {
     ColHeartbeat,
     ColTorque,
     ColPosition,
+    ColMissed,
     ColumnCount
   };
   using QAbstractTableModel::QAbstractTableModel;

@@ -94,6 +94,7 @@ class CanopenSettingsForm : public BackendSettingsForm {
   QComboBox* layout_ = nullptr;
   QSpinBox* limit_ = nullptr;
   QCheckBox* lockstep_ = nullptr;
+  QSpinBox* max_missed_ = nullptr;  // -1: the backend's default
   QLabel* load_ = nullptr;
   bool building_ = false;
 };
