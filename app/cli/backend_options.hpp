@@ -31,7 +31,8 @@ struct Backend {
 };
 
 // Adds --plant-device and the canopen options (--can, --can-mapping, --can-lockstep,
-// --tpdo-wait-ms, --max-missed) to a subcommand; the backend and scenario options stay the command's own.
+// --tpdo-wait-ms, --max-missed) to a subcommand; the backend and scenario options stay the
+// command's own.
 void addBackendOptions(CLI::App* sub, BackendOptions& o);
 
 // Builds the backend; CliError ("<command>: ...", "--plant-device: ...") on bad input.

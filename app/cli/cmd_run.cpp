@@ -245,14 +245,13 @@ void runEngine(CliContext& ctx, const RunOptions& o) {
   if (!st.memory_lock_error.empty()) doc["realtime"]["memory_lock_error"] = st.memory_lock_error;
   doc["faults"] = faults;
   // Cycles without a fresh sample (run on the prediction), late samples used, the longest gap.
-  doc["missed_samples"] = {{"total", st.missed_samples},
-                           {"per_10k_cycles", st.cycles ? 1e4 * double(st.missed_samples) /
-                                                              double(st.cycles)
-                                                        : 0.0},
-                           {"late_used", st.late_samples},
-                           {"longest_gap_cycles", st.longest_gap_cycles},
-                           {"longest_gap_s", st.longest_gap_cycles / o.rate_hz},
-                           {"tolerated", st.miss_tolerance}};
+  doc["missed_samples"] = {
+      {"total", st.missed_samples},
+      {"per_10k_cycles", st.cycles ? 1e4 * double(st.missed_samples) / double(st.cycles) : 0.0},
+      {"late_used", st.late_samples},
+      {"longest_gap_cycles", st.longest_gap_cycles},
+      {"longest_gap_s", st.longest_gap_cycles / o.rate_hz},
+      {"tolerated", st.miss_tolerance}};
   doc["final_state"] = std::string(core::toString(st.state));
   doc["force_enabled"] = st.force_enabled;
   doc["sim_time_s"] = st.sim_time;
@@ -349,7 +348,8 @@ void registerRunCommands(CLI::App& app, CliContext& ctx) {
       "{\"cycles\", \"rate_hz\", \"missed_deadlines\", \"period_jitter_us\": {\"p50\",\"p99\","
       "\"max\"}, \"compute_us\": {...}, \"realtime\": {\"scheduler\", \"memory_locked\"}, "
       "\"faults\": [...], \"missed_samples\": {\"total\", \"per_10k_cycles\", \"late_used\", "
-      "\"longest_gap_cycles\", \"longest_gap_s\", \"tolerated\"}, \"final_state\", \"self_tune\": {\"tunes\", \"late\", \"skipped\", "
+      "\"longest_gap_cycles\", \"longest_gap_s\", \"tolerated\"}, \"final_state\", \"self_tune\": "
+      "{\"tunes\", \"late\", \"skipped\", "
       "\"last_tune_t\", \"held\", \"values\", ...}, ...}.\n"
       "Deadline miss: a cycle whose compute time exceeds the period, or that woke more than one "
       "period late. Jitter: |period - 1/rate| between consecutive wake-ups.");

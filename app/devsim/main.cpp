@@ -19,10 +19,10 @@
 #include <CLI/CLI.hpp>
 #include <atomic>
 #include <cerrno>
-#include <cstring>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -90,8 +90,9 @@ Timed parseTimed(const std::string& text, const std::string& option, bool with_c
 // (core/engine); the line printed says what was obtained and why not.
 void setupRealtime(bool requested, int priority) {
   if (!requested) {
-    std::fprintf(stderr, "hapticon-devsim: real-time not requested (--no-realtime): SCHED_OTHER, "
-                         "memory not locked\n");
+    std::fprintf(stderr,
+                 "hapticon-devsim: real-time not requested (--no-realtime): SCHED_OTHER, "
+                 "memory not locked\n");
     return;
   }
   std::string memory = "memory locked";

@@ -231,7 +231,8 @@ TEST(CanopenLink, FiftyConnectionsInARowFromWhateverTheLastOneLeft) {
     }
     bool left_odd = false;
     for (const auto& st : rig.emulator->status())
-      left_odd = left_odd || st.state == DriveState::Fault || st.state == DriveState::QuickStopActive;
+      left_odd =
+          left_odd || st.state == DriveState::Fault || st.state == DriveState::QuickStopActive;
     if (i % 4 != 0) {
       EXPECT_TRUE(left_odd) << "the case should leave a drive in fault or quick stop";
     }

@@ -125,8 +125,8 @@ TEST_F(LateFixture, TheSimDeviceKeepsTheWatchdogCountAndRampsTheTorque) {
   so.scenario_controller = true;
   auto d = std::make_unique<SimDevice>(model, so);
   SimDevice* sim = d.get();
-  engine = std::make_unique<Engine>(model, std::move(d),
-                                    core::makeEstimator("nmkf", model, 1000.0), EngineOptions{});
+  engine = std::make_unique<Engine>(model, std::move(d), core::makeEstimator("nmkf", model, 1000.0),
+                                    EngineOptions{});
   engine->connect();
   sub = engine->subscribe();
   enableForce();
@@ -178,8 +178,8 @@ TEST_F(LateFixture, MissedSamplesRunOnThePredictionUpToTheBackendsCount) {
     // The state: the last fresh estimate carried forward at constant acceleration.
     const double h = dt * (k + 1);
     for (int j = 0; j < 7; ++j) {
-      const double q = fresh.primary.q(j) + fresh.primary.qd(j) * h +
-                       0.5 * fresh.primary.qdd(j) * h * h;
+      const double q =
+          fresh.primary.q(j) + fresh.primary.qd(j) * h + 0.5 * fresh.primary.qdd(j) * h * h;
       EXPECT_NEAR(s.primary.q(j), q, 1e-12);
       EXPECT_NEAR(s.primary.qd(j), fresh.primary.qd(j) + fresh.primary.qdd(j) * h, 1e-12);
     }

@@ -68,7 +68,7 @@ struct DriveEmulator::Bus {
   std::vector<Node> nodes;
   std::uint64_t syncs = 0;
   bool bus_off = false;
-  bool powered = false;      // attached once (EmulatorOptions::persist)
+  bool powered = false;       // attached once (EmulatorOptions::persist)
   bool lost_handled = false;  // the current channel's close was handled
 };
 

@@ -144,7 +144,7 @@ struct ProtocolStats {
   std::uint64_t cycles = 0;
   double cpu_p50_us = 0.0, cpu_p99_us = 0.0, cpu_max_us = 0.0;
   double wait_p50_us = 0.0, wait_p99_us = 0.0, wait_max_us = 0.0;
-  std::uint64_t late_cycles = 0;  // cycles whose TPDOs were not all in within the budget
+  std::uint64_t late_cycles = 0;   // cycles whose TPDOs were not all in within the budget
   std::uint64_t late_samples = 0;  // cycles that handed the engine a late sample
   int max_missed = 0;              // the missed-sample tolerance in force
 };
