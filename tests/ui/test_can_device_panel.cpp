@@ -279,5 +279,40 @@ TEST_F(CanDevicePanel, ConnectsToTheEmulatorOverUnixSocketsAndShowsTheDrives) {
   EXPECT_FALSE(link.active());
 }
 
+TEST_F(CanDevicePanel, MissedSyncsAreAnOptionAndAColumnPerDrive) {
+  CanopenSettingsForm& f = form();
+  f.setEndpoints({QStringLiteral("unix:/tmp/hc_form_a"), QStringLiteral("unix:/tmp/hc_form_b")});
+  ConnectionSettings cs;
+  ASSERT_EQ(f.fill(cs), QString());
+  EXPECT_EQ(cs.config.options.count("max_missed"), 0u);  // the backend's default: 2 ms
+  f.setMaxMissed(3);
+  ASSERT_EQ(f.fill(cs), QString());
+  EXPECT_EQ(cs.config.options.at("max_missed"), "3");
+
+  device::CanopenStatus st;
+  st.drive_count = 7;
+  st.max_missed = 2;
+  for (int j = 0; j < 7; ++j) {
+    st.drives[static_cast<std::size_t>(j)].joint = j;
+    st.drives[static_cast<std::size_t>(j)].node_id = j + 1;
+  }
+  device::DriveStatusView& d = st.drives[4];
+  d.missed_tpdos = 5;
+  d.late_tpdos = 3;
+  d.longest_gap = 2;
+  d.longest_gap_s = 2 * 0.0005;  // at 2 kHz
+  d.missed_run = 1;
+  CanDriveTableModel table;
+  table.setStatus(st, {"can0", "can1"}, true);
+  EXPECT_EQ(table.text(0, CanDriveTableModel::ColMissed), QStringLiteral("0"));
+  EXPECT_EQ(table.text(4, CanDriveTableModel::ColMissed), QStringLiteral("5 (gap 2, 1.0 ms)"));
+  const QString tip =
+      table.data(table.index(4, CanDriveTableModel::ColMissed), Qt::ToolTipRole).toString();
+  EXPECT_TRUE(tip.contains(QStringLiteral("3 of them answered late"))) << tip.toStdString();
+  EXPECT_TRUE(tip.contains(QStringLiteral("now 1 in a row; tolerated 2"))) << tip.toStdString();
+  EXPECT_EQ(table.headerData(CanDriveTableModel::ColMissed, Qt::Horizontal, Qt::DisplayRole),
+            QStringLiteral("Missed SYNCs"));
+}
+
 }  // namespace
 }  // namespace hapticon::ui

@@ -487,6 +487,10 @@ void CanopenSettingsForm::setLockstep(bool on) {
   lockstep_->setChecked(on);
 }
 
+void CanopenSettingsForm::setMaxMissed(int count) {
+  max_missed_->setValue(count);
+}
+
 QString CanopenSettingsForm::fill(ConnectionSettings& out) const {
   const device::CanopenMapping m = mapping();
   const double rate = rateHz();

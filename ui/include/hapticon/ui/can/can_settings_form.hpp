@@ -65,6 +65,7 @@ class CanopenSettingsForm : public BackendSettingsForm {
   void setPdoLayout(PdoLayout layout);
   void setLoadLimitPercent(int percent);
   void setLockstep(bool on);
+  void setMaxMissed(int count);  // -1: the backend's default (2 ms of SYNCs)
   // Re-reads the SocketCAN interfaces (device::listCanInterfaces).
   void rescanInterfaces();
 
