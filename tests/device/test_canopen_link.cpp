@@ -240,12 +240,18 @@ TEST(CanopenLink, FiftyConnectionsInARowFromWhateverTheLastOneLeft) {
   }
 }
 
-// A master in a child process, killed with SIGKILL while it runs the cycle; the next master
-// (this process) connects to the same emulator and enables the drives.
-TEST(CanopenLink, AMasterKilledMidConnectionDoesNotStopTheNext) {
+// A master in a child process, killed with SIGKILL while it runs the cycle with torque (param
+// false) or while it sets the drives up (true: a few ms into configure(), mid-SDO or waiting for
+// the boot-ups); the next master (this process) connects to the same emulator and enables the
+// drives.
+class CanopenKill : public ::testing::TestWithParam<bool> {};
+
+TEST_P(CanopenKill, AMasterKilledMidConnectionDoesNotStopTheNext) {
+  const bool during_setup = GetParam();
   const core::DeviceModel model = canopenModel();
   const CanopenMapping mapping = canMappingOf(model);
-  const std::string base = "/tmp/hapticon_link_" + std::to_string(::getpid());
+  const std::string base =
+      "/tmp/hapticon_link_" + std::to_string(::getpid()) + (during_setup ? "_setup" : "_cycle");
   std::vector<std::string> endpoints;
   std::vector<std::unique_ptr<UnixCanListener>> listeners;
   for (std::size_t b = 0; b < mapping.buses.size(); ++b) {
@@ -264,6 +270,8 @@ TEST(CanopenLink, AMasterKilledMidConnectionDoesNotStopTheNext) {
     // The master to be killed: connect, enable, cycle until killed.
     ::close(ready[0]);
     CanopenDevice dev(model, mapping, mo);
+    const char one = 1;
+    if (during_setup && ::write(ready[1], &one, 1) != 1) ::_exit(5);
     if (!dev.configure().ok()) ::_exit(3);
     if (!dev.activate().ok()) ::_exit(4);
     DeviceSample s;
@@ -271,7 +279,7 @@ TEST(CanopenLink, AMasterKilledMidConnectionDoesNotStopTheNext) {
     for (int k = 0; k < 200000; ++k) {
       dev.read(s);
       dev.write(Vec7::Constant(0.02));
-      if (!told && k == 20) {
+      if (!told && !during_setup && k == 20) {
         const char c = 1;
         if (::write(ready[1], &c, 1) != 1) ::_exit(5);
         told = true;
@@ -298,6 +306,7 @@ TEST(CanopenLink, AMasterKilledMidConnectionDoesNotStopTheNext) {
   char c = 0;
   pollfd p{ready[0], POLLIN, 0};
   const bool up = ::poll(&p, 1, 20000) == 1 && ::read(ready[0], &c, 1) == 1;
+  if (during_setup) std::this_thread::sleep_for(std::chrono::milliseconds(5));
   ::kill(child, SIGKILL);
   int status = 0;
   ::waitpid(child, &status, 0);
@@ -327,6 +336,11 @@ TEST(CanopenLink, AMasterKilledMidConnectionDoesNotStopTheNext) {
   for (const auto& e : endpoints)
     std::filesystem::remove(e.substr(5));
 }
+
+INSTANTIATE_TEST_SUITE_P(Link, CanopenKill, ::testing::Bool(),
+                         [](const ::testing::TestParamInfo<bool>& i) {
+                           return std::string(i.param ? "DuringSetUp" : "WhileCycling");
+                         });
 
 }  // namespace
 }  // namespace hapticon::device

@@ -9,6 +9,7 @@
 #include <memory>
 #include <vector>
 
+#include "alloc_guard.hpp"
 #include "hapticon/core/engine/engine.hpp"
 #include "hapticon/core/estimation/estimator.hpp"
 #include "hapticon/device/sim/sim_device.hpp"
@@ -235,6 +236,30 @@ TEST_F(LateFixture, ALateSampleStepsTheEstimatorsAtItsOwnTime) {
   }
   EXPECT_LT(diff_handed, 1e-12);
   EXPECT_GT(diff_lost, 1e-9);
+}
+
+TEST_F(LateFixture, MissedAndLateCyclesAllocateNothing) {
+  make(2);
+  enableForce();
+  engine->runCycles(50);
+  dev->withhold(dev->reads() + 1, true);  // a missed cycle, then its sample late
+  for (int k = 0; k < 2; ++k) {
+    test::AllocationGuard guard;
+    engine->runCycles(1);
+    ASSERT_EQ(guard.count(), 0) << "cycle " << k;
+  }
+  dev->missNext(2);
+  for (int k = 0; k < 3; ++k) {
+    test::AllocationGuard guard;
+    engine->runCycles(1);
+    ASSERT_EQ(guard.count(), 0) << "cycle " << k;
+  }
+  const auto got = drain();
+  ASSERT_GE(got.size(), 5u);
+  EXPECT_TRUE(got[got.size() - 5].predicted);
+  EXPECT_TRUE(got[got.size() - 4].late_used);
+  EXPECT_TRUE(got[got.size() - 3].predicted);
+  EXPECT_EQ(engine->status().fault_count, 0u);
 }
 
 }  // namespace
