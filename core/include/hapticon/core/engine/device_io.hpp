@@ -98,6 +98,7 @@ class DeviceIo {
   // Consecutive missing samples (reads that are NoData or flag a joint invalid) the backend
   // tolerates as late samples; it faults on the next one, and so does the engine's watchdog
   // (one count for both). < 0: no count of its own (SafetyLimits::watchdog_cycles decides).
+  // Read once, by the engine's constructor (control thread).
   virtual int missTolerance() const { return -1; }
   // Simulated backends: completes the ground truth of the last sample (acceleration, external
   // torque and wrench) for the torque tau [N·m] just written. Default: nothing to add.

@@ -92,7 +92,8 @@ struct TelemetrySample {
   std::uint32_t longest_gap = 0;   // longest missed_run since connect [cycles] (x period: [s])
 
   // Estimates: the primary (feeds the control law) and the comparison slots; names in
-  // Engine::estimatorTable(), valid for samples with the same estimator_epoch.
+  // Engine::estimatorTable(), valid for samples with the same estimator_epoch. In a predicted
+  // cycle the primary's q and qd are the prediction the control law and the checks used.
   EstimateTelemetry primary;
   std::array<EstimateTelemetry, kMaxComparisonEstimators> comparison;
   std::uint64_t estimator_epoch = 0;
