@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "cli_app.hpp"
+#include "hapticon/core/recording/recording_csv.hpp"
 #include "hapticon/device/backends.hpp"
 
 namespace hapticon::cli {
@@ -28,6 +29,17 @@ void addBackendOptions(CLI::App* sub, BackendOptions& o) {
                   "lock-step 300)");
 }
 
+void addReplayOptions(CLI::App* sub, BackendOptions& o) {
+  sub->add_option("--input", o.input,
+                  "replay: the recording to play (the simulate CSV format or a --record file; "
+                  "its rate replaces --rate)");
+  sub->add_option("--speed", o.speed,
+                  "replay: wall-clock pace, 0.1 to 10 (1: the recording's own timing; free run "
+                  "ignores it)");
+  sub->add_flag("--loop", o.loop,
+                "replay: start over at the end (the estimators restart); needs --duration");
+}
+
 Backend makeBackendOrFail(const core::DeviceModel& model, double rate_hz, std::uint64_t seed,
                           const BackendOptions& o, bool scenario_controller,
                           const std::string& command) {
@@ -45,6 +57,16 @@ Backend makeBackendOrFail(const core::DeviceModel& model, double rate_hz, std::u
     cfg.options["scenario_controller"] = scenario_controller ? "1" : "0";
     if (!o.plant_device.empty()) cfg.options["plant_device"] = o.plant_device;
   }
+  if (o.backend == "replay") {
+    if (o.input.empty())
+      throw CliError("--input: the replay device needs a recording (--input FILE.csv)");
+    cfg.options["input"] = o.input;
+    cfg.options["speed"] = std::to_string(o.speed);
+    cfg.options["loop"] = o.loop ? "1" : "0";
+  } else if (!o.input.empty()) {
+    throw CliError("--input: only the replay device plays a recording (the device is '" +
+                   o.backend + "')");
+  }
   if (o.backend == "canopen") {
     if (!o.can.empty()) cfg.options["can"] = o.can;
     if (o.can_lockstep) cfg.options["lockstep"] = "1";
@@ -61,6 +83,8 @@ Backend makeBackendOrFail(const core::DeviceModel& model, double rate_hz, std::u
     out.device = core::makeDeviceBackend(o.backend, model, cfg);
   } catch (const core::DeviceModelError& e) {
     throw CliError(std::string("--plant-device: ") + e.what());
+  } catch (const core::RecordingCsvError& e) {
+    throw CliError(std::string("--input: ") + e.what());
   } catch (const std::invalid_argument& e) {
     throw CliError(command + ": " + e.what());
   }

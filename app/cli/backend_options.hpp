@@ -22,6 +22,9 @@ struct BackendOptions {
   bool can_lockstep = false;        // canopen: time by SYNC count, long TPDO wait
   double tpdo_wait_ms = -1.0;       // canopen: TPDO wait budget (< 0: the backend's default)
   std::string can_mapping;          // canopen: mapping file (default: description's, else reference)
+  std::string input;                // replay: the recording (CSV)
+  double speed = 1.0;               // replay: wall-clock pace, 0.1 to 10
+  bool loop = false;                // replay: start over at the end
 };
 
 struct Backend {
@@ -33,7 +36,11 @@ struct Backend {
 // --tpdo-wait-ms) to a subcommand; the backend and scenario options stay the command's own.
 void addBackendOptions(CLI::App* sub, BackendOptions& o);
 
-// Builds the backend; CliError ("<command>: ...", "--plant-device: ...") on bad input.
+// Adds the replay options (--input, --speed, --loop) to a subcommand.
+void addReplayOptions(CLI::App* sub, BackendOptions& o);
+
+// Builds the backend; CliError ("<command>: ...", "--plant-device: ...", "--input: FILE: line
+// L, column C (name): ...") on bad input.
 Backend makeBackendOrFail(const core::DeviceModel& model, double rate_hz, std::uint64_t seed,
                           const BackendOptions& o, bool scenario_controller,
                           const std::string& command);

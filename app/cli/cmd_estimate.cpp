@@ -50,27 +50,6 @@ struct Samples {
   double rate_hz = 0.0;
 };
 
-double rateFromTimes(const std::vector<double>& t, const std::string& origin) {
-  if (t.size() < 2) {
-    throw CliError(origin + ": " + std::to_string(t.size()) +
-                   " rows (expected at least 2 samples to find the sample rate)");
-  }
-  const double dt = (t.back() - t.front()) / double(t.size() - 1);
-  if (!(dt > 0.0) || !std::isfinite(dt)) {
-    throw CliError(origin + ": column t is not increasing (expected uniformly sampled times)");
-  }
-  for (std::size_t k = 1; k < t.size(); ++k) {
-    if (std::abs((t[k] - t[k - 1]) - dt) > 0.01 * dt) {
-      std::ostringstream os;
-      os << origin << ": line " << k + 2 << ": time step " << t[k] - t[k - 1]
-         << " s differs from the mean step " << dt << " s by more than 1 % (expected uniform "
-         << "sampling)";
-      throw CliError(os.str());
-    }
-  }
-  return 1.0 / dt;
-}
-
 Samples loadSamples(const std::string& path) {
   core::Recording rec;
   try {
@@ -79,7 +58,12 @@ Samples loadSamples(const std::string& path) {
     throw CliError(std::string("--input: ") + e.what());
   }
   Samples s;
-  s.rate_hz = rateFromTimes(rec.values("t"), path);
+  try {
+    // The rate the replay backend runs the same file at (one code path).
+    s.rate_hz = core::recordingRate(rec);
+  } catch (const core::RecordingCsvError& e) {
+    throw CliError(std::string("--input: ") + e.what());
+  }
   const std::size_t n = rec.rows();
   s.in.resize(n);
   const std::vector<double>& t = rec.values("t");

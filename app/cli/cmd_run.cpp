@@ -22,6 +22,7 @@
 #include "hapticon/core/recording/recorder.hpp"
 #include "hapticon/device/backends.hpp"
 #include "hapticon/device/canopen/canopen_device.hpp"
+#include "hapticon/device/replay/replay_device.hpp"
 
 namespace hapticon::cli {
 namespace {
@@ -36,6 +37,7 @@ struct RunOptions {
   std::string estimator;  // empty: the factory's first
   std::string compare;
   std::string preset;  // empty: core::tuningForScenario (paper for the paper scenario), else none
+  bool duration_given = false;  // --duration on the command line (replay: else its length)
   bool enable_force = false;
   bool free_run = false;
   bool adapt_with_force = false;
@@ -116,7 +118,24 @@ nlohmann::json selfTuneJson(const core::EstimatorSelfTune& st, const core::Engin
   return j;
 }
 
-void runEngine(CliContext& ctx, const RunOptions& o) {
+void runEngine(CliContext& ctx, const RunOptions& given) {
+  // A replay runs at its recording's rate and, without --duration, to its end.
+  RunOptions o = given;
+  std::unique_ptr<core::DeviceIo> replay_dev;
+  if (o.backend == "replay") {
+    BackendOptions rb = o.dev;
+    rb.backend = o.backend;
+    replay_dev =
+        makeBackendOrFail(ctx.model(), o.rate_hz, o.seed, rb, false, "run --device").device;
+    o.rate_hz = replay_dev->rateHz();
+    if (o.dev.loop && !o.duration_given) {
+      throw CliError("--loop: give --duration too (a looping replay never ends by itself)");
+    }
+    if (!o.duration_given) {
+      const auto* r = dynamic_cast<const device::ReplayDevice*>(replay_dev.get());
+      o.duration_s = double(r->rows()) / o.rate_hz;
+    }
+  }
   if (!(std::isfinite(o.duration_s) && o.duration_s > 0.0)) {
     throw CliError("--duration: expected a positive number of seconds, got " +
                    std::to_string(o.duration_s));
@@ -134,8 +153,9 @@ void runEngine(CliContext& ctx, const RunOptions& o) {
   bo.backend = o.backend;
   bo.scenario = o.scenario;
   // The scenario's own controller holds the simulated device unless the engine drives it.
-  Backend backend = makeBackendOrFail(model, o.rate_hz, o.seed, bo, !o.enable_force,
-                                      "run --device");
+  Backend backend =
+      replay_dev ? Backend{std::move(replay_dev), {}}
+                 : makeBackendOrFail(model, o.rate_hz, o.seed, bo, !o.enable_force, "run --device");
   std::unique_ptr<core::DeviceIo> dev = std::move(backend.device);
   const std::string can_mapping = backend.can_mapping;
 
@@ -153,10 +173,16 @@ void runEngine(CliContext& ctx, const RunOptions& o) {
     comparisons.push_back(estimatorOrError(n, model, o.rate_hz, "--compare"));
   }
   // Unset: the tuning rule for the simulated scenario (the paper's tuning for its noise); a
-  // real device has no scenario, so the defaults.
-  const StartingTuning tuning = startingTuning(
-      o.preset, o.backend == "sim" ? o.scenario : std::string(),
-      o.backend == "sim" ? std::string() : "device " + o.backend);
+  // real device has no scenario, so the defaults; a replay the scenario its sidecar names, as
+  // `estimate` reads the same file.
+  const std::string replayed =
+      o.backend == "replay" ? recordingScenario(o.dev.input) : std::string();
+  const StartingTuning tuning =
+      o.backend == "replay"
+          ? startingTuning(o.preset, replayed,
+                           (replayed.empty() ? "no " : "") + recordingMetaPath(o.dev.input))
+          : startingTuning(o.preset, o.backend == "sim" ? o.scenario : std::string(),
+                           o.backend == "sim" ? std::string() : "device " + o.backend);
   applyStartingTuning(*primary, tuning, model, o.rate_hz);
   for (auto& c : comparisons)
     applyStartingTuning(*c, tuning, model, o.rate_hz);
@@ -170,6 +196,7 @@ void runEngine(CliContext& ctx, const RunOptions& o) {
   eo.rt_priority = o.priority;
   eo.spin_s = o.spin_us * 1e-6;
   eo.max_cycles = cycles;
+  eo.stop_at_device_end = true;  // a replay without --loop ends at the end of its recording
   eo.adapt_with_force = o.adapt_with_force;
   if (o.enable_force && dev->simulated() && o.backend == "sim") {
     // Gravity compensation plus a soft joint spring holding the scenario's initial pose.
@@ -179,6 +206,7 @@ void runEngine(CliContext& ctx, const RunOptions& o) {
     eo.control.joint_damping = kHoldDamping;
   }
   auto* canopen = dynamic_cast<device::CanopenDevice*>(dev.get());
+  auto* replay = dynamic_cast<device::ReplayDevice*>(dev.get());
   std::unique_ptr<core::Engine> engine;
   try {
     engine = std::make_unique<core::Engine>(model, std::move(dev), std::move(primary), eo);
@@ -197,12 +225,12 @@ void runEngine(CliContext& ctx, const RunOptions& o) {
   }
   if (o.enable_force) {
     const auto t = engine->enableForce(true);
-    if (!t.posted()) throw std::runtime_error(t.error);
+    if (!t.posted()) throw CliError("--enable-force: " + t.error);
   }
   std::unique_ptr<core::Recorder> recorder;
   if (!o.record.empty()) {
     core::RecorderOptions ro;
-    ro.ground_truth = engine->simulatedDevice();
+    ro.ground_truth = engine->simulatedDevice() && (replay == nullptr || replay->hasTruth());
     try {
       recorder = std::make_unique<core::Recorder>(engine->subscribe(), o.record, ro);
     } catch (const std::runtime_error& e) {
@@ -250,6 +278,12 @@ void runEngine(CliContext& ctx, const RunOptions& o) {
   doc["wall_time_s"] = wall_s;
   doc["realtime_factor"] = wall_s > 0.0 ? (double(st.cycles) / o.rate_hz) / wall_s : 0.0;
   doc["device"] = o.backend;
+  if (replay != nullptr) {
+    doc["replay"] = {{"input", replay->input()},       {"rows", replay->rows()},
+                     {"speed", replay->speed()},       {"loop", replay->loop()},
+                     {"loops", replay->loops()},       {"end_of_recording", replay->finished()},
+                     {"has_truth", replay->hasTruth()}};
+  }
   if (o.backend == "sim") {
     doc["scenario"] = o.scenario;
     doc["seed"] = o.seed;
@@ -340,15 +374,17 @@ void registerRunCommands(CLI::App& app, CliContext& ctx) {
       "period late. Jitter: |period - 1/rate| between consecutive wake-ups.");
   sub->add_option(
       "--device", o->backend,
-      "Device backend (registry name): sim, canopen. Distinct from the global --device FILE, "
-      "which goes before 'run'");
+      "Device backend (registry name): sim, canopen, replay (--input FILE.csv). Distinct from "
+      "the global --device FILE, which goes before 'run'");
   std::string scenarios;
   for (const std::string& n : core::scenarioNames())
     scenarios += (scenarios.empty() ? "" : ", ") + n;
   sub->add_option("--scenario", o->scenario, "Simulated world: " + scenarios);
   sub->add_option("--seed", o->seed, "Seed of the simulated device (scenario, encoder noise)");
   sub->add_option("--rate", o->rate_hz, "Control rate [Hz], 100 to 4000");
-  sub->add_option("--duration", o->duration_s, "Run length [s] (rate x duration cycles)");
+  sub->add_option("--duration", o->duration_s,
+                  "Run length [s] (rate x duration cycles; replay: at most the recording's "
+                  "length unless --loop, default all of it)");
   sub->add_option("--record", o->record, "Record the telemetry to this CSV file");
   sub->add_option("--estimator", o->estimator, "Primary estimator (default: the factory's first)");
   sub->add_option("--compare", o->compare, "Comparison estimators, comma-separated (at most 8)");
@@ -375,7 +411,11 @@ void registerRunCommands(CLI::App& app, CliContext& ctx) {
                   "Sleep until this many µs before each deadline, then spin to it (0: sleep "
                   "only; at most half a period)");
   addBackendOptions(sub, o->dev);
-  sub->callback([&ctx, o] { ctx.action = [&ctx, o] { runEngine(ctx, *o); }; });
+  addReplayOptions(sub, o->dev);
+  sub->callback([&ctx, o, sub] {
+    o->duration_given = sub->get_option("--duration")->count() > 0;
+    ctx.action = [&ctx, o] { runEngine(ctx, *o); };
+  });
 }
 
 }  // namespace hapticon::cli

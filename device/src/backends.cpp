@@ -2,6 +2,7 @@
 #include "hapticon/device/backends.hpp"
 
 #include "hapticon/device/canopen/canopen_device.hpp"
+#include "hapticon/device/replay/replay_device.hpp"
 #include "hapticon/device/sim/sim_device.hpp"
 
 namespace hapticon::device {
@@ -9,6 +10,7 @@ namespace hapticon::device {
 void registerBuiltinBackends() {
   registerSimBackend();
   registerCanopenBackend();
+  registerReplayBackend();
 }
 
 }  // namespace hapticon::device

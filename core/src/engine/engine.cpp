@@ -10,6 +10,7 @@
 #include <sys/mman.h>
 #include <time.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <stdexcept>
@@ -176,7 +177,7 @@ void Engine::stop() {
 
 bool Engine::wait() {
   if (!worker_.joinable()) return true;
-  if (options_.max_cycles == 0) return false;
+  if (options_.max_cycles == 0 && !options_.stop_at_device_end) return false;
   worker_.join();
   running_.store(false, std::memory_order_release);
   stopTuning();
@@ -217,9 +218,15 @@ void Engine::threadMain() {
   const auto period_ns = static_cast<std::int64_t>(std::llround(period_ * 1e9));
   const auto spin_ns = static_cast<std::int64_t>(std::llround(options_.spin_s * 1e9));
   std::uint64_t done = 0;
+  DeviceIo& io = device_.backend();
+  const bool stop_at_end = options_.stop_at_device_end;
+  auto more = [&] {
+    return !stop_requested_.load(std::memory_order_relaxed) &&
+           (options_.max_cycles == 0 || done < options_.max_cycles) &&
+           !(stop_at_end && io.finished());
+  };
   if (options_.free_run) {
-    while (!stop_requested_.load(std::memory_order_relaxed) &&
-           (options_.max_cycles == 0 || done < options_.max_cycles)) {
+    while (more()) {
       applyCommands();
       cycle(period_, 0.0, monotonicNow());
       ++done;
@@ -227,8 +234,7 @@ void Engine::threadMain() {
   } else {
     std::int64_t next = monotonicNs() + period_ns;
     std::int64_t prev_wake = -1;
-    while (!stop_requested_.load(std::memory_order_relaxed) &&
-           (options_.max_cycles == 0 || done < options_.max_cycles)) {
+    while (more()) {
       const timespec ts = toTimespec(next - spin_ns);
       while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
       }
@@ -241,12 +247,18 @@ void Engine::threadMain() {
       applyCommands();
       cycle(period, latency, 1e-9 * static_cast<double>(wake));
       ++done;
-      next += period_ns;
+      // The device's pace (a replay's speed) scales the wall-clock period.
+      const double scale = io.timeScale();
+      const std::int64_t step_ns =
+          scale == 1.0 || !(scale > 0.0)
+              ? period_ns
+              : std::max<std::int64_t>(1, std::llround(double(period_ns) / scale));
+      next += step_ns;
       const std::int64_t now = monotonicNs();
-      if (now > next + period_ns) {
+      if (now > next + step_ns) {
         // More than a period behind: skip the missed periods instead of bursting through them.
-        const std::int64_t behind = (now - next) / period_ns;
-        next += behind * period_ns;
+        const std::int64_t behind = (now - next) / step_ns;
+        next += behind * step_ns;
         skipped_.store(
             skipped_.load(std::memory_order_relaxed) + static_cast<std::uint64_t>(behind),
             std::memory_order_relaxed);

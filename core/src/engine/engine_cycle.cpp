@@ -84,9 +84,19 @@ void Engine::cycle(double period, double wake_latency, double wake_time) {
   [[maybe_unused]] const EigenNoMalloc no_malloc{};
   const double t_start = monotonicNow();
   ++cycle_;
+  sample_.hold = false;
+  sample_.restart = false;
   const IoResult read = device_.read(sample_);
+  if (read.ok() && sample_.hold) {  // a paused replay: no sample due, nothing to do
+    --cycle_;
+    return;
+  }
+  if (read.ok() && sample_.restart) {  // the device's time starts over (a replay's loop, seek)
+    safety_.restart();
+    estimators_started_ = false;
+  }
   // The description's encoder zeros come off every reading before anything else sees it.
-  if (read.ok()) sample_.q -= model_.encoders.zero_offset;
+  if (read.ok() && !sample_.recorded) sample_.q -= model_.encoders.zero_offset;
   bool usable = false;
   const FaultInfo measurement_fault = safety_.checkMeasurement(read, sample_, usable);
 
@@ -102,7 +112,8 @@ void Engine::cycle(double period, double wake_latency, double wake_time) {
     EstimatorInput in;
     in.t = sample_.t;
     in.q_meas = sample_.q;
-    in.tau_m = tau_prev_;
+    in.tau_m = sample_.has_tau ? sample_.tau : tau_prev_;
+    tau_input_ = in.tau_m;
     primary_->step(in, primary_out_);
     for (std::size_t i = 0; i < comparison_.size(); ++i) {
       if (comparison_[i]) comparison_[i]->step(in, comparison_out_[i]);
@@ -188,6 +199,8 @@ void Engine::cycle(double period, double wake_latency, double wake_time) {
   fillSelfTune(s.self_tune);
   s.tau = tau;
   s.tau_gravity = control_out_.tau_gravity;
+  s.tau_motor = sample_.recorded && sample_.has_tau ? sample_.tau : tau;
+  s.tau_input = tau_input_;
   s.env_wrench = control_out_.wrench;
   s.wall_contact = control_out_.wall_contact;
   std::uint8_t mask = 0;

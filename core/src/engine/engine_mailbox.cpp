@@ -321,6 +321,13 @@ CommandTicket Engine::enableForce(bool on) {
   std::lock_guard lock(control_mutex_);
   Command c;
   c.type = on ? CommandType::EnableForce : CommandType::DisableForce;
+  if (on) {
+    if (const char* why = device_.backend().forceRefusal()) {
+      CommandTicket t;
+      t.error = std::string("refused: ") + why;
+      return t;
+    }
+  }
   return post(c);
 }
 

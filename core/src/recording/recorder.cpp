@@ -52,6 +52,10 @@ std::vector<std::string> Recorder::columns(const RecorderOptions& options) {
     addNumbered(cols, "est_q", kAllJoints);
     addNumbered(cols, "est_qd", kAllJoints);
     addNumbered(cols, "est_qdd", kAllJoints);
+    // After the estimate: its normalised innovations, NIS and divergence-guard restarts.
+    addNumbered(cols, "est_innov", kModelJoints);
+    for (const char* c : {"est_nis", "est_restarts", "est_restart_reason"})
+      cols.emplace_back(c);
   }
   return cols;
 }
@@ -113,7 +117,7 @@ void Recorder::appendRow(const TelemetrySample& s) {
   std::string& b = buffer_;
   appendNumber(b, s.t);
   appendVector(b, s.q_meas);
-  appendVector(b, s.tau);
+  appendVector(b, s.tau_motor);
   if (options_.ground_truth) {
     appendVector(b, s.true_q);
     appendVector(b, s.true_qd);
@@ -134,6 +138,14 @@ void Recorder::appendRow(const TelemetrySample& s) {
     appendVector(b, s.primary.q);
     appendVector(b, s.primary.qd);
     appendVector(b, s.primary.qdd);
+    const bool innov = s.primary.has_innovation;
+    appendVector(b, innov ? Vec6(s.primary.innovation_norm) : Vec6::Zero().eval());
+    b.push_back(',');
+    appendNumber(b, innov && std::isfinite(s.primary.nis) ? s.primary.nis : 0.0);
+    b.push_back(',');
+    appendNumber(b, static_cast<double>(s.primary.restarts));
+    b.push_back(',');
+    appendNumber(b, static_cast<int>(s.primary.last_restart));
   }
   b.push_back('\n');
   ++rows_buffered_;

@@ -3,6 +3,7 @@
 
 #include <cerrno>
 #include <charconv>
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -324,17 +325,82 @@ Vec6 Recording::joints6(std::size_t row, std::string_view prefix) const {
   return v;
 }
 
+std::vector<std::string> truthCsvColumns() {
+  std::vector<std::string> c;
+  for (const auto& [prefix, n] :
+       {std::pair<const char*, int>{"q", 7}, {"qd", 7}, {"qdd", 7}, {"text", 6}}) {
+    for (std::string& name : jointColumnNames(prefix, n))
+      c.push_back(std::move(name));
+  }
+  return c;
+}
+
 bool Recording::hasTruth() const {
-  static const std::vector<std::string> truth = [] {
-    std::vector<std::string> c;
-    for (const auto& [prefix, n] :
-         {std::pair<const char*, int>{"q", 7}, {"qd", 7}, {"qdd", 7}, {"text", 6}}) {
-      for (std::string& name : jointColumnNames(prefix, n))
-        c.push_back(std::move(name));
-    }
-    return c;
-  }();
+  static const std::vector<std::string> truth = truthCsvColumns();
   return hasColumns(truth);
+}
+
+double recordingRate(const Recording& r, double tolerance) {
+  const std::size_t col = r.column("t");
+  const std::vector<double>& t = r.values(col);
+  // Data line of row k: k + 2 (the header is line 1).
+  if (t.size() < 2) {
+    throw RecordingCsvError(
+        r.origin(), 0, 0,
+        std::to_string(t.size()) + " rows (expected at least 2 samples to find the sample rate)");
+  }
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    if (!std::isfinite(t[k])) {
+      throw RecordingCsvError(r.origin(), k + 2, col + 1,
+                              "(t): expected a finite time, got " + std::to_string(t[k]));
+    }
+    if (k > 0 && !(t[k] > t[k - 1])) {
+      std::ostringstream os;
+      os.precision(17);
+      os << "(t): time " << t[k] << " s does not increase (previous " << t[k - 1]
+         << " s; expected strictly increasing times)";
+      throw RecordingCsvError(r.origin(), k + 2, col + 1, os.str());
+    }
+  }
+  // Against the first step first, so a rate change is named where it happens; then against the
+  // mean step (the rate), which also catches a slow drift.
+  const double first = t[1] - t[0];
+  for (std::size_t k = 2; k < t.size(); ++k) {
+    if (std::abs((t[k] - t[k - 1]) - first) > tolerance * first) {
+      std::ostringstream os;
+      os << "(t): time step " << t[k] - t[k - 1] << " s differs from the first step " << first
+         << " s by more than " << 100.0 * tolerance << " % (expected a constant rate)";
+      throw RecordingCsvError(r.origin(), k + 2, col + 1, os.str());
+    }
+  }
+  const double dt = (t.back() - t.front()) / double(t.size() - 1);
+  for (std::size_t k = 1; k < t.size(); ++k) {
+    if (std::abs((t[k] - t[k - 1]) - dt) > tolerance * dt) {
+      std::ostringstream os;
+      os << "(t): time step " << t[k] - t[k - 1] << " s differs from the mean step " << dt
+         << " s by more than " << 100.0 * tolerance << " % (expected a constant rate)";
+      throw RecordingCsvError(r.origin(), k + 2, col + 1, os.str());
+    }
+  }
+  return 1.0 / dt;
+}
+
+void requireFinite(const Recording& r, const std::vector<std::string>& columns) {
+  std::vector<std::size_t> cols;
+  cols.reserve(columns.size());
+  for (const std::string& c : columns)
+    cols.push_back(r.column(c));
+  // Row by row, so the error names the first bad line.
+  for (std::size_t k = 0; k < r.rows(); ++k) {
+    for (std::size_t c : cols) {
+      const double v = r.value(k, c);
+      if (!std::isfinite(v)) {
+        std::ostringstream os;
+        os << "(" << r.columns()[c] << "): expected a finite number, got " << v;
+        throw RecordingCsvError(r.origin(), k + 2, c + 1, os.str());
+      }
+    }
+  }
 }
 
 SimulationRow Recording::simulationRow(std::size_t row) const {

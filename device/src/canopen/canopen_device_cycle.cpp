@@ -155,6 +155,8 @@ IoResult CanopenDevice::read(core::DeviceSample& sample) {
   t_ = now();
   sample.t = t_;
   sample.has_truth = false;
+  // The estimators' torque: the drives' torque actual (0x6077) when every drive's TPDO has it.
+  sample.has_tau = true;
   bool all_positions = true;
   const char* cause = nullptr;
   int cause_joint = -1;
@@ -170,10 +172,12 @@ IoResult CanopenDevice::read(core::DeviceSample& sample) {
     for (Node& n : b->nodes) {
       const auto j = static_cast<std::size_t>(n.drive.joint);
       const bool got = (n.received & n.expected) == n.expected;
+      if (!n.has_torque_actual) sample.has_tau = false;
       if (got) {
         n.silent_cycles = 0;
         sample.q(n.drive.joint) = n.drive.toRadians(n.position);
         sample.valid[j] = true;
+        if (n.has_torque_actual) sample.tau(n.drive.joint) = n.drive.fromPermille(n.torque_actual);
       } else {
         ++n.silent_cycles;
         ++n.missed;

@@ -123,6 +123,10 @@ IoResult SimDevice::read(core::DeviceSample& sample) {
   s.q = q_meas;
   s.valid.fill(true);
   s.has_truth = true;
+  // The estimators' torque: the engine's torque applied over the step just taken (the scenario
+  // controller's share is external torque to the engine, and the truth counts it so).
+  s.has_tau = true;
+  s.tau = active_ ? written_ : Vec7::Zero();
   s.truth = core::PlantTruth{};
   s.truth.state = st;
   sample = s;

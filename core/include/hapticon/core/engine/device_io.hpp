@@ -12,7 +12,7 @@
 // no exception, no blocking I/O beyond the device's own transfer.
 //
 // Backends are created by name through a small registry (deviceBackendNames / makeDeviceBackend);
-// the device layer registers "sim" (and later "canopen", "replay") with registerDeviceBackend().
+// the device layer registers "sim", "canopen" and "replay" with registerDeviceBackend().
 
 #include <array>
 #include <cstdint>
@@ -54,8 +54,28 @@ struct DeviceSample {
   double t = 0.0;
   Vec7 q = Vec7::Zero();                 // measured joint positions [rad]
   std::array<bool, kAllJoints> valid{};  // per-joint validity flag from the backend
-  bool has_truth = false;                // ground truth present (simulated device)
+  bool has_truth = false;                // ground truth present (simulated device, recording)
   PlantTruth truth;                      // ground truth at t (state; see completeTruth)
+  // The motor torque the estimators take for this sample [N·m] (EstimatorInput::tau_m, which
+  // they hold over [t, t + 1/rate) to predict the next sample). A recording knows it exactly:
+  // its row's tau (the `simulate` and recorder convention, as `hapticon-cli estimate` reads it).
+  // A live device cannot know it when it samples, since that torque is computed from this
+  // sample, and gives the newest torque it knows, the one acting up to t: sim the engine's
+  // torque it applied over the last step, CANopen the drives' torque actual (0x6077) when the
+  // mapping carries it. has_tau false: the engine uses its own last command.
+  bool has_tau = false;
+  Vec7 tau = Vec7::Zero();
+  // The sample comes from a recording (replay): q has the description's encoder zeros removed
+  // already (the engine does not subtract them again), and tau is the recorded torque held over
+  // [t, t + 1/rate), which the engine publishes as the motor torque (TelemetrySample::tau_motor).
+  bool recorded = false;
+  // Set by the engine to false before each read(); a backend sets them for this sample only.
+  // hold: no sample is due this cycle and none is missing (a replay paused or at its end): the
+  // engine skips the cycle (no estimate, check, write or telemetry), so a pause is no fault.
+  bool hold = false;
+  // restart: the device's time starts over at this sample (a replay's loop or seek): the engine
+  // restarts its estimators and the supervisor forgets the previous sample.
+  bool restart = false;
 };
 
 class DeviceIo {
@@ -71,6 +91,16 @@ class DeviceIo {
   // True when the backend's time advances one period per read() whatever the wall clock does
   // (a simulated device): the engine may then run it faster than real time.
   virtual bool simulated() const = 0;
+  // Wall-clock pace relative to the device's time (a replay's speed: 2 plays twice as fast).
+  // The real-time worker waits period / timeScale() between cycles; read on the worker once per
+  // cycle, so it must be real-time safe (an atomic). Default 1.
+  virtual double timeScale() const { return 1.0; }
+  // Why force output is impossible on this device (a static string), or nullptr when it is
+  // possible (default). The engine refuses to enable force with this reason.
+  virtual const char* forceRefusal() const { return nullptr; }
+  // True once the device has no more samples (a replay at its end without loop). The worker
+  // stops when EngineOptions::stop_at_device_end asks it to. Real-time safe. Default false.
+  virtual bool finished() const { return false; }
 
   // Opens the device and prepares it (disconnected -> configured).
   virtual IoResult configure() = 0;

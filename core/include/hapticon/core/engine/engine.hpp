@@ -81,6 +81,9 @@ struct EngineOptions {
   // 0: sleep to the deadline. At most half a period.
   double spin_s = 0.0;
   std::uint64_t max_cycles = 0;  // the worker stops by itself after this many cycles (0: never)
+  // The worker stops by itself once the device is finished (DeviceIo::finished(): a replay at
+  // the end of its recording); wait() then joins it.
+  bool stop_at_device_end = false;
   // Let the estimators' self-tuning adapt while force output is on (default: held, since the
   // control law's damping uses the estimates). setAdaptWithForce() changes it while running.
   bool adapt_with_force = false;
@@ -187,7 +190,8 @@ class Engine {
   void start();
   // Asks the worker to stop after the current cycle and joins it.
   void stop();
-  // Joins a worker that stops by itself (max_cycles); returns false if it is not bounded.
+  // Joins a worker that stops by itself (max_cycles, stop_at_device_end); returns false if it
+  // is not bounded.
   bool wait();
   bool running() const { return running_.load(std::memory_order_acquire); }
 
@@ -332,6 +336,7 @@ class Engine {
   HandleState handle_;
   Vec6 handle_accel_ = Vec6::Zero();
   Vec7 tau_prev_ = Vec7::Zero();
+  Vec7 tau_input_ = Vec7::Zero();  // the estimators' torque input of the last usable sample
   Vec7 last_q_ = Vec7::Zero();
   bool have_q_ = false;
   bool estimators_started_ = false;

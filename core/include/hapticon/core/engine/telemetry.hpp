@@ -92,7 +92,12 @@ struct TelemetrySample {
   // Commands.
   Vec7 tau = Vec7::Zero();          // torque written this cycle [N·m] (zero unless enabled)
   Vec7 tau_gravity = Vec7::Zero();  // gravity-compensation part of the demand [N·m]
-  Vec6 env_wrench = Vec6::Zero();   // virtual-environment wrench at the handle (f [N]; n [N·m])
+  // The motor torque held over [t, t + 1/rate) [N·m]: tau, or on a replay the recorded torque
+  // (DeviceSample::recorded). The recorder writes it as its tau columns.
+  Vec7 tau_motor = Vec7::Zero();
+  // The estimators' motor-torque input this cycle [N·m] (DeviceSample::tau, else the last tau).
+  Vec7 tau_input = Vec7::Zero();
+  Vec6 env_wrench = Vec6::Zero();  // virtual-environment wrench at the handle (f [N]; n [N·m])
   bool wall_contact = false;
   std::uint8_t saturated_mask = 0;  // bit i: joint i clamped to its torque limit
 

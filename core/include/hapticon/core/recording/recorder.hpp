@@ -4,13 +4,18 @@
 // telemetry subscription (so recording never touches the real-time thread).
 //
 // Columns, in order (the conventions of `hapticon-cli simulate`, then extras):
-//   t, qm1..qm7 (measured [rad]), tau1..tau7 (motor torque written [N·m]),
+//   t, qm1..qm7 (measured [rad], the description's encoder zeros removed), tau1..tau7 (motor
+//   torque held over [t, t + 1/rate) [N·m]: the torque written in that cycle, on a replay the
+//   recorded torque; TelemetrySample::tau_motor), so that `estimate` and the replay backend
+//   read the file as they read a `simulate` file,
 //   [ground truth, when RecorderOptions::ground_truth: q1..q7 [rad], qd1..qd7 [rad/s],
 //    qdd1..qdd7 [rad/s²], text1..text6 (external torque on joints 1-6 [N·m])],
 //   period_us, compute_us (cycle timing [µs]), state (DeviceState as an integer),
 //   fault (FaultCode as an integer), force (0/1),
 //   [primary estimate, when RecorderOptions::estimator_columns: est_q1..7, est_qd1..7,
-//    est_qdd1..7].
+//    est_qdd1..7, est_innov1..6 (innovation over its standard deviation, 0 without one),
+//    est_nis (normalised innovation squared, 0 without one), est_restarts (divergence-guard
+//    restarts so far), est_restart_reason (the last one's RestartReason as an integer, 0 none)].
 // Numbers are written in the shortest form that reads back to the same double.
 //
 // Durability: complete lines are collected in memory and handed to the kernel with write(2)

@@ -141,4 +141,16 @@ class Recording {
   std::size_t rows_ = 0;
 };
 
+// The sample rate of a recording [Hz] from its column t: (rows - 1) / (t_last - t_first), the
+// rate `hapticon-cli estimate` and the replay backend both run at. Throws RecordingCsvError
+// naming the line and the column t of the first time that does not increase, or whose step
+// differs from the first step or from the mean step by more than `tolerance` (a fraction of it:
+// a rate change), or when there are fewer than 2 rows.
+double recordingRate(const Recording& recording, double tolerance = 0.01);
+// Throws RecordingCsvError naming the line and column of the first value that is not finite
+// (NaN or infinite) in the named columns (each must exist).
+void requireFinite(const Recording& recording, const std::vector<std::string>& columns);
+// The ground-truth columns of `simulate`: q1..q7, qd1..qd7, qdd1..qdd7, text1..text6.
+std::vector<std::string> truthCsvColumns();
+
 }  // namespace hapticon::core
