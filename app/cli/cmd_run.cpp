@@ -195,8 +195,9 @@ void runEngine(CliContext& ctx, const RunOptions& given) {
   eo.lock_memory = !o.no_realtime;
   eo.rt_priority = o.priority;
   eo.spin_s = o.spin_us * 1e-6;
-  eo.max_cycles = cycles;
-  eo.stop_at_device_end = true;  // a replay without --loop ends at the end of its recording
+  // A replay without --loop ends at the end of its recording (and, given, at --duration).
+  eo.max_cycles = o.backend == "replay" && !o.duration_given ? 0 : cycles;
+  eo.stop_at_device_end = true;
   eo.adapt_with_force = o.adapt_with_force;
   if (o.enable_force && dev->simulated() && o.backend == "sim") {
     // Gravity compensation plus a soft joint spring holding the scenario's initial pose.
