@@ -282,7 +282,7 @@ TEST(JointReadoutTest, ProximityToTheNearerLimit) {
   s.q_meas(0) = 0.5 * (lo + hi);
   s.q_meas(1) = hi - core::degToRad(5.0);
   s.q_meas(2) = lo - core::degToRad(1.0);
-  s.tau(1) = 0.25;
+  s.tau_motor(1) = 0.25;  // the motor torque: the torque written, on a replay the recorded
   const JointReadout mid = jointReadout(m, s, 0);
   EXPECT_NEAR(mid.proximity, 0.0, 1e-12);
   EXPECT_NEAR(mid.margin_deg, core::radToDeg(0.5 * (hi - lo)), 1e-9);

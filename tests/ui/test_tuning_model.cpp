@@ -183,20 +183,23 @@ TEST(TuningModel, ScoreWithoutTruthOrInnovationSaysSo) {
   EXPECT_FALSE(scoreSlot(h, 3, {0}, 1.0, 1000.0).has_nis);  // an unused slot
 }
 
-TEST(TuningModel, AutotuneInputPairsEachPositionWithThePreviousTorque) {
+TEST(TuningModel, AutotuneInputPairsEachPositionWithTheEstimatorsTorqueInput) {
   TelemetryHistory h(100);
   for (int k = 0; k < 50; ++k) {
     core::TelemetrySample x;
     x.t = 1e-3 * k;
     x.q_meas = core::Vec7::Constant(0.01 * k);
-    x.tau = core::Vec7::Constant(0.5 * k);
+    // The engine's torque input of this cycle (live: the torque written in the cycle before;
+    // replay: the recorded one), not the torque it writes now.
+    x.tau_input = core::Vec7::Constant(0.5 * (k - 1));
+    x.tau = x.tau_motor = core::Vec7::Constant(0.5 * k);
     h.append(x);
   }
   const std::vector<core::EstimatorInput> in = autotuneInput(h, 0.0195);  // t in [0.0295, 0.049]
   ASSERT_EQ(in.size(), 20u);
   EXPECT_NEAR(in.front().t, 0.030, 1e-12);
   EXPECT_NEAR(in.front().q_meas(3), 0.30, 1e-6);
-  EXPECT_NEAR(in.front().tau_m(3), 0.5 * 29, 1e-6);  // written in the cycle before
+  EXPECT_NEAR(in.front().tau_m(3), 0.5 * 29, 1e-6);
   EXPECT_NEAR(in.back().tau_m(6), 0.5 * 48, 1e-6);
 }
 

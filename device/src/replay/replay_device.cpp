@@ -127,6 +127,7 @@ IoResult ReplayDevice::read(core::DeviceSample& sample) {
     }
     next_ = 0;
     restart = true;
+    finished_.store(false, std::memory_order_release);  // loop turned on at the end
     loops_.fetch_add(1, std::memory_order_relaxed);
   }
   const Row& r = rows_[next_++];

@@ -30,6 +30,8 @@
 #include "hapticon/ui/can/can_drive_table.hpp"
 #include "hapticon/ui/can/can_link.hpp"
 #include "hapticon/ui/can/can_settings_form.hpp"
+#include "hapticon/ui/device/replay_controls.hpp"
+#include "hapticon/ui/device/replay_settings_form.hpp"
 #include "hapticon/ui/session/device_session.hpp"
 
 namespace hapticon::ui {
@@ -68,7 +70,7 @@ JointReadout jointReadout(const core::DeviceModel& model, const core::TelemetryS
   const double lo = model.limits.lower(j);
   const double hi = model.limits.upper(j);
   r.angle_deg = core::radToDeg(q);
-  r.torque = s.tau(j);
+  r.torque = s.tau_motor(j);
   const double to_lower = q - lo;
   const double to_upper = hi - q;
   r.nearer_upper = to_upper < to_lower;
@@ -247,14 +249,17 @@ DevicePanel::DevicePanel(EngineController& controller, QWidget* parent)
   calibration_label_->setTextFormat(Qt::RichText);
   cal->addWidget(calibration_label_);
 
+  replay_controls_ = new ReplayControls(controller_);
+
   auto* left = new QVBoxLayout;
   left->addWidget(conn_box);
+  left->addWidget(replay_controls_);
   left->addWidget(force_box);
   left->addWidget(cal_box);
   left->addWidget(state_box, 1);
 
   // Joints.
-  auto* joint_box = new QGroupBox(QStringLiteral("Joints (measured angle, torque written)"));
+  auto* joint_box = new QGroupBox(QStringLiteral("Joints (measured angle, motor torque)"));
   auto* jl = new QVBoxLayout(joint_box);
   joints_ = new QTableWidget(core::kAllJoints, 4);
   joints_->setObjectName(QStringLiteral("deviceJoints"));
@@ -326,6 +331,8 @@ DevicePanel::DevicePanel(EngineController& controller, QWidget* parent)
   addBackendForm(sim_form_);
   can_form_ = new CanopenSettingsForm(controller_.session().model());
   addBackendForm(can_form_);
+  replay_form_ = new ReplaySettingsForm;
+  addBackendForm(replay_form_);
   link_ = &canopenLink(controller_);
   connect(&controller_.session(), &DeviceSession::modelChanged, this, [this] {
     can_form_->setModel(controller_.session().model());
@@ -437,7 +444,7 @@ QString DevicePanel::connectSelected() {
   }
   showMessage(QStringLiteral("Connected to %1 at %2 Hz")
                   .arg(form->title())
-                  .arg(settings.config.rate_hz, 0, 'f', 0),
+                  .arg(controller_.status().rate_hz, 0, 'f', 0),
               false);
   return {};
 }
@@ -466,8 +473,15 @@ void DevicePanel::refreshStatus() {
   form_stack_->setEnabled(!connected);
   connect_button_->setEnabled(!connected);
   disconnect_button_->setEnabled(connected);
+  // A device that cannot apply force (a replay) says why on the button.
+  const char* no_force =
+      controller_.backend() != nullptr ? controller_.backend()->forceRefusal() : nullptr;
   enable_button_->setEnabled(connected && s.state == core::DeviceState::Enabled &&
-                             !s.force_enabled);
+                             !s.force_enabled && no_force == nullptr);
+  enable_button_->setToolTip(
+      no_force != nullptr
+          ? QString::fromUtf8(no_force)
+          : QStringLiteral("Gravity compensation and the virtual environment act on the motors"));
   disable_button_->setEnabled(connected && s.force_enabled);
   reset_button_->setEnabled(connected && s.state == core::DeviceState::Fault);
 

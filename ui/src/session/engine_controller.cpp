@@ -11,6 +11,7 @@
 #include "hapticon/core/estimation/estimator.hpp"
 #include "hapticon/core/estimation/estimator_presets.hpp"
 #include "hapticon/device/backends.hpp"
+#include "hapticon/device/replay/replay_device.hpp"
 #include "hapticon/ui/session/device_session.hpp"
 
 namespace hapticon::ui {
@@ -97,12 +98,15 @@ QString EngineController::connectDevice(const ConnectionSettings& settings) {
   std::unique_ptr<core::DeviceIo> device;
   std::unique_ptr<core::Engine> engine;
   core::DeviceIo* backend = nullptr;
+  double rate = settings.config.rate_hz;
   try {
     device = core::makeDeviceBackend(settings.backend, model, settings.config);
     backend = device.get();
+    // The backend's rate: the settings' for sim and CANopen, a replay's recording's own.
+    rate = device->rateHz();
     const std::string est =
         settings.estimator.empty() ? core::estimatorNames().front() : settings.estimator;
-    auto primary = core::makeEstimator(est, model, settings.config.rate_hz);
+    auto primary = core::makeEstimator(est, model, rate);
     if (settings.backend == "sim") {
       // The one tuning rule (core::tuningForScenario): a scenario with noise the description
       // does not know (paper) brings its own tuning.
@@ -110,11 +114,11 @@ QString EngineController::connectDevice(const ConnectionSettings& settings) {
       const std::string preset = core::tuningForScenario(
           scenario == settings.config.options.end() ? std::string() : scenario->second);
       if (!preset.empty()) {
-        core::applyPreset(*primary, core::builtinPreset(preset, model, settings.config.rate_hz));
+        core::applyPreset(*primary, core::builtinPreset(preset, model, rate));
       }
     }
     core::EngineOptions eo;
-    eo.rate_hz = settings.config.rate_hz;
+    eo.rate_hz = rate;
     eo.free_run = settings.mode == EngineMode::FreeRun;
     eo.try_realtime = settings.try_realtime;
     eo.lock_memory = settings.try_realtime;
@@ -128,7 +132,8 @@ QString EngineController::connectDevice(const ConnectionSettings& settings) {
   if (!subscription) return fail(QStringLiteral("connect: no telemetry subscription available"));
 
   settings_ = settings;
-  const double samples = std::max(1.0, settings.history_seconds * settings.config.rate_hz);
+  settings_.config.rate_hz = rate;
+  const double samples = std::max(1.0, settings.history_seconds * rate);
   history_.reset(static_cast<std::size_t>(std::min(samples, double(kMaxHistorySamples))));
   has_latest_ = false;
   latest_ = core::TelemetrySample{};
@@ -208,7 +213,9 @@ QString EngineController::startRecording(const QString& path) {
   if (recorder_) stopRecording();
   if (path.isEmpty()) return QStringLiteral("no file name given");
   core::RecorderOptions ro;
-  ro.ground_truth = engine_->simulatedDevice();
+  // Truth columns for a simulated device, and for a replay of a recording that has them.
+  const auto* replay = dynamic_cast<const device::ReplayDevice*>(backend_);
+  ro.ground_truth = engine_->simulatedDevice() && (replay == nullptr || replay->hasTruth());
   try {
     recorder_ = std::make_unique<core::Recorder>(engine_->subscribe(), path.toStdString(), ro);
   } catch (const std::exception& e) {

@@ -9,8 +9,8 @@ namespace hapticon::ui {
 namespace {
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
-// MeasuredQ..TrueQdd, Torque, HandlePosition, TrueTauExt, HandleTwist, HandleAccel
-constexpr int kBaseCount = 7 * 5 + 3 + 6 + 6 + 6;
+// MeasuredQ..TrueQdd, Torque, HandlePosition, TrueTauExt, HandleTwist, HandleAccel, TorqueInput
+constexpr int kBaseCount = 7 * 5 + 3 + 6 + 6 + 6 + 7;
 constexpr int kEstimatorCount = 7 * 3 + 6 + 1 + 6;  // EstimateQ..Qdd, TauExt, Nis, Innovation
 
 // Offset of a base quantity's first component in base_, or -1 for a per-estimator one.
@@ -34,6 +34,8 @@ int baseOffset(Quantity q) {
       return 44;
     case Quantity::HandleAccel:
       return 50;
+    case Quantity::TorqueInput:
+      return 56;
     default:
       return -1;
   }
@@ -113,6 +115,7 @@ const char* siUnit(Quantity q) {
     case Quantity::EstimateQdd:
       return "rad/s\u00b2";
     case Quantity::Torque:
+    case Quantity::TorqueInput:
     case Quantity::TrueTauExt:
     case Quantity::EstimateTauExt:
       return "N\u00b7m";
@@ -143,6 +146,8 @@ std::string signalName(SignalId id) {
       return "qdd" + n;
     case Quantity::Torque:
       return "tau" + n;
+    case Quantity::TorqueInput:
+      return "tau_in" + n;
     case Quantity::HandlePosition:
       return std::string("handle_") + "xyz"[std::clamp(id.index, 0, 2)];
     case Quantity::TrueTauExt:
@@ -201,11 +206,12 @@ void TelemetryHistory::append(const core::TelemetrySample& s) {
   put<7>(base_, 7, k, s.true_q, s.has_truth);
   put<7>(base_, 14, k, s.true_qd, s.has_truth);
   put<7>(base_, 21, k, s.true_qdd, s.has_truth);
-  put<7>(base_, 28, k, s.tau, true);
+  put<7>(base_, 28, k, s.tau_motor, true);
   put<3>(base_, 35, k, s.handle_position, s.handle_valid);
   put<6>(base_, 38, k, s.true_tau_ext, s.has_truth);
   put<6>(base_, 44, k, s.handle_twist, s.handle_valid);
   put<6>(base_, 50, k, s.handle_accel, s.handle_valid);
+  put<7>(base_, 56, k, s.tau_input, true);
   putEstimate(estimator_[0], k, s.primary);
   if (s.primary.active) slot_seen_[0] = true;
   for (int c = 0; c < core::kMaxComparisonEstimators; ++c) {

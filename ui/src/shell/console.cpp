@@ -63,7 +63,8 @@ ParsedOptions parseConsoleOptions(const QStringList& arguments) {
       QStringLiteral("N"), QStringLiteral("300"));
   const QCommandLineOption connect_option(
       QStringLiteral("connect"),
-      QStringLiteral("Connect to a device backend at start (sim or canopen)."),
+      QStringLiteral("Connect to a device backend at start: sim, canopen, or replay:FILE.csv "
+                     "(play a recording)."),
       QStringLiteral("BACKEND"));
   const QCommandLineOption can_option(
       QStringLiteral("can"),
@@ -147,9 +148,13 @@ ParsedOptions parseConsoleOptions(const QStringList& arguments) {
   }
   o.connect = parser.value(connect_option);
   if (parser.isSet(connect_option) && o.connect != QStringLiteral("sim") &&
-      o.connect != QStringLiteral("canopen")) {
+      o.connect != QStringLiteral("canopen") && !o.connect.startsWith(QStringLiteral("replay:"))) {
     return fail(
-        QStringLiteral("--connect: unknown backend '%1' (known: sim, canopen)").arg(o.connect));
+        QStringLiteral("--connect: unknown backend '%1' (known: sim, canopen, replay:FILE.csv)")
+            .arg(o.connect));
+  }
+  if (o.connect == QStringLiteral("replay:")) {
+    return fail(QStringLiteral("--connect replay:FILE.csv: expected a recording after 'replay:'"));
   }
   if (parser.isSet(can_option)) {
     o.can = parser.value(can_option).split(QLatin1Char(','), Qt::SkipEmptyParts);

@@ -14,6 +14,7 @@
 #include <ctime>
 
 #include "hapticon/ui/device/device_panel.hpp"
+#include "hapticon/ui/device/replay_settings_form.hpp"
 #include "hapticon/ui/session/engine_controller.hpp"
 #include "hapticon/ui/plots/live_plots_panel.hpp"
 #include "hapticon/ui/shell/main_window.hpp"
@@ -120,8 +121,10 @@ EngineController& addDeviceConsole(MainWindow& window, DeviceSession& session) {
     const bool connected = controller->engine() != nullptr;
     connect_action->setEnabled(!connected);
     disconnect_action->setEnabled(connected);
-    force_action->setEnabled(connected &&
-                             (s.force_enabled || s.state == core::DeviceState::Enabled));
+    const bool can_force = connected && controller->backend() != nullptr &&
+                           controller->backend()->forceRefusal() == nullptr;  // not a replay
+    force_action->setEnabled(connected && (s.force_enabled || (can_force && s.state ==
+                                                                   core::DeviceState::Enabled)));
     force_action->setChecked(s.force_enabled);
     force_action->setText(s.force_enabled ? QStringLiteral("Disable force")
                                           : QStringLiteral("Enable force"));
@@ -142,6 +145,11 @@ QString connectFromCommandLine(MainWindow& window, const QString& backend, doubl
                                const QString& scenario) {
   auto* device = qobject_cast<DevicePanel*>(window.panel(QString::fromLatin1(DevicePanel::kId)));
   if (device == nullptr) return QStringLiteral("the Device panel is missing");
+  if (backend.startsWith(QStringLiteral("replay:"))) {
+    device->selectBackend(QStringLiteral("replay"));
+    device->replayForm()->setInput(backend.mid(7));
+    return device->connectSelected();
+  }
   if (backend != QStringLiteral("sim")) return QStringLiteral("unknown backend '%1'").arg(backend);
   device->simForm()->setRate(rate_hz);
   if (!scenario.isEmpty()) device->simForm()->setScenario(scenario);

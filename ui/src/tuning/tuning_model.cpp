@@ -124,9 +124,8 @@ std::vector<core::EstimatorInput> autotuneInput(const TelemetryHistory& history,
     x.t = history.time(s);
     for (int j = 0; j < core::kAllJoints; ++j) {
       x.q_meas(j) = static_cast<double>(history.value({Quantity::MeasuredQ, j, -1}, s));
-      x.tau_m(j) = s > history.firstSequence()
-                       ? static_cast<double>(history.value({Quantity::Torque, j, -1}, s - 1))
-                       : 0.0;
+      // What the estimators stepped on (the device's torque, else the engine's last command).
+      x.tau_m(j) = static_cast<double>(history.value({Quantity::TorqueInput, j, -1}, s));
     }
     in.push_back(x);
   }

@@ -3,12 +3,14 @@
 // DevicePanel: choose a device backend and its settings, Connect / Disconnect, Enable /
 // Disable force, Reset fault; shows the lifecycle state and the last fault with its reason,
 // whether the loaded description is calibrated (when, and its last check),
-// per-joint readouts (angle [°], torque [N·m], proximity to the nearer joint limit) and the
+// per-joint readouts (angle [°], motor torque [N·m], proximity to the nearer joint limit) and the
 // loop timing. All of it reads EngineController's status and newest telemetry; the panel
 // holds no physics.
 //
-// Backends appear in the panel through BackendSettingsForm objects (the simulator's and the
-// CANopen form, can_settings_form.hpp, are built in; others are added with addBackendForm()). A
+// Backends appear in the panel through BackendSettingsForm objects (the simulator's, the
+// CANopen form, can_settings_form.hpp, and the replay form, replay_settings_form.hpp, are built
+// in; others are added with addBackendForm()). A connected replay shows its transport
+// (ReplayControls: play, pause, seek, speed, loop) under the connection. A
 // form turns its widgets into ConnectionSettings (backend name + key/value options). With the
 // CANopen backend the panel also shows the drive table (CanDriveTableModel, fed at 5 Hz by the
 // controller's CanopenLink from the master's lock-free status snapshots) and the bus counters.
@@ -41,7 +43,7 @@ namespace hapticon::ui {
 // One joint's readout (Qt-free, tested without a screen).
 struct JointReadout {
   double angle_deg = 0.0;     // measured angle [°]
-  double torque = 0.0;        // torque written [N·m]
+  double torque = 0.0;        // motor torque [N·m]: written, on a replay the recorded one
   double margin_deg = 0.0;    // distance to the nearer limit [°] (negative: beyond it)
   bool nearer_upper = false;  // the nearer limit is the upper one
   double proximity = 0.0;     // 0 at mid-range, 1 at (or beyond) the nearer limit
@@ -93,6 +95,8 @@ class SimSettingsForm : public BackendSettingsForm {
 class CanDriveTableModel;
 class CanopenLink;
 class CanopenSettingsForm;
+class ReplayControls;
+class ReplaySettingsForm;
 
 class DevicePanel : public QWidget {
   Q_OBJECT
@@ -107,7 +111,11 @@ class DevicePanel : public QWidget {
   BackendSettingsForm* currentForm() const;
   SimSettingsForm* simForm() const { return sim_form_; }
   CanopenSettingsForm* canopenForm() const { return can_form_; }
-  // Chooses a backend by registry name ("sim", "canopen"); false if there is no such form.
+  ReplaySettingsForm* replayForm() const { return replay_form_; }
+  // The transport of a connected replay (hidden otherwise).
+  ReplayControls* replayControls() const { return replay_controls_; }
+  // Chooses a backend by registry name ("sim", "canopen", "replay"); false if there is no such
+  // form.
   bool selectBackend(const QString& name);
   CanDriveTableModel& driveTable() const { return *drive_model_; }
 
@@ -147,6 +155,8 @@ class DevicePanel : public QWidget {
   QLabel* timing_label_ = nullptr;
   QLabel* calibration_label_ = nullptr;
   CanopenSettingsForm* can_form_ = nullptr;
+  ReplaySettingsForm* replay_form_ = nullptr;
+  ReplayControls* replay_controls_ = nullptr;
   CanopenLink* link_ = nullptr;
   QGroupBox* drives_box_ = nullptr;
   QTableView* drives_view_ = nullptr;

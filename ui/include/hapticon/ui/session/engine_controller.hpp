@@ -2,7 +2,9 @@
 #pragma once
 // EngineController: the console's handle on the real-time engine. It owns the core::Engine and
 // the device backend it runs (created by name through core::makeDeviceBackend, so a backend is
-// a name plus a key/value settings map: "sim" today, CANopen and replay later), maps the
+// a name plus a key/value settings map: "sim", "canopen", "replay"; the engine runs at the
+// backend's rate, which for a replay is its recording's, and settings().config.rate_hz is set
+// to it), maps the
 // operator's commands to the engine's mailbox, and drains the engine's telemetry subscription
 // into a TelemetryHistory with a QTimer (30 Hz by default), emitting telemetryUpdated() after
 // each drain. Status (lifecycle state, last fault and its reason, loop rate achieved, p99

@@ -36,7 +36,7 @@ enum class Quantity : std::uint8_t {
   EstimateQ,       // estimator q̂ [rad], 7 (slot: -1 primary, 0.. comparison)
   EstimateQd,      // [rad/s], 7
   EstimateQdd,     // [rad/s²], 7
-  Torque,          // motor torque written [N·m], 7
+  Torque,          // motor torque [N·m], 7: written, on a replay the recorded one (tau_motor)
   HandlePosition,  // from the primary estimate, base frame [m], 3 (x, y, z)
   TrueTauExt,      // [N·m], 6
   EstimateTauExt,  // [N·m], 6 (per slot; NaN unless the estimator estimates it)
@@ -44,6 +44,7 @@ enum class Quantity : std::uint8_t {
   Innovation,      // innovation / its std, nu_j / sqrt(S_jj), 6 (per slot; NaN without one)
   HandleTwist,     // from the primary estimate, base frame: v [m/s] (0-2), omega [rad/s] (3-5)
   HandleAccel,     // a [m/s²] (0-2), alpha [rad/s²] (3-5), base frame
+  TorqueInput,     // the estimators' motor-torque input [N·m], 7 (TelemetrySample::tau_input)
 };
 
 // Number of components of a quantity (7 joints, 3 coordinates, 6 joints or twist entries, or 1).
@@ -61,7 +62,7 @@ struct SignalId {
 };
 // Column-style name: "qm3", "q3", "qd3", "qdd3", "est_q3" (primary) / "cmp2_q3" (slot 2),
 // "tau3", "handle_x", "handle_vx" / "handle_wx", "handle_ax" / "handle_alphax", "text3",
-// "est_text3", "est_nis", "est_innov3".
+// "est_text3", "est_nis", "est_innov3", "tau_in3".
 std::string signalName(SignalId id);
 
 class TelemetryHistory {
