@@ -159,7 +159,7 @@ struct ReplayTest : ::testing::Test {
 
 TEST_F(ReplayTest, FreeRunReplayOfASimulateFileEqualsEstimateSampleForSample) {
   const std::string path = simulateFile("operator", 4.0, 7);  // 4000 rows: a self-tune at 3 s
-  for (const char* est : {"nmkf"}) {
+  for (const char* est : {"ti-kf"}) {  // nmkf: the recorder test and the CLI's
     std::uint64_t cycles = 0, tunes = 0;
     const auto a = replayed(path, est, &cycles, &tunes);
     const auto b = offline(path, est);
@@ -208,8 +208,8 @@ TEST_F(ReplayTest, TheRecordersOwnCsvReplaysAsEstimateReadsIt) {
     torque = std::max(torque, rec.joints7(k, "tau").cwiseAbs().maxCoeff());
   EXPECT_GT(torque, 0.01) << "the engine's torque is in the file";
 
-  const auto a = replayed(path, "ti-kf");
-  const auto b = offline(path, "ti-kf");
+  const auto a = replayed(path, "nmkf");
+  const auto b = offline(path, "nmkf");
   ASSERT_EQ(b.size(), 2500u);
   EXPECT_EQ(firstDifference(a, b), std::numeric_limits<std::size_t>::max());
 }

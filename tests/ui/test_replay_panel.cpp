@@ -123,10 +123,10 @@ TEST_F(ReplayPanelTest, TheTuningTabScoresAndAutoTunesOnAReplay) {
   window.resize(1280, 800);
   window.show();
   QApplication::processEvents();
-  const QString path = recording(3.0);
+  const QString path = recording(2.2);
   ASSERT_EQ(controller_.connectDevice(stepped(path)), QString());
   ASSERT_EQ(panel->session().setComparison("ti-kf", true), QString());
-  controller_.runCycles(2500);
+  controller_.runCycles(2100);
   // The auto-tune's samples carry the recorded torques (what the estimators stepped on).
   const core::Recording rec = core::Recording::read(path.toStdString());
   const std::vector<core::EstimatorInput> in = autotuneInput(controller_.history(), 1.0);

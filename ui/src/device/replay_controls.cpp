@@ -30,6 +30,7 @@ ReplayControls::ReplayControls(EngineController& controller, QWidget* parent)
   slider_->setToolTip(QStringLiteral("Seek in the recording [s]; the estimators restart there"));
   position_ = new QLabel;
   position_->setObjectName(QStringLiteral("replayPosition"));
+  position_->setWordWrap(true);
   speed_ = new QDoubleSpinBox;
   speed_->setObjectName(QStringLiteral("replayControlSpeed"));
   speed_->setRange(device::kReplayMinSpeed, device::kReplayMaxSpeed);
