@@ -70,6 +70,7 @@ Engine::Engine(const DeviceModel& model, std::unique_ptr<DeviceIo> device,
                                 std::to_string(int(kMaxEngineRate)) + " Hz)");
   }
   period_ = 1.0 / options_.rate_hz;
+  wall_period_ = period_;
   const double dev_rate = device_.backend().rateHz();
   if (std::abs(dev_rate - options_.rate_hz) > 1e-9 * options_.rate_hz) {
     throw std::invalid_argument("device '" + std::string(device_.backend().name()) + "' runs at " +
@@ -219,6 +220,7 @@ void Engine::threadMain() {
   const auto spin_ns = static_cast<std::int64_t>(std::llround(options_.spin_s * 1e9));
   std::uint64_t done = 0;
   DeviceIo& io = device_.backend();
+  wall_period_ = period_;
   const bool stop_at_end = options_.stop_at_device_end;
   auto more = [&] {
     return !stop_requested_.load(std::memory_order_relaxed) &&
@@ -232,7 +234,8 @@ void Engine::threadMain() {
       ++done;
     }
   } else {
-    std::int64_t next = monotonicNs() + period_ns;
+    std::int64_t step_ns = period_ns;  // the wall-clock period: 1/rate over the time scale
+    std::int64_t next = monotonicNs() + step_ns;
     std::int64_t prev_wake = -1;
     while (more()) {
       const timespec ts = toTimespec(next - spin_ns);
@@ -242,14 +245,16 @@ void Engine::threadMain() {
       while (wake < next)
         wake = monotonicNs();
       const double latency = 1e-9 * static_cast<double>(wake - next);
-      const double period = prev_wake < 0 ? period_ : 1e-9 * static_cast<double>(wake - prev_wake);
+      wall_period_ = 1e-9 * static_cast<double>(step_ns);
+      const double period =
+          prev_wake < 0 ? wall_period_ : 1e-9 * static_cast<double>(wake - prev_wake);
       prev_wake = wake;
       applyCommands();
       cycle(period, latency, 1e-9 * static_cast<double>(wake));
       ++done;
       // The device's pace (a replay's speed) scales the wall-clock period.
       const double scale = io.timeScale();
-      const std::int64_t step_ns =
+      step_ns =
           scale == 1.0 || !(scale > 0.0)
               ? period_ns
               : std::max<std::int64_t>(1, std::llround(double(period_ns) / scale));

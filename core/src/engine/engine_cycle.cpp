@@ -230,15 +230,17 @@ void Engine::cycle(double period, double wake_latency, double wake_time) {
   s.wake_latency = wake_latency;
   const bool realtime = running() && !options_.free_run;
   s.compute = monotonicNow() - t_start;
-  s.deadline_missed = realtime && (s.compute > period_ || wake_latency > period_);
+  // Against the wall-clock period (1/rate over a replay's speed).
+  const double wall = wall_period_;
+  s.deadline_missed = realtime && (s.compute > wall || wake_latency > wall);
   hub_->publish(s);
 
   const double compute = monotonicNow() - (realtime ? wake_time : t_start);
   compute_hist_.add(compute);
   if (realtime) {
-    if (cycle_ > 1) jitter_hist_.add(std::abs(period - period_));
+    if (cycle_ > 1) jitter_hist_.add(std::abs(period - wall));
     latency_hist_.add(wake_latency);
-    if (compute > period_ || wake_latency > period_) {
+    if (compute > wall || wake_latency > wall) {
       missed_.store(missed_.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
     }
   }

@@ -337,6 +337,7 @@ class Engine {
   Vec6 handle_accel_ = Vec6::Zero();
   Vec7 tau_prev_ = Vec7::Zero();
   Vec7 tau_input_ = Vec7::Zero();  // the estimators' torque input of the last usable sample
+  double wall_period_ = 0.0;  // worker: the wall-clock period of this cycle [s] (1/rate / speed)
   Vec7 last_q_ = Vec7::Zero();
   bool have_q_ = false;
   bool estimators_started_ = false;
