@@ -16,6 +16,7 @@
 #include <thread>
 #include <vector>
 
+#include "alloc_guard.hpp"
 #include "hapticon/core/engine/engine.hpp"
 #include "hapticon/core/estimation/estimator.hpp"
 #include "hapticon/core/estimation/estimator_evaluation.hpp"
@@ -360,6 +361,24 @@ TEST_F(ReplayTest, PauseHoldsTheEngineAndSeekContinuesElsewhere) {
   r.run(1);
   EXPECT_FALSE(r.dev->finished());
   EXPECT_DOUBLE_EQ(r.seen.back().t, 0.5);
+}
+
+TEST_F(ReplayTest, CyclesDoNotAllocateThroughPauseSeekAndLoop) {
+  SteppedReplay r(model, rampFile(dir), true);
+  r.run(20);
+  auto cycles = [&](int n) {
+    test::AllocationGuard guard;
+    r.engine->runCycles(static_cast<std::uint64_t>(n));
+    return guard.count();
+  };
+  EXPECT_EQ(cycles(50), 0);
+  r.dev->setPaused(true);
+  EXPECT_EQ(cycles(5), 0);
+  r.dev->setPaused(false);
+  r.dev->seek(0.6);
+  EXPECT_EQ(cycles(200), 0);  // the seek, then a loop wrap
+  EXPECT_EQ(r.dev->loops(), 1u);
+  EXPECT_TRUE(r.engine->faults().empty());
 }
 
 TEST_F(ReplayTest, ForceOutputIsRefusedWithTheReason) {
