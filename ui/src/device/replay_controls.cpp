@@ -72,7 +72,9 @@ ReplayControls::ReplayControls(EngineController& controller, QWidget* parent)
 
   timer_ = new QTimer(this);
   timer_->setInterval(100);
-  connect(timer_, &QTimer::timeout, this, &ReplayControls::refresh);
+  connect(timer_, &QTimer::timeout, this, [this] {
+    if (isVisible()) refresh();  // only while the Device tab shows it
+  });
   connect(&controller_, &EngineController::engineChanged, this, &ReplayControls::engineChanged);
   engineChanged();
 }
