@@ -86,9 +86,19 @@ void Engine::cycle(double period, double wake_latency, double wake_time) {
   const double t_start = monotonicNow();
   ++cycle_;
   sample_.has_late = false;
+  sample_.hold = false;
+  sample_.restart = false;
   const IoResult read = device_.read(sample_);
+  if (read.ok() && sample_.hold) {  // a paused replay: no sample due, nothing to do
+    --cycle_;
+    return;
+  }
+  if (read.ok() && sample_.restart) {  // the device's time starts over (a replay's loop, seek)
+    safety_.restart();
+    estimators_started_ = false;
+  }
   // The description's encoder zeros come off every reading before anything else sees it.
-  if (read.ok()) sample_.q -= model_.encoders.zero_offset;
+  if (read.ok() && !sample_.recorded) sample_.q -= model_.encoders.zero_offset;
   // A late sample (the previous cycle's, in after its wait budget) steps the estimators at its
   // own time before this cycle's sample.
   bool late_used = false;
@@ -126,7 +136,8 @@ void Engine::cycle(double period, double wake_latency, double wake_time) {
     EstimatorInput in;
     in.t = sample_.t;
     in.q_meas = sample_.q;
-    in.tau_m = tau_prev_;
+    in.tau_m = sample_.has_tau ? sample_.tau : tau_prev_;
+    tau_input_ = in.tau_m;
     primary_->step(in, primary_out_);
     for (std::size_t i = 0; i < comparison_.size(); ++i) {
       if (comparison_[i]) comparison_[i]->step(in, comparison_out_[i]);
@@ -249,6 +260,8 @@ void Engine::cycle(double period, double wake_latency, double wake_time) {
   fillSelfTune(s.self_tune);
   s.tau = tau;
   s.tau_gravity = control_out_.tau_gravity;
+  s.tau_motor = sample_.recorded && sample_.has_tau ? sample_.tau : tau;
+  s.tau_input = tau_input_;
   s.env_wrench = control_out_.wrench;
   s.wall_contact = control_out_.wall_contact;
   std::uint8_t mask = 0;
@@ -279,15 +292,17 @@ void Engine::cycle(double period, double wake_latency, double wake_time) {
   s.t_mono = t_start;
   const bool realtime = running() && !options_.free_run;
   s.compute = monotonicNow() - t_start;
-  s.deadline_missed = realtime && (s.compute > period_ || wake_latency > period_);
+  // Against the wall-clock period (1/rate over a replay's speed).
+  const double wall = wall_period_;
+  s.deadline_missed = realtime && (s.compute > wall || wake_latency > wall);
   hub_->publish(s);
 
   const double compute = monotonicNow() - (realtime ? wake_time : t_start);
   compute_hist_.add(compute);
   if (realtime) {
-    if (cycle_ > 1) jitter_hist_.add(std::abs(period - period_));
+    if (cycle_ > 1) jitter_hist_.add(std::abs(period - wall));
     latency_hist_.add(wake_latency);
-    if (compute > period_ || wake_latency > period_) {
+    if (compute > wall || wake_latency > wall) {
       missed_.store(missed_.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
     }
   }

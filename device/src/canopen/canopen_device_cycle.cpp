@@ -180,6 +180,8 @@ IoResult CanopenDevice::read(core::DeviceSample& sample) {
   t_ = now();
   sample.t = t_;
   sample.has_truth = false;
+  // The estimators' torque: the drives' torque actual (0x6077) when every drive's TPDO has it.
+  sample.has_tau = true;
   bool all_positions = true;
   const char* cause = nullptr;
   int cause_joint = -1;
@@ -195,12 +197,14 @@ IoResult CanopenDevice::read(core::DeviceSample& sample) {
     for (Node& n : b->nodes) {
       const auto j = static_cast<std::size_t>(n.drive.joint);
       const bool got = (n.received & n.expected) == n.expected;
+      if (!n.has_torque_actual) sample.has_tau = false;
       if (got) {
         n.silent_cycles = 0;
         n.missed_run = 0;
         sample.q(n.drive.joint) = n.drive.toRadians(n.position);
         sample.valid[j] = true;
         prev_q_(n.drive.joint) = sample.q(n.drive.joint);
+        if (n.has_torque_actual) sample.tau(n.drive.joint) = n.drive.fromPermille(n.torque_actual);
       } else {
         // A late sample within the tolerance; beyond it (or a wrong length) a fault.
         ++n.silent_cycles;
