@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "hapticon/core/recording/recording_csv.hpp"
+#include "hapticon/core/recording/recording_meta.hpp"
 #include "hapticon/version.hpp"
 
 namespace hapticon::cli {
@@ -284,13 +285,15 @@ nlohmann::json adaptationJson(const core::Estimator& e) {
     (e.pinned(p.key) ? pinned : adapting).push_back(p.key);
   }
   return {{"adapt", adapt},
-          {"mode", adapt < 0.5 ? "off" : adapt < 1.5 ? "prediction" : "likelihood"},
+          {"mode", adapt < 0.5   ? "off"
+                   : adapt < 1.5 ? "prediction"
+                                 : "likelihood"},
           {"pinned", pinned},
           {"adapting", adapting}};
 }
 
 std::string recordingMetaPath(const std::string& csv_path) {
-  return csv_path + ".meta.json";
+  return core::recordingMetaPath(csv_path);
 }
 
 void writeRecordingMeta(const std::string& csv_path, const nlohmann::json& meta) {
@@ -305,23 +308,11 @@ void writeRecordingMeta(const std::string& csv_path, const nlohmann::json& meta)
 }
 
 std::string recordingScenario(const std::string& csv_path) {
-  const std::string path = recordingMetaPath(csv_path);
-  if (!std::filesystem::exists(path)) return {};
-  std::ifstream f(path);
-  if (!f) throw CliError("--input: " + path + ": cannot open for reading");
-  nlohmann::json j;
   try {
-    j = nlohmann::json::parse(f);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw CliError("--input: " + path + ": malformed JSON: " + e.what());
+    return core::recordingScenario(csv_path);
+  } catch (const core::RecordingMetaError& e) {
+    throw CliError(std::string("--input: ") + e.what());
   }
-  if (!j.is_object() || j.value("format", std::string()) != "hapticon-recording-meta") {
-    throw CliError("--input: " + path + ": /format: expected \"hapticon-recording-meta\"");
-  }
-  if (!j.contains("scenario") || !j["scenario"].is_string()) {
-    throw CliError("--input: " + path + ": /scenario: expected a string");
-  }
-  return j["scenario"].get<std::string>();
 }
 
 void applyPresetOrFail(core::Estimator& e, const core::EstimatorPreset& p) {

@@ -15,9 +15,12 @@
 #include <QTest>
 #include <algorithm>
 #include <cmath>
+#include <fstream>
+#include <map>
 #include <string>
 #include <vector>
 
+#include "hapticon/core/estimation/estimator_presets.hpp"
 #include "hapticon/core/model/device_model.hpp"
 #include "hapticon/core/recording/recording_csv.hpp"
 #include "hapticon/core/simulation/simulation.hpp"
@@ -192,6 +195,50 @@ TEST_F(ReplayPanelTest, TheFormConnectsARecordingInRealTimeAndPauseStopsTheSampl
   EXPECT_EQ(controller_.status().fault_count, 0u);
   controller_.disconnectDevice();
   EXPECT_FALSE(panel.replayControls()->isVisibleTo(&panel));
+}
+
+// The one tuning rule on a replay: a recording whose sidecar names the paper scenario starts the
+// primary from the paper preset (as `estimate` and `run --device replay` on the same file); a
+// malformed sidecar refuses the connection, naming the sidecar and the field.
+TEST_F(ReplayPanelTest, AReplayStartsFromTheTuningRuleOfTheScenarioItsSidecarNames) {
+  const QString path = recording(0.2);
+  const core::EstimatorPreset paper = core::builtinPreset("paper", session_.model(), 1000.0);
+  const std::map<std::string, double>& values = paper.values.at("nmkf");
+  ASSERT_FALSE(values.empty());
+  auto primaryValue = [&](const std::string& key) {
+    const std::vector<core::ParameterInfo> info = controller_.engine()->estimatorParameters(-1);
+    const std::vector<double> v = controller_.engine()->estimatorParameterValues(-1);
+    for (std::size_t i = 0; i < info.size(); ++i) {
+      if (info[i].key == key) return v[i];
+    }
+    ADD_FAILURE() << "no parameter " << key;
+    return 0.0;
+  };
+  // Without a sidecar: the estimator's defaults, which differ from the preset's values.
+  ASSERT_EQ(controller_.connectDevice(stepped(path)), QString());
+  int differing = 0;
+  for (const auto& [key, value] : values)
+    differing += primaryValue(key) != value ? 1 : 0;
+  EXPECT_GT(differing, 0);
+  controller_.disconnectDevice();
+
+  const std::string meta = path.toStdString() + ".meta.json";
+  {
+    std::ofstream f(meta);
+    f << R"({"format": "hapticon-recording-meta", "version": 1, "scenario": "paper"})";
+  }
+  ASSERT_EQ(controller_.connectDevice(stepped(path)), QString());
+  for (const auto& [key, value] : values)
+    EXPECT_EQ(primaryValue(key), value) << key;
+  controller_.disconnectDevice();
+
+  {
+    std::ofstream f(meta);
+    f << R"({"format": "hapticon-recording-meta", "version": 1, "scenario": 3})";
+  }
+  const std::string error = controller_.connectDevice(stepped(path)).toStdString();
+  EXPECT_NE(error.find(meta + ": /scenario: expected a string"), std::string::npos) << error;
+  EXPECT_EQ(controller_.engine(), nullptr);
 }
 
 }  // namespace

@@ -10,6 +10,7 @@
 
 #include "hapticon/core/estimation/estimator.hpp"
 #include "hapticon/core/estimation/estimator_presets.hpp"
+#include "hapticon/core/recording/recording_meta.hpp"
 #include "hapticon/device/backends.hpp"
 #include "hapticon/device/replay/replay_device.hpp"
 #include "hapticon/ui/session/device_session.hpp"
@@ -107,16 +108,21 @@ QString EngineController::connectDevice(const ConnectionSettings& settings) {
     const std::string est =
         settings.estimator.empty() ? core::estimatorNames().front() : settings.estimator;
     auto primary = core::makeEstimator(est, model, rate);
-    if (settings.backend == "sim") {
-      // The one tuning rule (core::tuningForScenario): a scenario with noise the description
-      // does not know (paper) brings its own tuning.
-      const auto scenario = settings.config.options.find("scenario");
-      const std::string preset = core::tuningForScenario(
-          scenario == settings.config.options.end() ? std::string() : scenario->second);
-      if (!preset.empty()) {
-        core::applyPreset(*primary, core::builtinPreset(preset, model, rate));
+    // The one tuning rule (core::tuningForScenario): a scenario with noise the description
+    // does not know (paper) brings its own tuning; a replay the scenario its recording's
+    // sidecar names, as `estimate` and `run --device replay` read the same file.
+    std::string scenario;
+    if (settings.backend == "sim" || settings.backend == "replay") {
+      const auto& opts = settings.config.options;
+      if (settings.backend == "sim") {
+        const auto it = opts.find("scenario");
+        if (it != opts.end()) scenario = it->second;
+      } else if (const auto it = opts.find("input"); it != opts.end()) {
+        scenario = core::recordingScenario(it->second);
       }
     }
+    const std::string preset = core::tuningForScenario(scenario);
+    if (!preset.empty()) core::applyPreset(*primary, core::builtinPreset(preset, model, rate));
     core::EngineOptions eo;
     eo.rate_hz = rate;
     eo.free_run = settings.mode == EngineMode::FreeRun;
