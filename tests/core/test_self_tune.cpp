@@ -269,3 +269,41 @@ TEST(SelfTune, UnderHeavyWhiteNoiseTiKfAndKfPllWithinFifteenPercentOfTheTruthOpt
                              << r.optimum.qdd;
   }
 }
+
+// kf-pll scores its q̈ against the central second difference of the measurements at 10 and
+// 20 ms. Predicting 50-100 ms ahead, as before, the taps of `impacts` made any acceleration
+// predict worse than none: the search put omega_n at its minimum, 4.7x off the optimum.
+TEST(SelfTune, KfPllOnImpactsWithinFifteenPercentOfTheTruthOptimum) {
+  hc::SimulationSettings s;
+  s.scenario = "impacts";
+  s.duration_s = 12.0;
+  s.seed = 2;
+  const hc::SimulatedSamples sim = hc::simulateSamples(model(), s);
+  ASSERT_EQ(sim.result.status, hc::KinStatus::Ok);
+  hc::SelfTuneEvaluationOptions o;
+  o.estimator = "kf-pll";
+  o.truth_grid_points = 5;
+  o.truth_refine = 12;
+  const hc::SelfTuneEvaluation r = hc::evaluateSelfTune(model(), 1000.0, sim.in, sim.truth, o);
+  EXPECT_GT(r.status.tunes, 0u);
+  EXPECT_LE(r.ratio, 1.15) << "self-tuning " << r.adaptive.qdd << " vs optimum " << r.optimum.qdd;
+}
+
+// That score favours a slow PLL on a window without acceleration; on `static` at 4 kHz it put
+// omega_n at its minimum (1 rad/s), and the acceleration the previous tuning left decayed over
+// seconds (1.21x). omega_n is kept half a decade above its minimum.
+TEST(SelfTune, KfPllAtRestKeepsOmegaNAboveItsMinimum) {
+  hc::SimulationSettings s;
+  s.scenario = "static";
+  s.duration_s = 10.0;
+  s.rate_hz = 4000.0;
+  const hc::SimulatedSamples sim = hc::simulateSamples(model(), s);
+  ASSERT_EQ(sim.result.status, hc::KinStatus::Ok);
+  hc::SelfTuneEvaluationOptions o;
+  o.estimator = "kf-pll";
+  o.truth_grid_points = 5;
+  o.truth_refine = 12;
+  const hc::SelfTuneEvaluation r = hc::evaluateSelfTune(model(), 4000.0, sim.in, sim.truth, o);
+  EXPECT_GT(r.status.tunes, 0u);
+  EXPECT_LE(r.ratio, 1.15) << "self-tuning " << r.adaptive.qdd << " vs optimum " << r.optimum.qdd;
+}

@@ -120,7 +120,9 @@ AutotuneResult autotune(const DeviceModel& model, double rate_hz,
     if (options.progress) options.progress(std::min(1.0, result.evaluations / total));
   };
   auto run = [&]() -> PredictionErrorStats {
-    if (pem) return predictionErrors(*est, samples, warmup, horizons, options.cancel);
+    if (pem)
+      return predictionErrors(*est, samples, warmup, horizons, options.cancel,
+                              options.central_acceleration);
     PredictionErrorStats st;
     st.log_likelihood = innovationLogLikelihood(*est, samples, warmup, options.cancel);
     st.has_innovation = true;
@@ -182,8 +184,8 @@ AutotuneResult autotune(const DeviceModel& model, double rate_hz,
       std::array<double, kModelJoints> f;
       f.fill(std::pow(10.0, lf[std::size_t(g)]));
       setFactors(f);
-      const PredictionErrorStats sg =
-          predictionErrors(*est, samples, warmup, horizons, options.cancel);
+      const PredictionErrorStats sg = predictionErrors(
+          *est, samples, warmup, horizons, options.cancel, options.central_acceleration);
       report();
       for (std::size_t j = 0; j < f.size(); ++j)
         jc[j][std::size_t(g)] = std::isfinite(sg.cost) ? sg.joint_cost[j] : kInf;
@@ -205,7 +207,9 @@ AutotuneResult autotune(const DeviceModel& model, double rate_hz,
         f[j] = std::pow(10.0, x);
       }
       setFactors(f);
-      const double c_joint = predictionErrors(*est, samples, warmup, horizons, options.cancel).cost;
+      const double c_joint = predictionErrors(*est, samples, warmup, horizons, options.cancel,
+                                              options.central_acceleration)
+                                 .cost;
       report();
       if (c_joint < f_best && !stop) {
         f_best = c_joint;
@@ -222,7 +226,8 @@ AutotuneResult autotune(const DeviceModel& model, double rate_hz,
   }
   // Statistics at the chosen point (the likelihood criterion gets its NIS from a 1-sample run).
   const std::vector<std::size_t> stat_horizons = pem ? horizons : std::vector<std::size_t>{1};
-  PredictionErrorStats st = predictionErrors(*est, samples, warmup, stat_horizons);
+  PredictionErrorStats st = predictionErrors(*est, samples, warmup, stat_horizons, nullptr,
+                                             pem ? options.central_acceleration : false);
   if (!stop) report();
   const std::vector<std::string> scale_keys = autotuneScaleKeys(options.estimator);
   if (pem && options.rescale && !stop && st.has_innovation && st.nis_mean > 0.0 &&
@@ -252,7 +257,7 @@ AutotuneResult autotune(const DeviceModel& model, double rate_hz,
       if (v > 0.0) est->setParameter(key, v * c);
     }
     result.scale = c;
-    st = predictionErrors(*est, samples, warmup, horizons);
+    st = predictionErrors(*est, samples, warmup, horizons, nullptr, options.central_acceleration);
     report();
   }
   result.cancelled = stop;

@@ -37,7 +37,7 @@ double innovationLogLikelihood(Estimator& estimator, std::span<const EstimatorIn
 
 PredictionErrorStats predictionErrors(Estimator& estimator, std::span<const EstimatorInput> samples,
                                       std::size_t warmup, std::span<const std::size_t> horizons,
-                                      const std::atomic<bool>* cancel) {
+                                      const std::atomic<bool>* cancel, bool central_acceleration) {
   PredictionErrorStats st;
   const std::size_t nh = horizons.size();
   st.rms.assign(nh, 0.0);
@@ -48,10 +48,11 @@ PredictionErrorStats predictionErrors(Estimator& estimator, std::span<const Esti
     hmax = std::max(hmax, h);
   }
   if (samples.empty() || nh == 0 || warmup + hmax >= samples.size()) return st;
-  // Ring of the last hmax + 1 estimates (joints 1-6): q, qd, qdd and whether usable.
-  const std::size_t ring = hmax + 1;
-  std::vector<Vec6> rq(ring), rqd(ring), rqdd(ring);
-  std::vector<char> rok(ring, 0);
+  // Ring of the last hmax + 1 estimates (joints 1-6): q, qd, qdd and whether usable; with
+  // central_acceleration, of the last 2 hmax + 1 measurements too.
+  const std::size_t ring = central_acceleration ? 2 * hmax + 1 : hmax + 1;
+  std::vector<Vec6> rq(ring), rqd(ring), rqdd(ring), ry(central_acceleration ? ring : 0);
+  std::vector<char> rok(ring, 0), ryok(central_acceleration ? ring : 0, 0);
   std::vector<double> sum(nh, 0.0);
   std::vector<Vec6> joint_sum(nh, Vec6::Zero());
   std::vector<std::size_t> count(nh, 0);
@@ -71,6 +72,10 @@ PredictionErrorStats predictionErrors(Estimator& estimator, std::span<const Esti
     const bool y_ok = y.allFinite();
     const std::size_t slot = k % ring;
     rok[slot] = 0;
+    if (central_acceleration) {
+      ry[slot] = y;
+      ryok[slot] = y_ok;
+    }
     if (k < warmup) continue;
     if (!out.valid) ++st.invalid;
     if (out.valid) {
@@ -87,7 +92,15 @@ PredictionErrorStats predictionErrors(Estimator& estimator, std::span<const Esti
         const std::size_t from = (k - h) % ring;
         if (!rok[from]) continue;
         const double th = double(h) * dt;
-        const Vec6 e = y - (rq[from] + th * rqd[from] + 0.5 * th * th * rqdd[from]);
+        Vec6 e;
+        if (central_acceleration) {  // h² q̈(k - h) against y(k) - 2 y(k - h) + y(k - 2h)
+          if (k < warmup + 2 * h) continue;
+          const std::size_t back = (k - 2 * h) % ring;
+          if (!ryok[from] || !ryok[back]) continue;
+          e = (y - 2.0 * ry[from] + ry[back]) - th * th * rqdd[from];
+        } else {
+          e = y - (rq[from] + th * rqd[from] + 0.5 * th * th * rqdd[from]);
+        }
         sum[i] += e.squaredNorm();
         joint_sum[i] += e.cwiseAbs2();
         count[i] += 6;

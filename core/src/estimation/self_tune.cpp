@@ -31,12 +31,22 @@ constexpr int kWideGrid = 7, kWideRefine = 16;
 constexpr double kWideDecades = 3.0;
 constexpr int kNarrowGrid = 3, kNarrowRefine = 8;
 constexpr double kNarrowDecades = 1.0;
-// Prediction horizons [s]. kf-pll's acceleration comes from a PLL after its velocity filter and
-// moves a 2-5 ms prediction by too little to be seen (the auto-tune's known weakness, 1.7x off
-// the optimum on `operator`); at 50 and 100 ms it is within 8 % (docs/estimation-results.md).
-// The model-based filters and ti-kf are best served by 2 and 5 ms.
+// Prediction horizons [s]. The model-based filters and ti-kf are best served by 2 and 5 ms.
 constexpr double kShortHorizons[] = {0.002, 0.005};
-constexpr double kLongHorizons[] = {0.05, 0.1};
+// kf-pll's acceleration comes from a PLL after its velocity filter and moves a 2-5 ms prediction
+// by too little to be seen (the auto-tune's known weakness, 1.7x off the optimum on `operator`),
+// while over 50-100 ms the taps of `impacts` make any acceleration predict worse than none (the
+// search put omega_n at its minimum: 4.7x). So its q̈ is scored directly instead: h² q̈(t)
+// against the central second difference y(t + h) - 2 y(t) + y(t - h) of the window's
+// measurements, a lagless acceleration from data, with h = 10 and 20 ms: long enough that the
+// encoder's quantisation is small after division by h², short enough that a 10 Hz tap is
+// differenced with a bias of about 10 % (docs/estimation-results.md, section 7).
+constexpr double kCentralHorizons[] = {0.01, 0.02};
+// That score penalises the PLL's gain on a window without acceleration (the reference's noise
+// at t - h is the filter's latest measurement), and on `static` it put omega_n at its minimum,
+// 1 rad/s: the acceleration left by the previous tuning then decays over seconds (1.21x at
+// 4 kHz). omega_n is kept at least half a decade above its minimum (3.2 rad/s: 1.00x).
+constexpr double kOmegaFloor = 3.1622776601683795;
 // Under a white noise well above the description's (kNoiseJump), ti-kf and kf-pll predict 0.2
 // and 0.4 s ahead: over a few ms the prediction error is the noise itself, and the slow filter
 // that is best there (ti-kf on `noisy` at 4 kHz: jerk_noise at its lower bound) differs from a
@@ -263,7 +273,8 @@ void SelfTuner::search(Job& job) {
     if ((estimator_ == "ti-kf" || estimator_ == "kf-pll") && white_noise) {
       o.horizons_s.assign(std::begin(kNoiseHorizons), std::end(kNoiseHorizons));
     } else if (estimator_ == "kf-pll") {
-      o.horizons_s.assign(std::begin(kLongHorizons), std::end(kLongHorizons));
+      o.horizons_s.assign(std::begin(kCentralHorizons), std::end(kCentralHorizons));
+      o.central_acceleration = true;
     } else {
       o.horizons_s.assign(std::begin(kShortHorizons), std::end(kShortHorizons));
     }
@@ -284,6 +295,12 @@ void SelfTuner::search(Job& job) {
       job.result[i] = std::clamp(it->second, schema_[i].min_value, schema_[i].max_value);
     }
     if (scale_free) keepInsideRanges(schema_, job.start, autotuneScaleKeys(estimator_), job.result);
+    if (o.central_acceleration) {
+      for (std::size_t i = 0; i < schema_.size(); ++i) {
+        if (schema_[i].key != "omega_n" || std::isnan(job.result[i])) continue;
+        job.result[i] = std::max(job.result[i], schema_[i].min_value * kOmegaFloor);
+      }
+    }
     job.ok = true;
   } catch (const std::exception&) {
     job.ok = false;  // a window the search cannot use (e.g. too short): values kept

@@ -39,9 +39,9 @@
 #include <string>
 #include <vector>
 
-#include "hapticon/core/model/device_model.hpp"
 #include "hapticon/core/estimation/estimator.hpp"
 #include "hapticon/core/estimation/estimator_evaluation.hpp"
+#include "hapticon/core/model/device_model.hpp"
 
 namespace hapticon::core {
 
@@ -72,6 +72,10 @@ struct AutotuneOptions {
   AutotuneCriterion criterion = AutotuneCriterion::PredictionError;
   // PredictionError: prediction horizons [s] (each at least one sample).
   std::vector<double> horizons_s{0.002, 0.005};
+  // PredictionError: instead of predicting y(t + h) from the estimates at t, compare h² q̈(t)
+  // with the central second difference y(t + h) - 2 y(t) + y(t - h) of the measurements (a
+  // lagless acceleration from the window's data, for each horizon h).
+  bool central_acceleration = false;
   // PredictionError, estimators with an innovation: after the search, multiply the noise
   // intensities (autotuneScaleKeys) by the maximum-likelihood scale (mean NIS / 6 -> 1).
   bool rescale = true;
@@ -136,7 +140,8 @@ struct PredictionErrorStats {
 // than 1 % of the estimates are invalid or any is not finite.
 PredictionErrorStats predictionErrors(Estimator& estimator, std::span<const EstimatorInput> samples,
                                       std::size_t warmup, std::span<const std::size_t> horizons,
-                                      const std::atomic<bool>* cancel = nullptr);
+                                      const std::atomic<bool>* cancel = nullptr,
+                                      bool central_acceleration = false);
 
 // Tunes options.estimator for `model` at rate_hz [Hz] on `samples` (the last N seconds of
 // measurements; at least 2 warm-ups long). Throws std::invalid_argument on an unknown estimator
