@@ -39,13 +39,14 @@ constexpr double kShortHorizons[] = {0.002, 0.005};
 // search put omega_n at its minimum: 4.7x). So its q̈ is scored directly instead: h² q̈(t)
 // against the central second difference y(t + h) - 2 y(t) + y(t - h) of the window's
 // measurements, a lagless acceleration from data, with h = 10 and 20 ms: long enough that the
-// encoder's quantisation is small after division by h², short enough that a 10 Hz tap is
-// differenced with a bias of about 10 % (docs/estimation-results.md, section 7).
+// encoder's quantisation is small after division by h², short enough that the difference's bias on
+// a 10 Hz motion, h² ω² / 12, is 3-13 % (docs/estimation-results.md, section 7).
 constexpr double kCentralHorizons[] = {0.01, 0.02};
-// That score penalises the PLL's gain on a window without acceleration (the reference's noise
-// at t - h is the filter's latest measurement), and on `static` it put omega_n at its minimum,
-// 1 rad/s: the acceleration left by the previous tuning then decays over seconds (1.21x at
-// 4 kHz). omega_n is kept at least half a decade above its minimum (3.2 rad/s: 1.00x).
+// On a window without acceleration that score favours the slowest PLL (probably because the
+// reference's noise at t - h is also the filter's latest measurement), and on `static` it put
+// omega_n at its minimum, 1 rad/s: the acceleration left by the previous tuning then decays over
+// seconds (1.21x at 4 kHz). omega_n is kept at least half a decade above its minimum (3.2
+// rad/s: 1.00x).
 constexpr double kOmegaFloor = 3.1622776601683795;
 // Under a white noise well above the description's (kNoiseJump), ti-kf and kf-pll predict 0.2
 // and 0.4 s ahead: over a few ms the prediction error is the noise itself, and the slow filter
