@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <vector>
 
 #include "alloc_guard.hpp"
@@ -270,21 +271,28 @@ TEST(SelfTune, UnderHeavyWhiteNoiseTiKfAndKfPllWithinFifteenPercentOfTheTruthOpt
   }
 }
 
-// kf-pll scores its q̈ against the central second difference of the measurements at 10 and
-// 20 ms. Predicting 50-100 ms ahead, as before, the taps of `impacts` made any acceleration
-// predict worse than none: the search put omega_n at its minimum, 4.7x off the optimum.
-TEST(SelfTune, KfPllOnImpactsWithinFifteenPercentOfTheTruthOptimum) {
+// The self-tuning kf-pll against its truth optimum on one simulated scenario.
+hc::SelfTuneEvaluation kfPllAgainstOptimum(const char* scenario, double duration_s, double rate_hz,
+                                           std::uint64_t seed) {
   hc::SimulationSettings s;
-  s.scenario = "impacts";
-  s.duration_s = 12.0;
-  s.seed = 2;
+  s.scenario = scenario;
+  s.duration_s = duration_s;
+  s.rate_hz = rate_hz;
+  s.seed = seed;
   const hc::SimulatedSamples sim = hc::simulateSamples(model(), s);
-  ASSERT_EQ(sim.result.status, hc::KinStatus::Ok);
+  EXPECT_EQ(sim.result.status, hc::KinStatus::Ok);
   hc::SelfTuneEvaluationOptions o;
   o.estimator = "kf-pll";
   o.truth_grid_points = 5;
   o.truth_refine = 12;
-  const hc::SelfTuneEvaluation r = hc::evaluateSelfTune(model(), 1000.0, sim.in, sim.truth, o);
+  return hc::evaluateSelfTune(model(), rate_hz, sim.in, sim.truth, o);
+}
+
+// kf-pll scores its q̈ against the central second difference of the measurements at 10 and
+// 20 ms. Predicting 50-100 ms ahead, as before, the taps of `impacts` made any acceleration
+// predict worse than none: the search put omega_n at its minimum, 4.7x off the optimum.
+TEST(SelfTune, KfPllOnImpactsWithinFifteenPercentOfTheTruthOptimum) {
+  const hc::SelfTuneEvaluation r = kfPllAgainstOptimum("impacts", 12.0, 1000.0, 2);
   EXPECT_GT(r.status.tunes, 0u);
   EXPECT_LE(r.ratio, 1.15) << "self-tuning " << r.adaptive.qdd << " vs optimum " << r.optimum.qdd;
 }
@@ -293,17 +301,7 @@ TEST(SelfTune, KfPllOnImpactsWithinFifteenPercentOfTheTruthOptimum) {
 // omega_n at its minimum (1 rad/s), and the acceleration the previous tuning left decayed over
 // seconds (1.21x). omega_n is kept half a decade above its minimum.
 TEST(SelfTune, KfPllAtRestKeepsOmegaNAboveItsMinimum) {
-  hc::SimulationSettings s;
-  s.scenario = "static";
-  s.duration_s = 10.0;
-  s.rate_hz = 4000.0;
-  const hc::SimulatedSamples sim = hc::simulateSamples(model(), s);
-  ASSERT_EQ(sim.result.status, hc::KinStatus::Ok);
-  hc::SelfTuneEvaluationOptions o;
-  o.estimator = "kf-pll";
-  o.truth_grid_points = 5;
-  o.truth_refine = 12;
-  const hc::SelfTuneEvaluation r = hc::evaluateSelfTune(model(), 4000.0, sim.in, sim.truth, o);
+  const hc::SelfTuneEvaluation r = kfPllAgainstOptimum("static", 10.0, 4000.0, 1);
   EXPECT_GT(r.status.tunes, 0u);
   EXPECT_LE(r.ratio, 1.15) << "self-tuning " << r.adaptive.qdd << " vs optimum " << r.optimum.qdd;
 }
