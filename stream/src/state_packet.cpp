@@ -54,7 +54,8 @@ void makeStatePacket(const core::TelemetrySample& s, std::uint64_t seq, StatePac
   out.gripper_angle = s.primary.q(core::kAllJoints - 1);
   out.gripper_rate = s.primary.qd(core::kAllJoints - 1);
   if (applied) {
-    copy(out.wrench_applied, s.env_wrench);
+    const core::Vec6 w = s.env_wrench + s.external.applied;
+    copy(out.wrench_applied, w);
   } else {
     out.wrench_applied.fill(0.0);
   }

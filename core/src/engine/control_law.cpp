@@ -59,7 +59,8 @@ void ControlLaw::compute(const ControlInput& in, const ControlParams& p, Control
   }
   out.tau += out.tau_gravity;
 
-  if (p.wall_enabled || p.spring_mode == SpringMode::Cartesian) {
+  const bool external = !in.external_wrench.isZero(0.0);
+  if (p.wall_enabled || p.spring_mode == SpringMode::Cartesian || external) {
     if (in.handle.valid) {
       const Vec3 x = in.handle.pose.position;
       const Vec3 v = in.handle.twist.head<3>();
@@ -77,7 +78,7 @@ void ControlLaw::compute(const ControlInput& in, const ControlParams& p, Control
         f += p.cartesian_stiffness * (p.cartesian_setpoint - x) - p.cartesian_damping * v;
       }
       out.wrench.head<3>() = f;
-      out.tau.head<6>() += in.handle.J.transpose() * out.wrench;
+      out.tau.head<6>() += in.handle.J.transpose() * (out.wrench + in.external_wrench);
     } else if (out.status == KinStatus::Ok) {
       out.status = KinStatus::Singular;
     }
@@ -88,6 +89,8 @@ void ControlLaw::compute(const ControlInput& in, const ControlParams& p, Control
                 p.joint_damping.array() * in.qd.array())
                    .matrix();
   }
+
+  out.tau(6) += in.external_gripper;
 
   if (p.saturate) {
     for (int i = 0; i < kAllJoints; ++i) {

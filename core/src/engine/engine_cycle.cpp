@@ -85,6 +85,12 @@ void Engine::cycle(double period, double wake_latency, double wake_time) {
   [[maybe_unused]] const EigenNoMalloc no_malloc{};
   const double t_start = monotonicNow();
   ++cycle_;
+  // The newest external wrench command, if one came since the last cycle.
+  external_.state().fresh = false;
+  if (external_slot_.take(external_cmd_)) {
+    const double delay = external_cmd_.t_receive > 0.0 ? t_start - external_cmd_.t_receive : 0.0;
+    external_.accept(external_cmd_, delay);
+  }
   sample_.has_late = false;
   sample_.hold = false;
   sample_.restart = false;
@@ -177,9 +183,12 @@ void Engine::cycle(double period, double wake_latency, double wake_time) {
   cin.q = q;
   cin.qd = qd;
   cin.handle = handle_;
+  DeviceState state = device_.state();
+  const bool render_external = state == DeviceState::Enabled && force_enabled_ && have_q_ &&
+                               handle_.valid && program_ == nullptr && !estop_pending_;
+  external_.step(render_external, cin.external_wrench, cin.external_gripper);
   control_law_.compute(cin, control_params_, control_out_);
 
-  DeviceState state = device_.state();
   Vec7 tau = Vec7::Zero();
   if (state == DeviceState::Enabled && force_enabled_ && have_q_) tau = control_out_.tau;
   if (program_ != nullptr && state == DeviceState::Enabled && force_enabled_ && have_q_) {
@@ -232,6 +241,8 @@ void Engine::cycle(double period, double wake_latency, double wake_time) {
     tau.setZero();
     if (state == DeviceState::Fault) device_.writeZero();
   }
+  external_.state().t_written = monotonicNow();
+  if (state != DeviceState::Enabled) external_.drop();
   tau_prev_ = tau;
   if (!predicted) tau_hold_ = tau;
   if (sample_.has_truth) device_.backend().completeTruth(tau, sample_.truth);
@@ -263,6 +274,7 @@ void Engine::cycle(double period, double wake_latency, double wake_time) {
   s.tau_motor = sample_.recorded && sample_.has_tau ? sample_.tau : tau;
   s.tau_input = tau_input_;
   s.env_wrench = control_out_.wrench;
+  s.external = external_.state();
   s.wall_contact = control_out_.wall_contact;
   std::uint8_t mask = 0;
   for (int i = 0; i < kAllJoints; ++i) {

@@ -112,6 +112,20 @@ std::string deviceModelToJson(const DeviceModel& model) {
   doc["friction"] = {{"viscous", toJson(model.friction.viscous)},
                      {"coulomb", toJson(model.friction.coulomb)}};
   doc["force_sensor"] = {{"present", model.has_force_sensor}};
+  const ExternalCommandLimits d{};
+  const ExternalCommandLimits& m = model.commands;
+  if (m.force_cap != d.force_cap || m.torque_cap != d.torque_cap ||
+      m.gripper_cap != d.gripper_cap || m.force_rate != d.force_rate ||
+      m.torque_rate != d.torque_rate || m.timeout != d.timeout || m.fade != d.fade) {
+    const ExternalCommandLimits& c = model.commands;
+    doc["commands"] = {{"force_cap_n", toJson(c.force_cap)},
+                       {"torque_cap_nm", toJson(c.torque_cap)},
+                       {"gripper_cap_nm", c.gripper_cap},
+                       {"force_rate_n_per_s", c.force_rate},
+                       {"torque_rate_nm_per_s", c.torque_rate},
+                       {"timeout_ms", c.timeout * 1e3},
+                       {"fade_ms", c.fade * 1e3}};
+  }
   if (model.can.json.empty()) {
     doc["can"] = nullptr;
   } else {
@@ -126,9 +140,9 @@ std::string deviceModelToJson(const DeviceModel& model) {
     try {
       doc["calibration"] = Json::parse(model.calibration.json);
     } catch (const nlohmann::json::exception& e) {
-      throw DeviceModelError(model.source.empty() ? model.name : model.source, "/calibration",
-                             std::string("expected the calibration section as JSON text: ") +
-                                 e.what());
+      throw DeviceModelError(
+          model.source.empty() ? model.name : model.source, "/calibration",
+          std::string("expected the calibration section as JSON text: ") + e.what());
     }
   }
   return doc.dump(2) + "\n";

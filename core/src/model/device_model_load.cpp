@@ -70,10 +70,10 @@ void checkInertia(const Reader& reader, const std::string& pointer, const Mat3& 
   }
 }
 
-const std::vector<std::string> kTopKeys{
-    "format_version", "name",     "description", "delta",   "wrist",    "inertia",      "gravity",
-    "joint_limits",   "encoders", "motors",      "springs", "friction", "force_sensor", "can",
-    "calibration"};
+const std::vector<std::string> kTopKeys{"format_version", "name",    "description", "delta",
+                                        "wrist",          "inertia", "gravity",     "joint_limits",
+                                        "encoders",       "motors",  "springs",     "friction",
+                                        "force_sensor",   "can",     "calibration", "commands"};
 
 DeviceModel readModel(const Json& doc, const std::string& origin) {
   const Reader reader(origin);
@@ -181,8 +181,8 @@ DeviceModel readModel(const Json& doc, const std::string& origin) {
   }
 
   {
-    const ObjectReader e =
-        top.object("encoders", {"accuracy_arcsec", "bits_per_turn", "noise_std", "zero_offset_deg"});
+    const ObjectReader e = top.object(
+        "encoders", {"accuracy_arcsec", "bits_per_turn", "noise_std", "zero_offset_deg"});
     m.encoders.accuracy_arcsec = e.number("accuracy_arcsec", nonNegative("arcsec", 3600.0));
     m.encoders.bits_per_turn = static_cast<int>(e.integer("bits_per_turn", 8, 32));
     m.encoders.noise_std = e.number("noise_std", nonNegative("rad", kPi));
@@ -213,6 +213,25 @@ DeviceModel readModel(const Json& doc, const std::string& origin) {
   {
     const ObjectReader fs = top.object("force_sensor", {"present"});
     m.has_force_sensor = fs.boolean("present");
+  }
+
+  if (top.has("commands")) {
+    const ObjectReader c = top.object(
+        "commands", {"force_cap_n", "torque_cap_nm", "gripper_cap_nm", "force_rate_n_per_s",
+                     "torque_rate_nm_per_s", "timeout_ms", "fade_ms"});
+    ExternalCommandLimits& x = m.commands;
+    if (c.has("force_cap_n"))
+      x.force_cap = toVec(c.numbers<3>("force_cap_n", nonNegative("N", 1000.0)));
+    if (c.has("torque_cap_nm"))
+      x.torque_cap = toVec(c.numbers<3>("torque_cap_nm", nonNegative("N·m", 100.0)));
+    if (c.has("gripper_cap_nm"))
+      x.gripper_cap = c.number("gripper_cap_nm", nonNegative("N·m", 100.0));
+    if (c.has("force_rate_n_per_s"))
+      x.force_rate = c.number("force_rate_n_per_s", positive("N/s", 1e6));
+    if (c.has("torque_rate_nm_per_s"))
+      x.torque_rate = c.number("torque_rate_nm_per_s", positive("N·m/s", 1e5));
+    if (c.has("timeout_ms")) x.timeout = c.number("timeout_ms", range(1.0, 1000.0, "ms")) * 1e-3;
+    if (c.has("fade_ms")) x.fade = c.number("fade_ms", range(0.25, 10.0, "ms")) * 1e-3;
   }
 
   if (top.has("can")) {

@@ -102,8 +102,9 @@ struct StatePacket {
 double monotonicSeconds();
 
 // The packet of sample `s` as datagram `seq` of a stream. wrench_applied is the control law's
-// environment wrench when the torque written this cycle carried it (force enabled, device
-// enabled, no torque program), else zero.
+// environment wrench plus the external wrench command applied (TelemetrySample::external) when
+// the torque written this cycle carried it (force enabled, device enabled, no torque program),
+// else zero.
 void makeStatePacket(const core::TelemetrySample& s, std::uint64_t seq, StatePacket& out);
 
 enum class DecodeError : std::uint8_t {

@@ -2,7 +2,9 @@
 #pragma once
 // ControlLaw: the torque the engine commands each cycle (haptic rendering):
 //   tau = [G(q) - tau_s(q)]            gravity compensation from the model (springs subtracted)
-//       + J_h^T w_env                  Cartesian virtual environment at the handle point
+//       + J_h^T (w_env + w_ext)        Cartesian virtual environment and the external wrench
+//                                      commanded from outside (external_wrench.hpp) at the handle
+//       + tau_7,ext                    the external gripper torque
 //       + K_j (q_set - q) - D_j q_dot  joint-space spring to a set point
 // with w_env = (f; 0), f the sum of a virtual wall and a Cartesian spring to a set point, then
 // clamped per joint to DeviceModel::motors.torque_limit (unless ControlParams::saturate is off).
@@ -59,6 +61,10 @@ struct ControlInput {
   Vec7 q = Vec7::Zero();   // [rad]
   Vec7 qd = Vec7::Zero();  // [rad/s]
   HandleState handle;
+  // An external wrench to render at the handle point (f [N]; n [N·m]), base frame, already
+  // capped and shaped by the engine, and a gripper torque [N·m] (joint 7).
+  Vec6 external_wrench = Vec6::Zero();
+  double external_gripper = 0.0;
 };
 
 struct ControlOutput {

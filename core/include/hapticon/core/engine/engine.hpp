@@ -58,8 +58,10 @@
 #include "hapticon/core/engine/control_law.hpp"
 #include "hapticon/core/engine/device_io.hpp"
 #include "hapticon/core/engine/device_lifecycle.hpp"
+#include "hapticon/core/engine/external_wrench.hpp"
 #include "hapticon/core/estimation/estimator.hpp"
 #include "hapticon/core/engine/safety.hpp"
+#include "hapticon/core/util/latest_value.hpp"
 #include "hapticon/core/util/spsc_ring.hpp"
 #include "hapticon/core/engine/telemetry.hpp"
 #include "hapticon/core/engine/timing_histogram.hpp"
@@ -237,6 +239,13 @@ class Engine {
   // pointer to a program it started to read its progress() while the engine runs it.
   std::unique_ptr<TorqueProgram> takeFinishedProgram();
 
+  // An external wrench command (external_wrench.hpp): replaces any not yet taken; the worker
+  // takes the newest at the start of its next cycle and renders it, capped, rate-limited and
+  // faded after the description's timeout (DeviceModel::commands), while force output is on.
+  // One producer thread at a time (the command receiver); lock-free, never blocks, real-time
+  // safe. Not the general mailbox, which a stream at the loop rate would fill.
+  void postExternalWrench(const ExternalWrenchCommand& cmd) { external_slot_.publish(cmd); }
+
   // The ack of a posted command once applied; nullopt while pending. Acks are kept for the last
   // 256 commands.
   std::optional<CommandAck> commandResult(std::uint64_t seq);
@@ -361,7 +370,11 @@ class Engine {
   bool adapt_with_force_ = false;
   bool self_tune_dirty_ = true;  // the primary's values or pins may have changed
 
+  ExternalWrenchShaper external_{ExternalCommandLimits{}, 1e-3};  // set up in the constructor
+  ExternalWrenchCommand external_cmd_;
+
   // Shared with control threads.
+  LatestValue<ExternalWrenchCommand> external_slot_;  // command receiver -> worker
   CommandRing commands_;
   AckRing acks_;
   RetireRing retired_;

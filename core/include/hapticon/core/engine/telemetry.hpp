@@ -17,6 +17,7 @@
 #include <mutex>
 
 #include "hapticon/core/engine/device_lifecycle.hpp"
+#include "hapticon/core/engine/external_wrench.hpp"
 #include "hapticon/core/engine/safety.hpp"
 #include "hapticon/core/estimation/estimator.hpp"
 #include "hapticon/core/util/spsc_ring.hpp"
@@ -108,6 +109,9 @@ struct TelemetrySample {
   // The estimators' motor-torque input this cycle [N·m] (DeviceSample::tau, else the last tau).
   Vec7 tau_input = Vec7::Zero();
   Vec6 env_wrench = Vec6::Zero();  // virtual-environment wrench at the handle (f [N]; n [N·m])
+  // The external wrench command (external_wrench.hpp): demanded, applied (rendered on top of
+  // env_wrench), its sender, age and counters.
+  ExternalWrenchTelemetry external;
   bool wall_contact = false;
   std::uint8_t saturated_mask = 0;  // bit i: joint i clamped to its torque limit
 

@@ -121,6 +121,19 @@ struct CalibrationInfo {
   std::string json;
 };
 
+// Forces commanded from outside (docs/streams.md, "Commands in"): the engine caps each axis of an
+// external wrench, limits its rate of change, and fades a command older than the timeout to zero.
+// Optional in the file ("commands"); these defaults apply when it is absent.
+struct ExternalCommandLimits {
+  Vec3 force_cap = Vec3::Constant(10.0);  // |f_i| per base axis [N]
+  Vec3 torque_cap = Vec3::Constant(0.3);  // |n_i| per base axis [N·m]
+  double gripper_cap = 0.1;               // |tau_7| on the gripper joint [N·m]
+  double force_rate = 2000.0;             // per axis [N/s]
+  double torque_rate = 60.0;              // per axis, also the gripper's [N·m/s]
+  double timeout = 0.020;                 // a command older than this starts fading [s]
+  double fade = 0.010;                    // linear fade to zero over this long [s]
+};
+
 struct DeviceModel {
   std::string name;
   std::string description;  // free text, optional in the file
@@ -136,6 +149,7 @@ struct DeviceModel {
   Friction friction;
   CanMapping can;
   CalibrationInfo calibration;
+  ExternalCommandLimits commands;
   bool has_force_sensor = false;
 
   // Unit vector u_i = (cos phi_i, sin phi_i, 0) of arm i, i in {0, 1, 2}; base frame.

@@ -1,0 +1,94 @@
+// SPDX-License-Identifier: MIT
+#pragma once
+// External wrench commands: forces from outside the console (a client on the command port,
+// docs/streams.md, "Commands in") rendered in the operator's hand as tau += J_h^T w (+ the
+// gripper torque on joint 7) on top of the control law, before its per-joint clamp.
+//
+// Safety (ExternalWrenchShaper, applied by the engine's worker each cycle):
+//   - each axis of the command is capped (ExternalCommandLimits: force [N], torque [N·m],
+//     gripper [N·m]);
+//   - the applied wrench moves toward the capped command at most force_rate [N/s] and
+//     torque_rate [N·m/s] per axis (the gripper at torque_rate);
+//   - a command older than `timeout` fades linearly to zero over `fade`, from the value applied
+//     when it timed out (the fade is not rate-limited, so it always ends in `fade`);
+//   - a command from the sender of the last one whose seq is not newer is dropped (the receiver
+//     drops these already; the engine checks again);
+//   - nothing is rendered unless the device is enabled, force output is on, the handle's
+//     kinematics are valid and no program runs; when rendering stops the held command is
+//     dropped and the applied wrench is zero at once (e-stop and faults zero the torque anyway).
+//
+// Threads: ExternalWrenchCommand is plain data, posted by one producer thread (the command
+// receiver) through Engine::postExternalWrench. The shaper belongs to the worker.
+
+#include <cstdint>
+
+#include "hapticon/core/model/device_model.hpp"
+#include "hapticon/core/model/types.hpp"
+
+namespace hapticon::core {
+
+struct ExternalWrenchCommand {
+  std::uint32_t sender = 0;    // the receiver's id of the client (changes with the client)
+  std::uint64_t seq = 0;       // the sender's sequence number (increasing)
+  double t_send = 0.0;         // the sender's CLOCK_MONOTONIC at sending [s] (0: unknown)
+  double t_receive = 0.0;      // CLOCK_MONOTONIC when received [s] (0: when the engine takes it)
+  Vec6 wrench = Vec6::Zero();  // (f [N]; n [N·m]) at the handle point, base frame
+  double gripper = 0.0;        // torque on the gripper joint 7 [N·m]
+};
+
+// The external command in one cycle (TelemetrySample::external).
+struct ExternalWrenchTelemetry {
+  bool active = false;  // a command is held (fresh or fading)
+  bool fading = false;  // older than the timeout, fading to zero
+  bool fresh = false;   // taken from the mailbox this cycle
+  std::uint32_t sender = 0;
+  std::uint64_t seq = 0;          // of the held command
+  double t_send = 0.0;            // its send time (sender's CLOCK_MONOTONIC) [s]
+  double age = 0.0;               // since it was received [s]
+  Vec6 demanded = Vec6::Zero();   // as received (f [N]; n [N·m]), base frame
+  Vec6 applied = Vec6::Zero();    // after caps, rate limit and fade, added to J_h^T w
+  double gripper_demanded = 0.0;  // [N·m]
+  double gripper_applied = 0.0;   // [N·m]
+  bool capped = false;            // some axis of the demand exceeded its cap
+  bool rate_limited = false;      // some axis is still ramping toward the capped demand
+  std::uint64_t accepted = 0;     // commands taken since construction
+  std::uint64_t stale = 0;        // dropped by the engine: seq not newer than the sender's last
+  std::uint64_t timeouts = 0;     // commands that timed out (fades started)
+  // CLOCK_MONOTONIC just after this cycle's torque write [s]: with t_send, the latency from a
+  // command's send to the torque written (same machine).
+  double t_written = 0.0;
+};
+
+class ExternalWrenchShaper {
+ public:
+  // period: the engine's cycle [s].
+  ExternalWrenchShaper(const ExternalCommandLimits& limits, double period)
+      : limits_(limits), period_(period) {}
+
+  // A command taken from the mailbox; delay: its age when taken [s]. False (counted in `stale`)
+  // when its seq is not newer than the last one from the same sender.
+  bool accept(const ExternalWrenchCommand& cmd, double delay);
+  // One cycle. allowed: the engine may render force now. Returns the wrench and gripper torque
+  // to add (zero when not allowed); then ages the held command by one period.
+  void step(bool allowed, Vec6& wrench, double& gripper);
+  // Drops the held command (the applied wrench is zero from the next step).
+  void drop();
+
+  const ExternalWrenchTelemetry& state() const { return state_; }
+  ExternalWrenchTelemetry& state() { return state_; }
+
+ private:
+  ExternalCommandLimits limits_;
+  double period_;
+  ExternalWrenchCommand cmd_;
+  double delay_ = 0.0;       // the held command's age when taken [s]
+  std::uint64_t steps_ = 0;  // cycles since
+  bool have_last_ = false;
+  std::uint32_t last_sender_ = 0;
+  std::uint64_t last_seq_ = 0;
+  Vec6 fade_from_ = Vec6::Zero();
+  double fade_from_gripper_ = 0.0;
+  ExternalWrenchTelemetry state_;
+};
+
+}  // namespace hapticon::core
