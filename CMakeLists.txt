@@ -51,6 +51,8 @@ if(HAPTICON_BUILD_UI)
 endif()
 find_package(CLI11 2.1 REQUIRED)
 add_subdirectory(app)
+# A stand-alone client of the streams (no Hapticon library): the round-trip test runs it.
+add_subdirectory(examples/sphere_client)
 
 if(HAPTICON_BUILD_TESTS)
   enable_testing()

@@ -22,7 +22,9 @@ if(app_tests)
   hapticon_test(hapticon_cli_tests
                 SOURCES ${app_tests} ${CMAKE_CURRENT_SOURCE_DIR}/support/cli_run.cpp
                 DEPS hapticon::cli)
-  add_dependencies(hapticon_cli_tests hapticon-cli)  # tests run the real executable too
+  add_dependencies(hapticon_cli_tests hapticon-cli sphere_client)  # tests run the executables
+  target_compile_definitions(hapticon_cli_tests PRIVATE
+                             HAPTICON_SPHERE_CLIENT="$<TARGET_FILE:sphere_client>")
   target_compile_definitions(hapticon_cli_tests PRIVATE
                              HAPTICON_TEST_PROJECT_VERSION="${PROJECT_VERSION}")
   target_include_directories(hapticon_cli_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)

@@ -167,6 +167,7 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
   registerCalibrateCommands(app, ctx);
   registerCanCommands(app, ctx);
   registerStreamCommands(app, ctx);
+  registerSendWrenchCommands(app, ctx);
 
   try {
     app.parse(argc, argv);

@@ -128,9 +128,10 @@ void registerEstimateCommands(CLI::App& app, CliContext& ctx);    // estimate, b
 void registerSelfTuneCommands(CLI::App& app, CliContext& ctx);    // self-tune-report
 void registerAnalysisCommands(CLI::App& app, CliContext& ctx);    // workspace, accuracy, springs
 void registerRunCommands(CLI::App& app, CliContext& ctx);
-void registerCalibrateCommands(CLI::App& app, CliContext& ctx);         // run (the real-time engine)
+void registerCalibrateCommands(CLI::App& app, CliContext& ctx);   // run (the real-time engine)
 void registerCanCommands(CLI::App& app, CliContext& ctx);         // busload, can-interfaces
 void registerStreamCommands(CLI::App& app, CliContext& ctx);      // stream-echo
+void registerSendWrenchCommands(CLI::App& app, CliContext& ctx);  // send-wrench
 
 // Runs the command line; returns the exit status.
 int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& err);

@@ -15,15 +15,16 @@
 
 #include "backend_options.hpp"
 #include "cli_app.hpp"
+#include "command_options.hpp"
 #include "hapticon/core/engine/device_io.hpp"
 #include "hapticon/core/engine/engine.hpp"
 #include "hapticon/core/estimation/estimator.hpp"
-#include "hapticon/core/simulation/plant_simulator.hpp"
 #include "hapticon/core/recording/recorder.hpp"
+#include "hapticon/core/simulation/plant_simulator.hpp"
 #include "hapticon/device/backends.hpp"
 #include "hapticon/device/canopen/canopen_device.hpp"
-#include "stream_options.hpp"
 #include "hapticon/device/replay/replay_device.hpp"
+#include "stream_options.hpp"
 
 namespace hapticon::cli {
 namespace {
@@ -45,8 +46,9 @@ struct RunOptions {
   bool no_realtime = false;
   int priority = 80;
   double spin_us = 0.0;
-  BackendOptions dev;  // --plant-device and the canopen options
-  StreamOptions streams;  // --stream, --stream-rate, --allow-remote
+  BackendOptions dev;      // --plant-device and the canopen options
+  StreamOptions streams;   // --stream, --stream-rate, --allow-remote
+  CommandOptions command;  // --command (uses --allow-remote too)
 };
 
 // The soft joint spring of --enable-force. Joints 1-6: 1 N*m/rad, 0.02 N*m*s/rad (damping rate
@@ -150,6 +152,8 @@ void runEngine(CliContext& ctx, const RunOptions& given) {
   const auto cycles = static_cast<std::uint64_t>(std::llround(o.duration_s * o.rate_hz));
   if (cycles < 1) throw CliError("--duration: shorter than one period at --rate");
   const std::vector<stream::Endpoint> stream_to = parseStreamOptions(o.streams);
+  const std::optional<stream::Endpoint> command_at =
+      parseCommandOptions(o.command, o.streams.allow_remote);
 
   const core::DeviceModel& model = ctx.model();
   BackendOptions bo = o.dev;
@@ -245,6 +249,12 @@ void runEngine(CliContext& ctx, const RunOptions& given) {
   const std::unique_ptr<stream::StateStreamer> streamer =
       startStreams(*engine, stream_to, o.streams);
 
+  std::unique_ptr<CommandPort> command_port;
+  if (command_at) {
+    command_port = std::make_unique<CommandPort>(*engine, *command_at);
+    command_port->start();
+  }
+
   const auto wall_start = std::chrono::steady_clock::now();
   engine->start();
   engine->wait();
@@ -252,6 +262,7 @@ void runEngine(CliContext& ctx, const RunOptions& given) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   if (recorder) recorder->stop();
   if (streamer) streamer->stop();
+  if (command_port) command_port->stop();
 
   const core::EngineStatus st = engine->status();
   nlohmann::json faults = nlohmann::json::array();
@@ -378,6 +389,7 @@ void runEngine(CliContext& ctx, const RunOptions& given) {
     if (!recorder->error().empty()) doc["record"]["error"] = recorder->error();
   }
   if (streamer) doc["streams"] = streamsJson(*streamer);
+  if (command_port) doc["command"] = command_port->report();
   ctx.print(doc);
 }
 
@@ -437,6 +449,7 @@ void registerRunCommands(CLI::App& app, CliContext& ctx) {
   addBackendOptions(sub, o->dev);
   addReplayOptions(sub, o->dev);
   addStreamOptions(sub, o->streams);
+  addCommandOptions(sub, o->command);
   sub->callback([&ctx, o, sub] {
     o->duration_given = sub->get_option("--duration")->count() > 0;
     ctx.action = [&ctx, o] { runEngine(ctx, *o); };

@@ -18,7 +18,8 @@ void addStreamOptions(CLI::App* sub, StreamOptions& o) {
                   "Send at most this many datagrams per second per stream, decimating by device "
                   "time [Hz] (0: every cycle)");
   sub->add_flag("--allow-remote", o.allow_remote,
-                "Allow stream addresses outside 127.0.0.0/8 (the state then leaves this machine)");
+                "Allow stream and --command addresses outside 127.0.0.0/8 (the state then leaves "
+                "this machine, and commands may come from another)");
   sub->add_option("--stream-priority", o.priority,
                   "SCHED_FIFO priority of the streams' thread, below the engine's (0: normal "
                   "scheduling; refused without the permission, then normal)");

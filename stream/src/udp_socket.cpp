@@ -99,6 +99,12 @@ int UdpSocket::send(std::span<const std::uint8_t> bytes) noexcept {
 }
 
 long UdpSocket::receive(std::span<std::uint8_t> buffer, double timeout_s) noexcept {
+  SourceAddress ignored;
+  return receive(buffer, timeout_s, ignored);
+}
+
+long UdpSocket::receive(std::span<std::uint8_t> buffer, double timeout_s,
+                        SourceAddress& from) noexcept {
   pollfd p{fd_, POLLIN, 0};
   const int ms = timeout_s <= 0.0 ? 0 : static_cast<int>(std::ceil(timeout_s * 1e3));
   for (;;) {
@@ -109,8 +115,15 @@ long UdpSocket::receive(std::span<std::uint8_t> buffer, double timeout_s) noexce
       return -1;
     }
     // MSG_TRUNC: the return value is the datagram's real length, even when it was cut.
-    const ssize_t n = ::recv(fd_, buffer.data(), buffer.size(), MSG_TRUNC | MSG_DONTWAIT);
-    if (n >= 0) return static_cast<long>(n);
+    sockaddr_in a{};
+    socklen_t len = sizeof(a);
+    const ssize_t n = ::recvfrom(fd_, buffer.data(), buffer.size(), MSG_TRUNC | MSG_DONTWAIT,
+                                 reinterpret_cast<sockaddr*>(&a), &len);
+    if (n >= 0) {
+      from.address = ntohl(a.sin_addr.s_addr);
+      from.port = ntohs(a.sin_port);
+      return static_cast<long>(n);
+    }
     if (errno == EINTR || errno == EAGAIN) continue;
     return -1;
   }

@@ -24,6 +24,13 @@ class SocketError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// Where a datagram came from (host byte order).
+struct SourceAddress {
+  std::uint32_t address = 0;
+  std::uint16_t port = 0;
+  bool operator==(const SourceAddress&) const = default;
+};
+
 class UdpSocket {
  public:
   // A socket sending datagrams to `to`. Throws SocketError.
@@ -53,6 +60,8 @@ class UdpSocket {
   // datagram), kReceiveTimeout when none came, or -1 on an error (errno set).
   static constexpr long kReceiveTimeout = -2;
   long receive(std::span<std::uint8_t> buffer, double timeout_s) noexcept;
+  // The same, with the sender's address.
+  long receive(std::span<std::uint8_t> buffer, double timeout_s, SourceAddress& from) noexcept;
 
  private:
   explicit UdpSocket(int fd) : fd_(fd) {}

@@ -1,0 +1,142 @@
+// SPDX-License-Identifier: MIT
+// CommandReceiver: the rules through process() (no socket: malformed, one sender at a time,
+// duplicate, out of order, stale) and one run on a 127.0.0.1 socket end to end.
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "hapticon/stream/command_packet.hpp"
+#include "hapticon/stream/command_receiver.hpp"
+#include "stream_test_support.hpp"
+
+namespace hapticon::stream {
+namespace {
+
+using Bytes = std::vector<std::uint8_t>;
+constexpr std::uint32_t kLoopback = 0x7F000001;
+
+Bytes packet(std::uint64_t seq, double fx, double t_send = 0.0) {
+  CommandPacket p;
+  p.seq = seq;
+  p.t_send = t_send;
+  p.wrench = {fx, -1.0, 0.5, 0.01, 0.0, -0.02};
+  p.gripper = 0.003;
+  CommandBinaryBuffer b;
+  encodeCommandBinary(p, b);
+  return Bytes(b.begin(), b.end());
+}
+
+struct Collect {
+  std::mutex m;
+  std::vector<core::ExternalWrenchCommand> got;
+  CommandReceiver::Sink sink() {
+    return [this](const core::ExternalWrenchCommand& c) {
+      std::lock_guard lock(m);
+      got.push_back(c);
+    };
+  }
+};
+
+TEST(CommandReceiver, AcceptsInOrderCommandsFromOneSenderAndCountsEveryDrop) {
+  Collect c;
+  CommandReceiver r(StreamFormat::Binary, c.sink());
+  const SourceAddress a{kLoopback, 40000}, b{kLoopback, 40001};
+  EXPECT_TRUE(r.process(packet(1, 2.0), a, 10.0));
+  EXPECT_TRUE(r.process(packet(2, 3.0), a, 10.001));
+  EXPECT_FALSE(r.process(packet(2, 3.0), a, 10.002));  // duplicate
+  EXPECT_FALSE(r.process(packet(1, 3.0), a, 10.003));  // out of order
+  EXPECT_FALSE(r.process(packet(9, 3.0), b, 10.004));  // another sender
+  const Bytes bad(10, 0);
+  EXPECT_FALSE(r.process(bad, a, 10.005));            // malformed
+  EXPECT_TRUE(r.process(packet(5, 4.0), a, 10.006));  // a gap is fine
+  // Stale on arrival (same clock: loopback): older than 20 ms.
+  EXPECT_FALSE(r.process(packet(6, 4.0, 10.006), a, 10.030));
+  EXPECT_TRUE(r.process(packet(7, 4.0, 10.025), a, 10.030));
+
+  CommandReceiverStatus s = r.status();
+  EXPECT_EQ(s.counts.datagrams, 9u);
+  EXPECT_EQ(s.counts.accepted, 4u);
+  EXPECT_EQ(s.counts.duplicate, 1u);
+  EXPECT_EQ(s.counts.out_of_order, 1u);
+  EXPECT_EQ(s.counts.other_sender, 1u);
+  EXPECT_EQ(s.counts.stale, 1u);
+  EXPECT_EQ(s.counts.malformed[static_cast<std::size_t>(DecodeError::BadMagic)], 1u);
+  EXPECT_EQ(s.counts.droppedTotal(), 5u);
+  EXPECT_EQ(s.client.address, "127.0.0.1:40000");
+  EXPECT_EQ(s.client.sender, 1u);
+  EXPECT_EQ(s.client.last_seq, 7u);
+  ASSERT_EQ(c.got.size(), 4u);
+  EXPECT_EQ(c.got[1].seq, 2u);
+  EXPECT_EQ(c.got[1].wrench(0), 3.0);
+  EXPECT_EQ(c.got[1].wrench(5), -0.02);
+  EXPECT_EQ(c.got[1].gripper, 0.003);
+  EXPECT_EQ(c.got[1].t_receive, 10.001);
+  EXPECT_EQ(c.got[3].t_send, 10.025);
+
+  // The owner silent for more than 0.5 s: the next sender takes over with its own sequence.
+  EXPECT_FALSE(r.process(packet(1, 1.0), b, 10.4));
+  EXPECT_TRUE(r.process(packet(1, 1.0), b, 10.6));
+  s = r.status();
+  EXPECT_EQ(s.client.sender, 2u);
+  EXPECT_EQ(s.client.address, "127.0.0.1:40001");
+  EXPECT_EQ(s.counts.senders, 2u);
+  EXPECT_EQ(c.got.back().sender, 2u);
+  EXPECT_FALSE(r.process(packet(8, 1.0), a, 10.61));  // the old owner is now the other one
+}
+
+TEST(CommandReceiver, JsonCommandsAndMalformedOnesByReason) {
+  Collect c;
+  CommandReceiver r(StreamFormat::Json, c.sink());
+  const SourceAddress a{kLoopback, 40000};
+  const auto feed = [&](std::string_view t, double now) {
+    return r.process(
+        std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(t.data()), t.size()), a,
+        now);
+  };
+  EXPECT_TRUE(feed(R"({"version":1,"seq":1,"wrench":[1,2,3,0,0,0],"gripper":0.01})", 1.0));
+  EXPECT_FALSE(feed(R"({"version":2,"seq":2,"wrench":[1,2,3,0,0,0]})", 1.001));
+  EXPECT_FALSE(feed(R"({"version":1,"seq":2,"wrench":[1,2,3]})", 1.002));
+  EXPECT_FALSE(feed("not json", 1.003));
+  const CommandReceiverStatus s = r.status();
+  EXPECT_EQ(s.counts.accepted, 1u);
+  EXPECT_EQ(s.counts.malformed[static_cast<std::size_t>(DecodeError::WrongVersion)], 1u);
+  EXPECT_EQ(s.counts.malformed[static_cast<std::size_t>(DecodeError::WrongLength)], 1u);
+  EXPECT_EQ(s.counts.malformed[static_cast<std::size_t>(DecodeError::NotJson)], 1u);
+  EXPECT_EQ(s.last_error.error, DecodeError::NotJson);
+  ASSERT_EQ(c.got.size(), 1u);
+  EXPECT_EQ(c.got[0].wrench(2), 3.0);
+}
+
+TEST(CommandReceiver, ReceivesOnTheLoopbackPort) {
+  Collect c;
+  const Endpoint at = parseEndpoint("bin:127.0.0.1:" + std::to_string(test::freeLoopbackPort()));
+  CommandReceiver r(at, c.sink());
+  r.start();
+  UdpSocket tx = UdpSocket::sender(at);
+  for (std::uint64_t k = 1; k <= 5; ++k) {
+    const Bytes b = packet(k, static_cast<double>(k));
+    ASSERT_EQ(tx.send(b), 0);
+  }
+  const Bytes junk(300, 0xAB);
+  ASSERT_EQ(tx.send(junk), 0);
+  // Wait for all six datagrams (no assertion on how long it takes).
+  for (int i = 0; i < 400 && r.status().counts.datagrams < 6; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  r.stop();
+  const CommandReceiverStatus s = r.status();
+  EXPECT_EQ(s.counts.datagrams, 6u);
+  EXPECT_EQ(s.counts.accepted, 5u);
+  EXPECT_EQ(s.counts.malformedTotal(), 1u);
+  EXPECT_EQ(s.client.address.rfind("127.0.0.1:", 0), 0u) << s.client.address;
+  ASSERT_EQ(c.got.size(), 5u);
+  EXPECT_EQ(c.got[4].wrench(0), 5.0);
+  EXPECT_GT(c.got[4].t_receive, 0.0);
+}
+
+}  // namespace
+}  // namespace hapticon::stream
