@@ -195,6 +195,9 @@ DecodeResult decodeJson(std::string_view text, StatePacket& out) {
     // A parse error at the end of the input: the text stopped early.
     if (e.byte >= text.size()) return {DecodeError::Truncated, "the JSON text ends early"};
     return {DecodeError::NotJson, "not valid JSON"};
+  } catch (const json::exception&) {
+    // E.g. out_of_range.406: a number beyond a double's range (1e999).
+    return {DecodeError::BadValue, "a number out of range"};
   }
   if (!doc.is_object()) return {DecodeError::NotJson, "not a JSON object"};
 
