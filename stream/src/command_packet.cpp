@@ -10,33 +10,18 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 
+#include "wire_detail.hpp"
+
 namespace hapticon::stream {
 
 namespace {
 
+using detail::getDouble;
+using detail::getUint;
+using detail::putDouble;
+using detail::putUint;
+
 using nlohmann::json;
-
-template <typename U>
-void putUint(std::uint8_t* p, U v) {
-  for (std::size_t i = 0; i < sizeof(U); ++i)
-    p[i] = static_cast<std::uint8_t>(v >> (8 * i));
-}
-
-template <typename U>
-U getUint(const std::uint8_t* p) {
-  U v = 0;
-  for (std::size_t i = 0; i < sizeof(U); ++i)
-    v = static_cast<U>(v | (static_cast<U>(p[i]) << (8 * i)));
-  return v;
-}
-
-void putDouble(std::uint8_t* p, double v) {
-  putUint<std::uint64_t>(p, std::bit_cast<std::uint64_t>(v));
-}
-
-double getDouble(const std::uint8_t* p) {
-  return std::bit_cast<double>(getUint<std::uint64_t>(p));
-}
 
 DecodeResult finiteAll(const CommandPacket& p) {
   if (!std::isfinite(p.t_send)) return {DecodeError::BadValue, "t_send"};
@@ -99,14 +84,7 @@ std::size_t encodeCommandJson(const CommandPacket& p, CommandJsonBuffer& out) {
 DecodeResult decodeCommandJson(std::string_view text, CommandPacket& out) {
   if (text.size() > kMaxCommandJsonSize) return {DecodeError::Oversized, "longer than 1024 bytes"};
   json doc;
-  try {
-    doc = json::parse(text.begin(), text.end());
-  } catch (const json::parse_error& e) {
-    if (e.byte >= text.size()) return {DecodeError::Truncated, "the JSON text ends early"};
-    return {DecodeError::NotJson, "not valid JSON"};
-  } catch (const json::exception&) {  // e.g. a number too large for a double
-    return {DecodeError::NotJson, "not valid JSON (a number out of range)"};
-  }
+  if (const DecodeResult r = detail::parseJsonDatagram(text, doc); !r.ok()) return r;
   if (!doc.is_object()) return {DecodeError::NotJson, "not a JSON object"};
   const auto version = doc.find("version");
   if (version == doc.end()) return {DecodeError::MissingField, "version"};

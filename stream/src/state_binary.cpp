@@ -4,32 +4,16 @@
 #include <cstring>
 
 #include "hapticon/stream/state_packet.hpp"
+#include "wire_detail.hpp"
 
 namespace hapticon::stream {
 
 namespace {
 
-template <typename U>
-void putUint(std::uint8_t* p, U v) {
-  for (std::size_t i = 0; i < sizeof(U); ++i)
-    p[i] = static_cast<std::uint8_t>(v >> (8 * i));
-}
-
-template <typename U>
-U getUint(const std::uint8_t* p) {
-  U v = 0;
-  for (std::size_t i = 0; i < sizeof(U); ++i)
-    v = static_cast<U>(v | (static_cast<U>(p[i]) << (8 * i)));
-  return v;
-}
-
-void putDouble(std::uint8_t* p, double v) {
-  putUint<std::uint64_t>(p, std::bit_cast<std::uint64_t>(v));
-}
-
-double getDouble(const std::uint8_t* p) {
-  return std::bit_cast<double>(getUint<std::uint64_t>(p));
-}
+using detail::getDouble;
+using detail::getUint;
+using detail::putDouble;
+using detail::putUint;
 
 template <std::size_t N>
 void putDoubles(std::uint8_t* base, std::size_t offset, const std::array<double, N>& v) {

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "hapticon/stream/state_packet.hpp"
+#include "wire_detail.hpp"
 
 namespace hapticon::stream {
 
@@ -189,16 +190,7 @@ std::size_t encodeJson(const StatePacket& p, JsonBuffer& out) {
 DecodeResult decodeJson(std::string_view text, StatePacket& out) {
   if (text.size() > kMaxJsonPacketSize) return {DecodeError::Oversized, "longer than 4096 bytes"};
   json doc;
-  try {
-    doc = json::parse(text.begin(), text.end());
-  } catch (const json::parse_error& e) {
-    // A parse error at the end of the input: the text stopped early.
-    if (e.byte >= text.size()) return {DecodeError::Truncated, "the JSON text ends early"};
-    return {DecodeError::NotJson, "not valid JSON"};
-  } catch (const json::exception&) {
-    // E.g. out_of_range.406: a number beyond a double's range (1e999).
-    return {DecodeError::BadValue, "a number out of range"};
-  }
+  if (const DecodeResult r = detail::parseJsonDatagram(text, doc); !r.ok()) return r;
   if (!doc.is_object()) return {DecodeError::NotJson, "not a JSON object"};
 
   std::uint64_t version = 0;

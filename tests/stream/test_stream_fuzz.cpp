@@ -115,8 +115,8 @@ TEST(StreamFuzz, JsonTruncatedVersionedAndOversizedAreRejectedByReason) {
   EXPECT_EQ(jsonError(replaced("\"seq\":2", "\"seq\":2.5")), DecodeError::WrongType);
   EXPECT_EQ(jsonError(replaced("\"state\":3", "\"state\":9")), DecodeError::BadValue);
   // A number beyond a double's range makes the JSON library throw out_of_range, not a parse
-  // error: it is a bad value, never an escaped exception.
-  EXPECT_EQ(jsonError(replaced("\"seq\":2", "\"seq\":1e999")), DecodeError::BadValue);
+  // error: it is refused as not JSON (as the command decoder does), never an escaped exception.
+  EXPECT_EQ(jsonError(replaced("\"seq\":2", "\"seq\":1e999")), DecodeError::NotJson);
   EXPECT_EQ(jsonError(replaced("\"angle\":", "\"angel\":")), DecodeError::MissingField);
   EXPECT_EQ(jsonError(replaced("\"handle\":{", "\"handle\":[{")), DecodeError::NotJson);
   EXPECT_EQ(jsonError(Bytes{'[', '1', ']'}), DecodeError::NotJson);
