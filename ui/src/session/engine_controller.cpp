@@ -71,16 +71,26 @@ QString defaultRecordingName() {
 EngineController::EngineController(DeviceSession& session, QObject* parent)
     : QObject(parent), session_(session), history_(1000) {
   device::registerBuiltinBackends();
+  commands_ = std::make_unique<stream::CommandArbiter>([this](const core::ExternalWrenchCommand& c) {
+    std::lock_guard lock(command_target_mutex_);
+    if (command_target_ != nullptr) command_target_->postExternalWrench(c);
+  });
   timer_.setTimerType(Qt::PreciseTimer);
   connect(&timer_, &QTimer::timeout, this, &EngineController::tick);
   setUpdateRate(update_hz_);
 }
 
 EngineController::~EngineController() {
+  setCommandTarget(nullptr);
   timer_.stop();
   recorder_.reset();
   subscription_.reset();
   engine_.reset();
+}
+
+void EngineController::setCommandTarget(core::Engine* engine) {
+  std::lock_guard lock(command_target_mutex_);
+  command_target_ = engine;
 }
 
 void EngineController::setUpdateRate(double hz) {
@@ -150,10 +160,12 @@ QString EngineController::connectDevice(const ConnectionSettings& settings) {
   subscription_ = std::move(subscription);
   engine_ = std::move(engine);
   backend_ = backend;
+  setCommandTarget(engine_.get());
   if (settings.mode != EngineMode::Stepped) {
     try {
       engine_->start();
     } catch (const std::exception& e) {
+      setCommandTarget(nullptr);
       subscription_.reset();
       backend_ = nullptr;
       engine_.reset();
@@ -177,6 +189,7 @@ void EngineController::disconnectDevice() {
   refreshStatus();
   timer_.stop();
   pending_.clear();
+  setCommandTarget(nullptr);
   subscription_.reset();
   backend_ = nullptr;
   engine_.reset();

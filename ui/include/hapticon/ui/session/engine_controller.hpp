@@ -27,12 +27,14 @@
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
 #include "hapticon/core/engine/device_io.hpp"
 #include "hapticon/core/engine/engine.hpp"
 #include "hapticon/core/recording/recorder.hpp"
+#include "hapticon/stream/command_arbiter.hpp"
 #include "hapticon/ui/session/telemetry_history.hpp"
 
 namespace hapticon::ui {
@@ -138,6 +140,11 @@ class EngineController : public QObject {
   // The newest sample drained (valid when hasLatest()).
   const core::TelemetrySample& latest() const { return latest_; }
   bool hasLatest() const { return has_latest_; }
+  // Every external command source of the console (the command port, DDS, the haptic scene)
+  // posts through this arbiter (stream/command_arbiter.hpp: one source at a time) into the
+  // current engine's external wrench slot. It lives as long as the controller; with no engine
+  // connected, what is posted goes nowhere. Any thread may post (the sources' own threads).
+  stream::CommandArbiter& commands() { return *commands_; }
   const ControllerStatus& status() const { return status_; }
   const DeviceSession& session() const { return session_; }
   // Telemetry drains performed since construction (one per timer tick while connected).
@@ -179,6 +186,11 @@ class EngineController : public QObject {
   std::uint64_t seen_fault_count_ = 0;
   QElapsedTimer rate_clock_;
   std::uint64_t rate_cycles_ = 0;
+  // The engine the arbiter posts to: set once the engine exists, cleared before it is destroyed.
+  void setCommandTarget(core::Engine* engine);
+  std::mutex command_target_mutex_;
+  core::Engine* command_target_ = nullptr;
+  std::unique_ptr<stream::CommandArbiter> commands_;
 };
 
 }  // namespace hapticon::ui
