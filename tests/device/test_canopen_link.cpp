@@ -241,9 +241,9 @@ TEST(CanopenLink, FiftyConnectionsInARowFromWhateverTheLastOneLeft) {
 }
 
 // A master in a child process, killed with SIGKILL while it runs the cycle with torque (param
-// false) or while it sets the drives up (true: a few ms into configure(), mid-SDO or waiting for
-// the boot-ups); the next master (this process) connects to the same emulator and enables the
-// drives.
+// false) or while it sets the drives up (true: just after the emulator answered its first SDO
+// request, inside configure()); the next master (this process) connects to the same emulator
+// and enables the drives.
 class CanopenKill : public ::testing::TestWithParam<bool> {};
 
 TEST_P(CanopenKill, AMasterKilledMidConnectionDoesNotStopTheNext) {
@@ -306,7 +306,13 @@ TEST_P(CanopenKill, AMasterKilledMidConnectionDoesNotStopTheNext) {
   char c = 0;
   pollfd p{ready[0], POLLIN, 0};
   const bool up = ::poll(&p, 1, 20000) == 1 && ::read(ready[0], &c, 1) == 1;
-  if (during_setup) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  if (during_setup) {
+    // Kill it inside the set-up: once the emulator has answered its first SDO request (bounded
+    // wait; the child blocks in configure() until the emulator answers).
+    for (int i = 0; i < 20000 && emu.sdoRequests() == 0; ++i)
+      std::this_thread::sleep_for(std::chrono::microseconds(100));
+    EXPECT_GT(emu.sdoRequests(), 0u) << "the first master sent no SDO request";
+  }
   ::kill(child, SIGKILL);
   int status = 0;
   ::waitpid(child, &status, 0);

@@ -228,6 +228,7 @@ std::uint32_t DriveEmulator::writeObject(Node& n, std::uint16_t index, std::uint
 void DriveEmulator::handleSdo(Bus& bus, Node& n, const CanFrame& f) {
   if (n.nmt == NmtState::Stopped) return;
   if (f.len != 8) return;
+  sdo_requests_.fetch_add(1);
   const std::uint8_t cmd = f.data[0];
   const std::uint16_t index = le16(&f.data[1]);
   const std::uint8_t sub = f.data[3];

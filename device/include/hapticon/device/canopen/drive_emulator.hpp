@@ -111,6 +111,8 @@ class DriveEmulator {
   // Observation.
   std::vector<EmulatedDriveStatus> status() const;
   std::uint64_t syncCount() const;
+  // SDO requests handled since construction (a master's set-up under way).
+  std::uint64_t sdoRequests() const { return sdo_requests_.load(); }
   const CanopenMapping& mapping() const { return mapping_; }
 
  private:
@@ -148,6 +150,7 @@ class DriveEmulator {
   bool plant_started_ = false;
   std::thread thread_;
   std::atomic<bool> stop_{false};
+  std::atomic<std::uint64_t> sdo_requests_{0};
 };
 
 }  // namespace hapticon::device
