@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "cli_run.hpp"
+#include "udp_ports.hpp"
 
 namespace hapticon::cli {
 namespace {
@@ -32,35 +33,8 @@ namespace {
 using nlohmann::json;
 const auto run = test::runCliInProcess;
 
-int probe(std::uint16_t port) {
-  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  a.sin_port = htons(port);
-  const int r = ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a)) == 0 ? 0 : errno;
-  ::close(fd);
-  return r;
-}
-
-std::uint16_t freePort() {
-  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a));
-  socklen_t len = sizeof(a);
-  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
-  ::close(fd);
-  return ntohs(a.sin_port);
-}
-
-void waitBound(std::uint16_t port) {
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-  while (probe(port) != EADDRINUSE && std::chrono::steady_clock::now() < deadline)
-    std::this_thread::sleep_for(std::chrono::milliseconds(1));
-  ASSERT_EQ(probe(port), EADDRINUSE) << "nothing bound 127.0.0.1:" << port;
-}
+using test::freeUdpPort;
+using test::waitUdpPortBound;
 
 std::string shellOutput(const std::string& cmd) {
   std::string out;
@@ -74,13 +48,13 @@ std::string shellOutput(const std::string& cmd) {
 }
 
 TEST(CliCommand, SendWrenchReachesTheEngineAndTheReportCountsIt) {
-  const std::uint16_t q = freePort();
+  const std::uint16_t q = freeUdpPort();
   test::CliResult r;
   std::thread t([&] {
     r = run({"run", "--device", "sim", "--rate", "1000", "--duration", "0.6", "--no-realtime",
              "--enable-force", "--command", "json:127.0.0.1:" + std::to_string(q)});
   });
-  waitBound(q);
+  waitUdpPortBound(q);
   const test::CliResult s =
       run({"send-wrench", "--to", "json:127.0.0.1:" + std::to_string(q), "--force", "0.5,0,-0.25",
            "--torque", "0,0.01,0", "--rate", "200", "--duration", "0.2"});
@@ -121,10 +95,10 @@ TEST(CliCommand, BadSpecsAreRefused) {
 }
 
 TEST(CliCommand, SphereClientRoundTrip) {
-  const std::uint16_t p = freePort();
-  std::uint16_t q = freePort();
+  const std::uint16_t p = freeUdpPort();
+  std::uint16_t q = freeUdpPort();
   while (q == p)
-    q = freePort();
+    q = freeUdpPort();
   const std::string log = ::testing::TempDir() + "hapticon_sphere_client.csv";
   const double radius = 0.05, stiffness = 300.0;
   std::string client_out;
@@ -134,7 +108,7 @@ TEST(CliCommand, SphereClientRoundTrip) {
                              " --relative --center 0,0,0.046 --radius 0.05 --stiffness 300" +
                              " --duration 2.5 --log " + log);
   });
-  waitBound(p);
+  waitUdpPortBound(p);
   const test::CliResult r =
       run({"run", "--device", "sim", "--rate", "1000", "--duration", "1.5", "--no-realtime",
            "--enable-force", "--stream", "bin:127.0.0.1:" + std::to_string(p), "--command",

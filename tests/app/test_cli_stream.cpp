@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "cli_run.hpp"
+#include "udp_ports.hpp"
 
 namespace hapticon::cli {
 namespace {
@@ -28,33 +29,12 @@ namespace {
 using nlohmann::json;
 const auto run = test::runCliInProcess;
 
-// Binds a probe to 127.0.0.1:port: 0 when it was free (then closed again), else the errno.
-int probe(std::uint16_t port) {
-  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  a.sin_port = htons(port);
-  const int r = ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a)) == 0 ? 0 : errno;
-  ::close(fd);
-  return r;
-}
-
-std::uint16_t freePort() {
-  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a));
-  socklen_t len = sizeof(a);
-  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
-  ::close(fd);
-  return ntohs(a.sin_port);
-}
+using test::freeUdpPort;
+using test::waitUdpPortBound;
 
 // stream-echo on its own thread; start() returns once it has bound its port.
 struct Echo {
-  std::uint16_t port = freePort();
+  std::uint16_t port = freeUdpPort();
   test::CliResult result;
   std::thread thread;
 
@@ -63,11 +43,7 @@ struct Echo {
                                   format + ":127.0.0.1:" + std::to_string(port)};
     args.insert(args.end(), extra.begin(), extra.end());
     thread = std::thread([this, args] { result = run(args); });
-    // Bound when a probe can no longer bind the port (the deadline only guards against a hang).
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-    while (probe(port) != EADDRINUSE && std::chrono::steady_clock::now() < deadline)
-      std::this_thread::sleep_for(std::chrono::milliseconds(1));
-    ASSERT_EQ(probe(port), EADDRINUSE) << "stream-echo did not bind 127.0.0.1:" << port;
+    waitUdpPortBound(port, "stream-echo never");
   }
   json finish() {
     thread.join();
@@ -153,7 +129,7 @@ TEST(CliStream, StreamRateDecimatesByDeviceTime) {
 
 TEST(CliStream, StreamEchoWithNothingToHearReportsZero) {
   const test::CliResult r =
-      run({"stream-echo", "--listen", "json:127.0.0.1:" + std::to_string(freePort()), "--duration",
+      run({"stream-echo", "--listen", "json:127.0.0.1:" + std::to_string(freeUdpPort()), "--duration",
            "0.05"});
   ASSERT_EQ(r.code, 0) << r.err;
   const json j = json::parse(r.out);
