@@ -12,8 +12,10 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <stdexcept>
+#include <thread>
 
 #include "engine/engine_detail.hpp"
 
@@ -239,6 +241,12 @@ void Engine::threadMain() {
     while (more()) {
       applyCommands();
       cycle(period_, 0.0, monotonicNow());
+      if (sample_.hold) {
+        // A paused replay: no sample is due until it resumes. Free run is never real time, so
+        // wait a little instead of spinning a core on read().
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        continue;
+      }
       ++done;
     }
   } else {
