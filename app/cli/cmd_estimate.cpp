@@ -61,6 +61,14 @@ Samples loadSamples(const std::string& path) {
   try {
     // The rate the replay backend runs the same file at (one code path).
     s.rate_hz = core::recordingRate(rec);
+    // Every value used finite, as the replay backend checks the same file: a NaN from an
+    // encoder is refused with its line and column, never estimated over.
+    std::vector<std::string> used = core::recordingInputColumns();
+    if (rec.hasTruth()) {
+      for (std::string& c : core::truthCsvColumns())
+        used.push_back(std::move(c));
+    }
+    core::requireFinite(rec, used);
   } catch (const core::RecordingCsvError& e) {
     throw CliError(std::string("--input: ") + e.what());
   }

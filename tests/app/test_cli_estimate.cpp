@@ -144,6 +144,24 @@ TEST(CliEstimate, BadInputIsExitTwoWithOneLine) {
   const std::string with_truth = writeRecording("tt_err.csv", true);
   expectError(run({"truth-tune", "--input", with_truth, "--signal", "jerk"}), "--signal");
   expectError(run({"truth-tune", "--input", with_truth, "--grid-points", "0"}), "--grid-points");
+  // A NaN from an encoder on data line 11 (file line 12): refused where it is, as replay does.
+  const std::string nan_file = tempPath("nan.csv");
+  {
+    std::ifstream src(in);
+    std::ofstream dst(nan_file);
+    std::string line;
+    for (int i = 0; std::getline(src, line) && i < 30; ++i) {
+      if (i == 11) {
+        const std::size_t a = line.find(',');
+        const std::size_t b = line.find(',', a + 1);
+        const std::size_t c = line.find(',', b + 1);
+        line = line.substr(0, b) + ",nan" + line.substr(c);  // qm2
+      }
+      dst << line << "\n";
+    }
+  }
+  expectError(run({"estimate", "--input", nan_file, "--out", tempPath("x.csv")}),
+              "line 12, column 3 (qm2): expected a finite number, got nan");
 }
 
 TEST(CliBenchmark, RunsEveryEstimatorOnOneSimulation) {
