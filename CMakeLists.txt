@@ -23,6 +23,28 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(Threads REQUIRED)
 
+# The DDS transport (stream/dds, hapticon::dds): the state on ROS 2 topics over Eclipse Cyclone
+# DDS. On by default when Cyclone DDS is found; forcing it on without the package is an error.
+find_package(CycloneDDS QUIET CONFIG)
+if(CycloneDDS_FOUND)
+  set(hapticon_dds_default ON)
+else()
+  set(hapticon_dds_default OFF)
+endif()
+option(HAPTICON_WITH_DDS "Build the DDS transport (ROS 2 topics; needs Cyclone DDS)"
+       ${hapticon_dds_default})
+if(HAPTICON_WITH_DDS AND NOT CycloneDDS_FOUND)
+  message(FATAL_ERROR "HAPTICON_WITH_DDS is ON but Cyclone DDS was not found: install "
+                      "cyclonedds-dev and cyclonedds-tools (scripts/install-deps.sh), or "
+                      "configure with -DHAPTICON_WITH_DDS=OFF")
+endif()
+if(HAPTICON_WITH_DDS)
+  message(STATUS "DDS transport: ON (Cyclone DDS ${CycloneDDS_VERSION})")
+else()
+  message(STATUS "DDS transport: OFF (Cyclone DDS not found: install cyclonedds-dev and "
+                 "cyclonedds-tools, scripts/install-deps.sh, to build it)")
+endif()
+
 # Where the reference device description lives, for tools run from the build tree.
 set(HAPTICON_RESOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/resources)
 

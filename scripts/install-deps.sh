@@ -16,6 +16,8 @@ packages=(
   # the Qt console (qt6-datavisualization-dev's CMake package needs qt6-declarative-dev)
   qt6-base-dev qt6-charts-dev qt6-datavisualization-dev qt6-declarative-dev libqt6opengl6-dev
   qt6-qpa-plugins
+  # the DDS transport (ROS 2 topics, HAPTICON_WITH_DDS): Cyclone DDS and its IDL compiler
+  cyclonedds-dev cyclonedds-tools
   # rendered text on a minimal machine, and a display for tests of 3D views
   fonts-dejavu-core fontconfig xvfb xauth libgl1-mesa-dri libglx-mesa0
   # the Debian package: man pages from --help, and the checks of the package, the desktop entry

@@ -7,3 +7,8 @@ hapticon_library(hapticon_stream ALIAS hapticon::stream
   DEPS hapticon::core
   PRIVATE_DEPS nlohmann_json::nlohmann_json)
 target_include_directories(hapticon_stream PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+
+# hapticon::dds: the same state on ROS 2 topics over Cyclone DDS, and the DDS command topic.
+if(HAPTICON_WITH_DDS)
+  add_subdirectory(dds)
+endif()

@@ -17,6 +17,16 @@ hapticon_test(hapticon_stream_tests SOURCES ${stream_tests}
               DEPS hapticon::stream hapticon::device nlohmann_json::nlohmann_json)
 target_include_directories(hapticon_stream_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 
+# The DDS transport (HAPTICON_WITH_DDS): topics, commands and configuration over Cyclone DDS on
+# the loopback configuration. The engine tests' scripted device renders the commands.
+if(HAPTICON_WITH_DDS)
+  file(GLOB dds_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/dds/*.cpp)
+  hapticon_test(hapticon_dds_tests SOURCES ${dds_tests}
+                DEPS hapticon::dds hapticon_dds_types hapticon::device)
+  target_include_directories(hapticon_dds_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support
+                             ${CMAKE_CURRENT_SOURCE_DIR}/stream ${CMAKE_CURRENT_SOURCE_DIR}/core)
+endif()
+
 file(GLOB app_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/*.cpp)
 if(app_tests)
   hapticon_test(hapticon_cli_tests
