@@ -10,6 +10,9 @@ target_include_directories(hapticon_cli_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/c
 target_link_libraries(hapticon_cli_lib PUBLIC hapticon::core hapticon::device hapticon::stream
                                               CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_link_libraries(hapticon_cli_lib PRIVATE hapticon::version)
+if(HAPTICON_WITH_DDS)
+  target_link_libraries(hapticon_cli_lib PUBLIC hapticon::dds)
+endif()
 hapticon_target_defaults(hapticon_cli_lib)
 
 add_executable(hapticon-cli cli/main.cpp)

@@ -16,6 +16,7 @@
 #include "backend_options.hpp"
 #include "cli_app.hpp"
 #include "command_options.hpp"
+#include "dds_options.hpp"
 #include "hapticon/core/engine/device_io.hpp"
 #include "hapticon/core/engine/engine.hpp"
 #include "hapticon/core/estimation/estimator.hpp"
@@ -49,6 +50,7 @@ struct RunOptions {
   BackendOptions dev;      // --plant-device and the canopen options
   StreamOptions streams;   // --stream, --stream-rate, --allow-remote
   CommandOptions command;  // --command (uses --allow-remote too)
+  DdsCliOptions dds;       // --dds-domain, --dds-config (--stream dds, --command dds)
 };
 
 // The soft joint spring of --enable-force. Joints 1-6: 1 N*m/rad, 0.02 N*m*s/rad (damping rate
@@ -152,8 +154,10 @@ void runEngine(CliContext& ctx, const RunOptions& given) {
   const auto cycles = static_cast<std::uint64_t>(std::llround(o.duration_s * o.rate_hz));
   if (cycles < 1) throw CliError("--duration: shorter than one period at --rate");
   const std::vector<stream::Endpoint> stream_to = parseStreamOptions(o.streams);
-  const std::optional<stream::Endpoint> command_at =
-      parseCommandOptions(o.command, o.streams.allow_remote);
+  const bool stream_dds = streamsDds(o.streams);
+  const CommandTargets command_at = parseCommandOptions(o.command, o.streams.allow_remote);
+  // Bad DDS options are refused before the engine starts; the domain is held for the run.
+  const auto dds_domain = stream_dds || command_at.dds ? openDdsDomain(o.dds) : nullptr;
 
   const core::DeviceModel& model = ctx.model();
   BackendOptions bo = o.dev;
@@ -249,9 +253,15 @@ void runEngine(CliContext& ctx, const RunOptions& given) {
   const std::unique_ptr<stream::StateStreamer> streamer =
       startStreams(*engine, stream_to, o.streams);
 
+  std::unique_ptr<DdsStream> dds_stream;
+  if (stream_dds) {
+    dds_stream =
+        std::make_unique<DdsStream>(*engine, o.dds, o.streams.rate_hz, o.streams.priority);
+  }
+
   std::unique_ptr<CommandPort> command_port;
-  if (command_at) {
-    command_port = std::make_unique<CommandPort>(*engine, *command_at);
+  if (command_at.any()) {
+    command_port = std::make_unique<CommandPort>(*engine, command_at, o.dds);
     command_port->start();
   }
 
@@ -262,6 +272,7 @@ void runEngine(CliContext& ctx, const RunOptions& given) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   if (recorder) recorder->stop();
   if (streamer) streamer->stop();
+  if (dds_stream) dds_stream->stop();
   if (command_port) command_port->stop();
 
   const core::EngineStatus st = engine->status();
@@ -389,6 +400,7 @@ void runEngine(CliContext& ctx, const RunOptions& given) {
     if (!recorder->error().empty()) doc["record"]["error"] = recorder->error();
   }
   if (streamer) doc["streams"] = streamsJson(*streamer);
+  if (dds_stream) doc["dds"] = dds_stream->report();
   if (command_port) doc["command"] = command_port->report();
   ctx.print(doc);
 }
@@ -450,6 +462,7 @@ void registerRunCommands(CLI::App& app, CliContext& ctx) {
   addReplayOptions(sub, o->dev);
   addStreamOptions(sub, o->streams);
   addCommandOptions(sub, o->command);
+  addDdsOptions(sub, o->dds);
   sub->callback([&ctx, o, sub] {
     o->duration_given = sub->get_option("--duration")->count() > 0;
     ctx.action = [&ctx, o] { runEngine(ctx, *o); };

@@ -4,6 +4,8 @@
 // "last_seq", "duration_s"}. Each command carries its send time on CLOCK_MONOTONIC, so the
 // console measures the latency to the torque written.
 
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <string>
@@ -11,9 +13,14 @@
 #include <vector>
 
 #include "cli_app.hpp"
+#include "dds_options.hpp"
 #include "hapticon/stream/command_packet.hpp"
 #include "hapticon/stream/endpoint.hpp"
 #include "hapticon/stream/udp_socket.hpp"
+
+#ifdef HAPTICON_WITH_DDS
+#include "hapticon/dds/dds_command.hpp"
+#endif
 
 namespace hapticon::cli {
 namespace {
@@ -27,7 +34,72 @@ struct SendOptions {
   double rate_hz = 0.0;                       // 0: one command
   double duration_s = 1.0;
   std::uint64_t first_seq = 1;
+  bool reliable = false;
+  DdsCliOptions dds;
 };
+
+std::uint64_t commandCount(const SendOptions& o) {
+  return o.rate_hz > 0.0 ? std::max<std::uint64_t>(1, std::llround(o.rate_hz * o.duration_s)) : 1;
+}
+
+void sleepUntilDue(const SendOptions& o, std::chrono::steady_clock::time_point start,
+                   std::uint64_t k) {
+  if (o.rate_hz > 0.0) {
+    std::this_thread::sleep_until(start + std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                              std::chrono::duration<double>(k / o.rate_hz)));
+  }
+}
+
+#ifdef HAPTICON_WITH_DDS
+// send-wrench --to dds: WrenchStamped on rt/hapticon/wrench_command, each stamped with its send
+// time on the system clock (ROS time). Waits up to 2 s for the reader to be discovered first.
+void sendWrenchDds(CliContext& ctx, const SendOptions& o) {
+  if (std::abs(o.gripper) > 0.0) {
+    throw CliError("--gripper: a DDS command has no gripper torque (WrenchStamped has no field "
+                   "for it); send it to a UDP command port");
+  }
+  auto domain = openDdsDomain(o.dds);
+  std::unique_ptr<dds::DdsWrenchSender> tx;
+  try {
+    tx = std::make_unique<dds::DdsWrenchSender>(domain, o.reliable);
+  } catch (const dds::DdsError& e) {
+    throw CliError(std::string("--to dds: ") + e.what());
+  }
+  const auto wait_start = std::chrono::steady_clock::now();
+  while (tx->matchedReaders() == 0 &&
+         std::chrono::steady_clock::now() - wait_start < std::chrono::seconds(2)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  const int matched = tx->matchedReaders();
+  const std::array<double, 6> w{o.force[0],  o.force[1],  o.force[2],
+                                o.torque[0], o.torque[1], o.torque[2]};
+  const std::uint64_t count = commandCount(o);
+  std::uint64_t sent = 0, failed = 0;
+  double first_stamp = 0.0, last_stamp = 0.0;
+  const auto start = std::chrono::steady_clock::now();
+  for (std::uint64_t k = 0; k < count; ++k) {
+    sleepUntilDue(o, start, k);
+    double stamp = 0.0;
+    (tx->sendNow(w, &stamp) >= 0 ? sent : failed) += 1;
+    if (k == 0) first_stamp = stamp;
+    last_stamp = stamp;
+  }
+  nlohmann::json doc;
+  doc["to"] = "dds";
+  doc["format"] = "dds";
+  doc["domain"] = domain->describe();
+  doc["topic"] = "rt/hapticon/wrench_command";
+  doc["reliable"] = o.reliable;
+  doc["matched_readers"] = matched;
+  doc["sent"] = sent;
+  doc["failed"] = failed;
+  doc["first_stamp"] = first_stamp;
+  doc["last_stamp"] = last_stamp;
+  doc["duration_s"] =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  ctx.print(doc);
+}
+#endif
 
 void checkTriple(const std::vector<double>& v, const char* option, const char* unit) {
   if (v.size() != 3) {
@@ -51,6 +123,13 @@ void sendWrench(CliContext& ctx, const SendOptions& o) {
     throw CliError("--duration: expected a positive number of seconds, got " +
                    std::to_string(o.duration_s));
   }
+  if (isDdsSpec(o.to)) {
+    requireDds("--to");
+#ifdef HAPTICON_WITH_DDS
+    sendWrenchDds(ctx, o);
+#endif
+    return;
+  }
   stream::Endpoint to;
   try {
     to = stream::parseEndpoint(o.to, o.allow_remote);
@@ -69,15 +148,11 @@ void sendWrench(CliContext& ctx, const SendOptions& o) {
     p.wrench[i + 3] = o.torque[i];
   }
   p.gripper = o.gripper;
-  const std::uint64_t count =
-      o.rate_hz > 0.0 ? std::max<std::uint64_t>(1, std::llround(o.rate_hz * o.duration_s)) : 1;
+  const std::uint64_t count = commandCount(o);
   std::uint64_t sent = 0, failed = 0;
   const auto start = std::chrono::steady_clock::now();
   for (std::uint64_t k = 0; k < count; ++k) {
-    if (o.rate_hz > 0.0) {
-      std::this_thread::sleep_until(start + std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                                std::chrono::duration<double>(k / o.rate_hz)));
-    }
+    sleepUntilDue(o, start, k);
     p.seq = o.first_seq + k;
     p.t_send = stream::monotonicSeconds();
     int err = 0;
@@ -114,7 +189,9 @@ void registerSendWrenchCommands(CLI::App& app, CliContext& ctx) {
       "point in the base frame, once, or at --rate for --duration with increasing seq");
   sub->add_option("--to", o->to,
                   "FORMAT:HOST:PORT of the command port: json or bin, 127.0.0.1 or localhost "
-                  "unless --allow-remote, e.g. bin:127.0.0.1:9880")
+                  "unless --allow-remote, e.g. bin:127.0.0.1:9880; or dds: WrenchStamped on the "
+                  "DDS topic rt/hapticon/wrench_command of run --command dds, stamped with the "
+                  "send time (--dds-domain, --dds-config)")
       ->required()
       ->type_name("SPEC");
   sub->add_flag("--allow-remote", o->allow_remote,
@@ -124,7 +201,10 @@ void registerSendWrenchCommands(CLI::App& app, CliContext& ctx) {
   sub->add_option("--gripper", o->gripper, "Torque on the gripper joint [N·m]");
   sub->add_option("--rate", o->rate_hz, "Send at this rate [Hz] (0: one command)");
   sub->add_option("--duration", o->duration_s, "With --rate: send for this long [s]");
-  sub->add_option("--seq", o->first_seq, "The first command's sequence number");
+  sub->add_option("--seq", o->first_seq, "The first command's sequence number (UDP)");
+  sub->add_flag("--reliable", o->reliable,
+                "dds: a reliable writer (ROS 2's default QoS) instead of best effort");
+  addDdsOptions(sub, o->dds);
   sub->callback([&ctx, o] { ctx.action = [&ctx, o] { sendWrench(ctx, *o); }; });
 }
 

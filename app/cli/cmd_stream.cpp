@@ -14,8 +14,13 @@
 #include <vector>
 
 #include "cli_app.hpp"
+#include "dds_options.hpp"
 #include "hapticon/stream/endpoint.hpp"
 #include "hapticon/stream/stream_receiver.hpp"
+
+#ifdef HAPTICON_WITH_DDS
+#include "hapticon/dds/dds_state_receiver.hpp"
+#endif
 
 namespace hapticon::cli {
 namespace {
@@ -26,6 +31,7 @@ struct EchoOptions {
   std::string out;
   double duration_s = 10.0;
   std::uint64_t count = 0;
+  DdsCliOptions dds;
 };
 
 struct Received {
@@ -72,10 +78,81 @@ void writeReceivedCsv(std::ostream& f, const std::vector<Received>& rows) {
   }
 }
 
+nlohmann::json latencyJson(std::vector<double> lat) {
+  if (lat.empty()) return nullptr;
+  std::sort(lat.begin(), lat.end());
+  return {{"count", lat.size()},
+          {"p50", percentile(lat, 0.50) * 1e6},
+          {"p99", percentile(lat, 0.99) * 1e6},
+          {"max", lat.back() * 1e6}};
+}
+
+#ifdef HAPTICON_WITH_DDS
+// stream-echo --listen dds: the five DDS topics joined into the state packets they came from.
+void ddsEcho(CliContext& ctx, const EchoOptions& o) {
+  auto domain = openDdsDomain(o.dds);
+  std::unique_ptr<dds::DdsStateReceiver> rx;
+  try {
+    rx = std::make_unique<dds::DdsStateReceiver>(domain);
+  } catch (const dds::DdsError& e) {
+    throw CliError(std::string("--listen dds: ") + e.what());
+  }
+  std::vector<Received> rows;
+  std::uint64_t first_seq = 0;
+  std::uint64_t last_seq = 0;
+  const auto start = std::chrono::steady_clock::now();
+  const auto elapsed = [&start] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  for (;;) {
+    const double left = o.duration_s - elapsed();
+    if (left <= 0.0) break;
+    if (o.count > 0 && rx->counts().accepted >= o.count) break;
+    dds::DdsStateSample s;
+    if (rx->receive(std::min(left, 0.05), s) != dds::DdsStateReceiver::Result::Sample) continue;
+    if (rx->counts().accepted == 1) first_seq = s.packet.seq;
+    last_seq = s.packet.seq;
+    if (!o.out.empty()) rows.push_back({s.packet, s.receipt_mono});
+  }
+  const double listened = elapsed();
+  const dds::DdsReceiverCounts& c = rx->counts();
+  nlohmann::json doc;
+  doc["listen"] = "dds";
+  doc["format"] = "dds";
+  doc["domain"] = domain->describe();
+  doc["duration_s"] = listened;
+  doc["messages"] = {{"pose", c.messages[0]},         {"twist", c.messages[1]},
+                     {"accel", c.messages[2]},        {"joint_states", c.messages[3]},
+                     {"state", c.messages[4]}};
+  doc["received"] = c.accepted;
+  doc["malformed"] = {{"total", c.malformed}};
+  if (!rx->lastError().empty()) doc["last_error"] = rx->lastError();
+  doc["incomplete"] = c.incomplete;
+  doc["lost"] = c.lost;
+  doc["late"] = c.late;
+  doc["restarts"] = c.restarts;
+  doc["first_seq"] = c.accepted ? nlohmann::json(first_seq) : nlohmann::json(nullptr);
+  doc["last_seq"] = c.accepted ? nlohmann::json(last_seq) : nlohmann::json(nullptr);
+  doc["latency_us"] = latencyJson(rx->latencies());
+  if (!o.out.empty()) {
+    writeCsvOrFail(o.out, [&rows](std::ostream& f) { writeReceivedCsv(f, rows); });
+    doc["out"] = {{"file", o.out}, {"rows", rows.size()}};
+  }
+  ctx.print(doc);
+}
+#endif
+
 void streamEcho(CliContext& ctx, const EchoOptions& o) {
   if (!(std::isfinite(o.duration_s) && o.duration_s > 0.0)) {
     throw CliError("--duration: expected a positive number of seconds, got " +
                    std::to_string(o.duration_s));
+  }
+  if (isDdsSpec(o.listen)) {
+    requireDds("--listen");
+#ifdef HAPTICON_WITH_DDS
+    ddsEcho(ctx, o);
+#endif
+    return;
   }
   stream::Endpoint at;
   try {
@@ -131,16 +208,7 @@ void streamEcho(CliContext& ctx, const EchoOptions& o) {
   doc["restarts"] = c.restarts;
   doc["first_seq"] = c.accepted ? nlohmann::json(first_seq) : nlohmann::json(nullptr);
   doc["last_seq"] = c.accepted ? nlohmann::json(last_seq) : nlohmann::json(nullptr);
-  std::vector<double> lat = rx->latencies();
-  if (lat.empty()) {
-    doc["latency_us"] = nullptr;
-  } else {
-    std::sort(lat.begin(), lat.end());
-    doc["latency_us"] = {{"count", lat.size()},
-                         {"p50", percentile(lat, 0.50) * 1e6},
-                         {"p99", percentile(lat, 0.99) * 1e6},
-                         {"max", lat.back() * 1e6}};
-  }
+  doc["latency_us"] = latencyJson(rx->latencies());
   if (!o.out.empty()) {
     writeCsvOrFail(o.out, [&rows](std::ostream& f) { writeReceivedCsv(f, rows); });
     doc["out"] = {{"file", o.out}, {"rows", rows.size()}};
@@ -161,7 +229,8 @@ void registerStreamCommands(CLI::App& app, CliContext& ctx) {
       "--count packets or --duration seconds, whichever comes first.");
   sub->add_option("--listen", o->listen,
                   "FORMAT:HOST:PORT to listen on: json or bin, 127.0.0.1 or localhost unless "
-                  "--allow-remote, e.g. json:127.0.0.1:9870")
+                  "--allow-remote, e.g. json:127.0.0.1:9870; or dds: the DDS topics of run "
+                  "--stream dds (--dds-domain, --dds-config), the five joined per sample")
       ->required()
       ->type_name("SPEC");
   sub->add_flag("--allow-remote", o->allow_remote,
@@ -169,6 +238,7 @@ void registerStreamCommands(CLI::App& app, CliContext& ctx) {
   sub->add_option("--out", o->out, "Write the received packets to this CSV file");
   sub->add_option("--duration", o->duration_s, "Listen at most this long [s]");
   sub->add_option("--count", o->count, "Stop after this many packets (0: no limit)");
+  addDdsOptions(sub, o->dds);
   sub->callback([&ctx, o] { ctx.action = [&ctx, o] { streamEcho(ctx, *o); }; });
 }
 

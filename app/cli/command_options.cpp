@@ -7,6 +7,10 @@
 
 #include "cli_app.hpp"
 
+#ifdef HAPTICON_WITH_DDS
+#include "hapticon/dds/dds_command.hpp"
+#endif
+
 namespace hapticon::cli {
 
 namespace {
@@ -18,35 +22,114 @@ double percentile(const std::vector<double>& sorted, double p) {
   return sorted[std::min(rank, sorted.size()) - 1];
 }
 
+nlohmann::json receiverJson(const stream::CommandReceiverStatus& st) {
+  const stream::CommandCounts& c = st.counts;
+  nlohmann::json malformed = nlohmann::json::object();
+  for (std::size_t i = 1; i < c.malformed.size(); ++i) {
+    if (c.malformed[i] != 0)
+      malformed[std::string(stream::toString(static_cast<stream::DecodeError>(i)))] =
+          c.malformed[i];
+  }
+  nlohmann::json doc;
+  doc["datagrams"] = c.datagrams;
+  doc["accepted"] = c.accepted;
+  doc["dropped"] = {{"total", c.droppedTotal()},
+                    {"malformed", c.malformedTotal()},
+                    {"duplicate", c.duplicate},
+                    {"out_of_order", c.out_of_order},
+                    {"stale", c.stale},
+                    {"other_sender", c.other_sender},
+                    {"malformed_by_reason", malformed}};
+  doc["senders"] = c.senders;
+  if (st.client.present) {
+    doc["client"] = {{"address", st.client.address},   {"sender", st.client.sender},
+                     {"accepted", st.client.accepted}, {"rate_hz", st.client.rate_hz},
+                     {"age_s", st.client.age},         {"last_seq", st.client.last_seq}};
+  } else {
+    doc["client"] = nullptr;
+  }
+  if (!st.last_error.ok()) {
+    doc["last_error"] = std::string(stream::toString(st.last_error.error)) + ": " +
+                        st.last_error.detail;
+  }
+  return doc;
+}
+
 }  // namespace
 
+#ifdef HAPTICON_WITH_DDS
+struct CommandPort::DdsSide {
+  std::unique_ptr<dds::DdsCommandReceiver> receiver;
+};
+#else
+struct CommandPort::DdsSide {};
+#endif
+
 void addCommandOptions(CLI::App* sub, CommandOptions& o) {
-  sub->add_option("--command", o.spec,
+  sub->add_option("--command", o.specs,
                   "Receive external wrench commands on FORMAT:HOST:PORT over UDP (json or bin, "
                   "docs/streams.md, \"Commands in\"), rendered at the handle while force output "
                   "is on, under the description's caps, rate limit and timeout; HOST 127.0.0.1 "
-                  "or localhost unless --allow-remote")
+                  "or localhost unless --allow-remote. Or dds: geometry_msgs/WrenchStamped on "
+                  "the DDS topic rt/hapticon/wrench_command (--dds-domain, --dds-config). "
+                  "Repeatable (one UDP port and dds); one source at a time")
       ->type_name("SPEC");
 }
 
-std::optional<stream::Endpoint> parseCommandOptions(const CommandOptions& o, bool allow_remote) {
-  if (o.spec.empty()) return std::nullopt;
-  try {
-    return stream::parseEndpoint(o.spec, allow_remote);
-  } catch (const stream::EndpointError& e) {
-    throw CliError(std::string("--command: ") + e.what());
+CommandTargets parseCommandOptions(const CommandOptions& o, bool allow_remote) {
+  CommandTargets t;
+  for (const std::string& spec : o.specs) {
+    if (isDdsSpec(spec)) {
+      requireDds("--command");
+      if (t.dds) throw CliError("--command: dds given twice, at most once");
+      t.dds = true;
+      continue;
+    }
+    if (t.udp) {
+      throw CliError("--command: a second UDP command port '" + spec + "' (at most one, besides "
+                     "dds)");
+    }
+    try {
+      t.udp = stream::parseEndpoint(spec, allow_remote);
+    } catch (const stream::EndpointError& e) {
+      throw CliError(std::string("--command: ") + e.what());
+    }
   }
+  return t;
 }
 
-CommandPort::CommandPort(core::Engine& engine, const stream::Endpoint& at) : endpoint_(at) {
+CommandPort::CommandPort(core::Engine& engine, const CommandTargets& at,
+                         const DdsCliOptions& dds_options)
+    : endpoint_(at.udp), dds_(std::make_unique<DdsSide>()) {
   sub_ = engine.subscribe();
   if (!sub_) throw std::runtime_error("--command: no telemetry subscription left for the monitor");
   latencies_.reserve(1 << 20);
-  try {
-    receiver_ = std::make_unique<stream::CommandReceiver>(
-        at, [&engine](const core::ExternalWrenchCommand& c) { engine.postExternalWrench(c); });
-  } catch (const stream::SocketError& e) {
-    throw std::runtime_error(std::string("--command: ") + e.what());
+  arbiter_ = std::make_unique<stream::CommandArbiter>(
+      [&engine](const core::ExternalWrenchCommand& c) { engine.postExternalWrench(c); });
+  if (at.udp) {
+    const int source = arbiter_->addSource("udp " + at.udp->toString());
+    try {
+      receiver_ = std::make_unique<stream::CommandReceiver>(*at.udp, arbiter_->sinkFor(source));
+    } catch (const stream::SocketError& e) {
+      throw std::runtime_error(std::string("--command: ") + e.what());
+    }
+  }
+  if (at.dds) {
+#ifdef HAPTICON_WITH_DDS
+    auto domain = openDdsDomain(dds_options);
+    const int source = arbiter_->addSource("dds");
+    dds::DdsCommandOptions o;
+    o.check_stale = domain->loopback();  // another configuration may bring other clocks
+    try {
+      dds_->receiver = std::make_unique<dds::DdsCommandReceiver>(std::move(domain),
+                                                                 arbiter_->sinkFor(source), o);
+    } catch (const dds::DdsError& e) {
+      throw std::runtime_error(std::string("--command dds: ") + e.what());
+    }
+#else
+    (void)dds_options;
+    requireDds("--command");
+#endif
   }
 }
 
@@ -55,13 +138,19 @@ CommandPort::~CommandPort() {
 }
 
 void CommandPort::start() {
-  receiver_->start();
+  if (receiver_) receiver_->start();
+#ifdef HAPTICON_WITH_DDS
+  if (dds_->receiver) dds_->receiver->start();
+#endif
   stop_.store(false);
   thread_ = std::thread([this] { monitor(); });
 }
 
 void CommandPort::stop() {
   if (receiver_) receiver_->stop();
+#ifdef HAPTICON_WITH_DDS
+  if (dds_ && dds_->receiver) dds_->receiver->stop();
+#endif
   stop_.store(true);
   if (thread_.joinable()) thread_.join();
 }
@@ -84,39 +173,33 @@ void CommandPort::monitor() {
 }
 
 nlohmann::json CommandPort::report() const {
-  const stream::CommandReceiverStatus st = receiver_->status();
-  const stream::CommandCounts& c = st.counts;
-  nlohmann::json malformed = nlohmann::json::object();
-  for (std::size_t i = 1; i < c.malformed.size(); ++i) {
-    if (c.malformed[i] != 0)
-      malformed[std::string(stream::toString(static_cast<stream::DecodeError>(i)))] =
-          c.malformed[i];
-  }
   nlohmann::json doc;
-  doc["endpoint"] = endpoint_.toString();
-  doc["format"] = std::string(stream::toString(endpoint_.format));
-  doc["datagrams"] = c.datagrams;
-  doc["accepted"] = c.accepted;
-  doc["dropped"] = {{"total", c.droppedTotal()},
-                    {"malformed", c.malformedTotal()},
-                    {"duplicate", c.duplicate},
-                    {"out_of_order", c.out_of_order},
-                    {"stale", c.stale},
-                    {"other_sender", c.other_sender},
-                    {"malformed_by_reason", malformed}};
-  doc["senders"] = c.senders;
-  if (st.client.present) {
-    doc["client"] = {{"address", st.client.address},   {"sender", st.client.sender},
-                     {"accepted", st.client.accepted}, {"rate_hz", st.client.rate_hz},
-                     {"age_s", st.client.age},         {"last_seq", st.client.last_seq}};
+  nlohmann::json dds_doc;
+#ifdef HAPTICON_WITH_DDS
+  if (dds_->receiver) {
+    const stream::CommandReceiverStatus st = dds_->receiver->status();
+    dds_doc = receiverJson(st);
+    dds_doc["endpoint"] = st.endpoint;
+    dds_doc["format"] = "dds";
+  }
+#endif
+  if (receiver_) {
+    doc = receiverJson(receiver_->status());
+    doc["endpoint"] = endpoint_->toString();
+    doc["format"] = std::string(stream::toString(endpoint_->format));
+    if (!dds_doc.is_null()) doc["dds"] = dds_doc;
   } else {
-    doc["client"] = nullptr;
+    doc = dds_doc;
   }
   doc["engine"] = {{"accepted", last_.accepted},
                    {"stale", last_.stale},
                    {"timeouts", last_.timeouts},
                    {"fading_cycles", fading_cycles_},
                    {"samples_seen", samples_}};
+  nlohmann::json sources = nlohmann::json::array();
+  for (const stream::CommandSourceStatus& src : arbiter_->sources(stream::monotonicSeconds()))
+    sources.push_back({{"name", src.name}, {"posted", src.posted}, {"refused", src.refused}});
+  doc["sources"] = sources;
   std::vector<double> l = latencies_;
   std::sort(l.begin(), l.end());
   if (l.empty()) {

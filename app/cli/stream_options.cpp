@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "cli_app.hpp"
+#include "dds_options.hpp"
 
 namespace hapticon::cli {
 
@@ -12,7 +13,8 @@ void addStreamOptions(CLI::App* sub, StreamOptions& o) {
                   "Send the device's state to FORMAT:HOST:PORT over UDP, one datagram per cycle "
                   "(repeatable): json (one JSON object, e.g. for PlotJuggler's UDP server) or bin "
                   "(the binary packet of docs/streams.md); HOST 127.0.0.1 or localhost unless "
-                  "--allow-remote")
+                  "--allow-remote. Or dds: the state on ROS 2 topics rt/hapticon/{pose, twist, "
+                  "accel, joint_states, state} over DDS (--dds-domain, --dds-config)")
       ->type_name("SPEC");
   sub->add_option("--stream-rate", o.rate_hz,
                   "Send at most this many datagrams per second per stream, decimating by device "
@@ -36,6 +38,10 @@ std::vector<stream::Endpoint> parseStreamOptions(const StreamOptions& o) {
   }
   std::vector<stream::Endpoint> out;
   for (const std::string& spec : o.specs) {
+    if (isDdsSpec(spec)) {
+      requireDds("--stream");
+      continue;
+    }
     try {
       out.push_back(stream::parseEndpoint(spec, o.allow_remote));
     } catch (const stream::EndpointError& e) {
@@ -43,6 +49,14 @@ std::vector<stream::Endpoint> parseStreamOptions(const StreamOptions& o) {
     }
   }
   return out;
+}
+
+bool streamsDds(const StreamOptions& o) {
+  int n = 0;
+  for (const std::string& spec : o.specs)
+    n += isDdsSpec(spec) ? 1 : 0;
+  if (n > 1) throw CliError("--stream: dds given " + std::to_string(n) + " times, at most once");
+  return n == 1;
 }
 
 std::unique_ptr<stream::StateStreamer> startStreams(core::Engine& engine,

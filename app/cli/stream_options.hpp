@@ -25,8 +25,12 @@ struct StreamOptions {
 
 void addStreamOptions(CLI::App* sub, StreamOptions& o);
 
-// The endpoints of --stream; CliError ("--stream: ...", "--stream-rate: ...") on bad input.
+// The UDP endpoints of --stream (a "dds" spec is not one: streamsDds says whether it is there);
+// CliError ("--stream: ...", "--stream-rate: ...") on bad input, or for dds in a build without
+// the DDS transport.
 std::vector<stream::Endpoint> parseStreamOptions(const StreamOptions& o);
+// True when --stream dds was given (at most once: CliError otherwise).
+bool streamsDds(const StreamOptions& o);
 
 // A streamer on its own subscription of the engine sending to every endpoint (nullptr when there
 // is none); std::runtime_error when a socket cannot be opened.
