@@ -52,7 +52,7 @@ void sleepUntilDue(const SendOptions& o, std::chrono::steady_clock::time_point s
 
 #ifdef HAPTICON_WITH_DDS
 // send-wrench --to dds: WrenchStamped on rt/hapticon/wrench_command, each stamped with its send
-// time on the system clock (ROS time). Waits up to 2 s for the reader to be discovered first.
+// time on the system clock (ROS time). Waits up to 5 s for the reader to be discovered first.
 void sendWrenchDds(CliContext& ctx, const SendOptions& o) {
   if (std::abs(o.gripper) > 0.0) {
     throw CliError("--gripper: a DDS command has no gripper torque (WrenchStamped has no field "
@@ -67,7 +67,7 @@ void sendWrenchDds(CliContext& ctx, const SendOptions& o) {
   }
   const auto wait_start = std::chrono::steady_clock::now();
   while (tx->matchedReaders() == 0 &&
-         std::chrono::steady_clock::now() - wait_start < std::chrono::seconds(2)) {
+         std::chrono::steady_clock::now() - wait_start < std::chrono::seconds(5)) {
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   const int matched = tx->matchedReaders();

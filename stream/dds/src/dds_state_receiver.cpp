@@ -103,6 +103,7 @@ DdsStateReceiver::Result DdsStateReceiver::receive(double timeout_s, DdsStateSam
     if (!impl_->ready.empty()) {
       out = std::move(impl_->ready.front());
       impl_->ready.pop_front();
+      account(out);
       return Result::Sample;
     }
     const double left = deadline - stream::monotonicSeconds();
@@ -221,7 +222,6 @@ void DdsStateReceiver::takeAll() {
         slot.parts |= static_cast<std::uint8_t>(1u << topic);
         if (slot.parts == kAllParts) {
           s.receipt_mono = receipt;
-          account(s);
           m.ready.push_back(std::move(s));
           m.pending.erase(stamp);
           if (!m.have_complete || stamp > m.newest_complete) m.newest_complete = stamp;
@@ -242,7 +242,8 @@ void DdsStateReceiver::takeAll() {
 }
 
 void DdsStateReceiver::account(const DdsStateSample& s) {
-  // Sequence accounting in the order the samples complete, as StreamReceiver's.
+  // Sequence accounting of the samples handed out, in the order they completed, as
+  // StreamReceiver's.
   const std::uint64_t seq = s.packet.seq;
   ++counts_.accepted;
   if (have_seq_) {

@@ -36,7 +36,7 @@ struct DdsStateSample {
 
 struct DdsReceiverCounts {
   std::array<std::uint64_t, 5> messages{};  // by topic: pose, twist, accel, joint_states, state
-  std::uint64_t accepted = 0;               // complete samples
+  std::uint64_t accepted = 0;               // complete samples handed out by receive()
   std::uint64_t malformed = 0;
   std::uint64_t incomplete = 0;  // samples that never got all five messages
   std::uint64_t lost = 0;        // seq numbers skipped over
