@@ -1,0 +1,125 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
+# The DDS figures of docs/streams.md ("DDS"), each beside a UDP binary baseline measured in the
+# same session (the machine is shared: compare the ratios, not the absolute numbers):
+#   1. state: latency from the cycle's device read (t_mono) to the subscriber's receipt, p50/p99/
+#      max, and samples lost, at 1 and 4 kHz: run --stream bin + stream-echo --listen bin, then
+#      run --stream dds + stream-echo --listen dds (the five topics joined per sample);
+#   2. commands: latency from a command's send (UDP t_send; DDS header.stamp, on
+#      CLOCK_MONOTONIC) to the torque written that carried it, at 1 and 4 kHz: run --command bin
+#      + send-wrench --to bin, then run --command dds + send-wrench --to dds, at the loop rate;
+#   3. the engine's deadline misses without streams and with the DDS topics (--stream dds), in
+#      alternating runs.
+# Everything on this machine: UDP on 127.0.0.1, DDS on the loopback configuration, domain 210.
+#
+#   scripts/dds-figures.sh [BUILD_DIR] [SECONDS] [REPEATS]    (default build/test, 10, 3)
+#
+# Needs jq and ss. Prints Markdown tables; the raw JSON reports stay in $OUT (default a new
+# temporary directory).
+set -euo pipefail
+build=${1:-build/test}
+seconds=${2:-10}
+repeats=${3:-3}
+cli="$build/app/hapticon-cli"
+out=${OUT:-$(mktemp -d)}
+mkdir -p "$out"
+port_state=39891
+port_cmd=39892
+domain=210
+
+wait_bound() {  # port: until something has bound it
+  for _ in $(seq 500); do
+    if ss -uln | grep -q "127.0.0.1:$1 "; then return 0; fi
+    sleep 0.02
+  done
+  echo "nothing bound port $1" >&2
+  return 1
+}
+ratio() {  # a b: a / b with two decimals
+  jq -n --argjson a "$1" --argjson b "$2" '($a / $b * 100 | round) / 100'
+}
+
+echo "| rate | transport | received | lost | latency p50 [µs] | p99 [µs] | max [µs] | misses | p50, p99 vs bin |"
+echo "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"
+for rate in 1000 4000; do
+  n=$((rate * seconds))
+  f="$out/state_${rate}_bin"
+  "$cli" stream-echo --listen "bin:127.0.0.1:$port_state" --count "$n" \
+    --duration "$((seconds + 10))" >"$f.echo.json" &
+  wait_bound "$port_state"
+  "$cli" run --device sim --rate "$rate" --duration "$seconds" \
+    --stream "bin:127.0.0.1:$port_state" >"$f.run.json"
+  wait
+  g="$out/state_${rate}_dds"
+  "$cli" stream-echo --listen dds --dds-domain "$domain" --count "$n" \
+    --duration "$((seconds + 10))" >"$g.echo.json" &
+  sleep 2  # the subscriber's participant and readers discovered before the run starts
+  "$cli" run --device sim --rate "$rate" --duration "$seconds" \
+    --stream dds --dds-domain "$domain" >"$g.run.json"
+  wait
+  b50=$(jq .latency_us.p50 "$f.echo.json")
+  b99=$(jq .latency_us.p99 "$f.echo.json")
+  d50=$(jq .latency_us.p50 "$g.echo.json")
+  d99=$(jq .latency_us.p99 "$g.echo.json")
+  jq -r --arg rate "$rate" --slurpfile run "$f.run.json" \
+    '"| \($rate) | bin (UDP) | \(.received) of \($run[0].streams[0].sent) | \(.lost) | " +
+     "\(.latency_us.p50 | floor) | \(.latency_us.p99 | floor) | \(.latency_us.max | floor) | " +
+     "\($run[0].missed_deadlines) of \($run[0].cycles) | 1, 1 |"' "$f.echo.json"
+  jq -r --arg rate "$rate" --slurpfile run "$g.run.json" \
+    --arg r "$(ratio "$d50" "$b50"), $(ratio "$d99" "$b99")" \
+    '"| \($rate) | dds | \(.received) of \($run[0].dds.published) | \(.lost) (+\(.incomplete) incomplete) | " +
+     "\(.latency_us.p50 | floor) | \(.latency_us.p99 | floor) | \(.latency_us.max | floor) | " +
+     "\($run[0].missed_deadlines) of \($run[0].cycles) | \($r) |"' "$g.echo.json"
+done
+
+echo
+echo "| rate | transport | sent | accepted | dropped | p50 [µs] | p99 [µs] | max [µs] | misses | p50, p99 vs bin |"
+echo "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
+for rate in 1000 4000; do
+  f="$out/cmd_${rate}_bin"
+  "$cli" run --device sim --rate "$rate" --duration "$((seconds + 2))" --enable-force \
+    --command "bin:127.0.0.1:$port_cmd" >"$f.run.json" &
+  wait_bound "$port_cmd"
+  "$cli" send-wrench --to "bin:127.0.0.1:$port_cmd" --force 0.5,0,0.5 --rate "$rate" \
+    --duration "$seconds" >"$f.send.json"
+  wait
+  g="$out/cmd_${rate}_dds"
+  "$cli" run --device sim --rate "$rate" --duration "$((seconds + 4))" --enable-force \
+    --command dds --dds-domain "$domain" >"$g.run.json" &
+  sleep 1  # the run's reader created; send-wrench then waits for it to be discovered
+  "$cli" send-wrench --to dds --dds-domain "$domain" --force 0.5,0,0.5 --rate "$rate" \
+    --duration "$seconds" >"$g.send.json"
+  wait
+  b50=$(jq .command.latency_us.p50 "$f.run.json")
+  b99=$(jq .command.latency_us.p99 "$f.run.json")
+  d50=$(jq .command.latency_us.p50 "$g.run.json")
+  d99=$(jq .command.latency_us.p99 "$g.run.json")
+  for pair in "bin (UDP)|$f|1, 1" "dds|$g|$(ratio "$d50" "$b50"), $(ratio "$d99" "$b99")"; do
+    IFS='|' read -r label file r <<<"$pair"
+    jq -r --arg rate "$rate" --arg label "$label" --arg r "$r" \
+      --slurpfile send "$file.send.json" \
+      '"| \($rate) | \($label) | \($send[0].sent) | \(.command.accepted) | " +
+       "\(.command.dropped.total) | \(.command.latency_us.p50 | floor) | " +
+       "\(.command.latency_us.p99 | floor) | \(.command.latency_us.max | floor) | " +
+       "\(.missed_deadlines) of \(.cycles) | \($r) |"' "$file.run.json"
+  done
+done
+
+echo
+echo "| rate | run | misses without streams | with --stream dds |"
+echo "| --- | --- | --- | --- |"
+for rate in 1000 4000; do
+  for i in $(seq "$repeats"); do
+    f="$out/misses_${rate}_${i}"
+    "$cli" run --device sim --rate "$rate" --duration "$seconds" >"$f.none.json"
+    "$cli" stream-echo --listen dds --dds-domain "$domain" --count "$((rate * seconds))" \
+      --duration "$((seconds + 10))" >"$f.echo.json" &
+    sleep 2
+    "$cli" run --device sim --rate "$rate" --duration "$seconds" \
+      --stream dds --dds-domain "$domain" >"$f.dds.json"
+    wait
+    echo "| $rate | $i | $(jq .missed_deadlines "$f.none.json") of $(jq .cycles "$f.none.json")" \
+      "| $(jq .missed_deadlines "$f.dds.json") of $(jq .cycles "$f.dds.json") |"
+  done
+done
+echo "raw reports: $out" >&2
