@@ -34,3 +34,7 @@ if(HAPTICON_BUILD_UI)
 endif()
 
 install(DIRECTORY ${HAPTICON_RESOURCE_DIR}/devices DESTINATION share/hapticon)
+if(HAPTICON_WITH_DDS)
+  # The loopback DDS configuration, for a ROS 2 node's CYCLONEDDS_URI (docs/streams.md, "DDS").
+  install(DIRECTORY ${HAPTICON_RESOURCE_DIR}/dds DESTINATION share/hapticon)
+endif()

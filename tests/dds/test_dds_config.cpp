@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <regex>
 #include <string>
 
@@ -40,6 +41,18 @@ TEST(DdsStreamConfig, TheDefaultConfigurationIsLoopbackOnlyWithoutMulticast) {
   EXPECT_EQ(c.find("239."), std::string::npos);
   EXPECT_NE(c.find("<MaxAutoParticipantIndex>" + std::to_string(kMaxAutoParticipantIndex)),
             std::string::npos);
+}
+
+// The file a ROS 2 node's CYCLONEDDS_URI points to says what the built-in configuration says:
+// the same text once the comment and the layout's white space are gone.
+TEST(DdsStreamConfig, TheShippedConfigurationFileIsTheBuiltInOne) {
+  std::ifstream f(std::string(HAPTICON_TEST_RESOURCE_DIR) + "/dds/cyclonedds-loopback.xml");
+  ASSERT_TRUE(f) << "resources/dds/cyclonedds-loopback.xml";
+  std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  text = std::regex_replace(text, std::regex("<!--[\\s\\S]*?-->"), "");
+  text = std::regex_replace(text, std::regex(">\\s+<"), "><");
+  text = std::regex_replace(text, std::regex("^\\s+|\\s+$"), "");
+  EXPECT_EQ(text, loopbackConfig());
 }
 
 TEST(DdsStreamConfig, TheEnvironmentsCycloneddsUriIsNotRead) {
