@@ -96,9 +96,9 @@ for rate in 1000 4000; do
   d99=$(jq .command.latency_us.p99 "$g.run.json")
   for pair in "bin (UDP)|$f|1, 1" "dds|$g|$(ratio "$d50" "$b50"), $(ratio "$d99" "$b99")"; do
     IFS='|' read -r label file r <<<"$pair"
-    jq -r --arg rate "$rate" --arg label "$label" --arg r "$r" \
+    jq -r --arg rate "$rate" --arg what "$label" --arg r "$r" \
       --slurpfile send "$file.send.json" \
-      '"| \($rate) | \($label) | \($send[0].sent) | \(.command.accepted) | " +
+      '"| \($rate) | \($what) | \($send[0].sent) | \(.command.accepted) | " +
        "\(.command.dropped.total) | \(.command.latency_us.p50 | floor) | " +
        "\(.command.latency_us.p99 | floor) | \(.command.latency_us.max | floor) | " +
        "\(.missed_deadlines) of \(.cycles) | \($r) |"' "$file.run.json"
