@@ -12,7 +12,8 @@
 #      alternating runs.
 # Everything on this machine: UDP on 127.0.0.1, DDS on the loopback configuration, domain 210.
 #
-#   scripts/dds-figures.sh [BUILD_DIR] [SECONDS] [REPEATS]    (default build/test, 10, 3)
+#   scripts/dds-figures.sh [BUILD_DIR] [SECONDS] [REPEATS] [PARTS]
+#     (default build/test, 10, 3, "state commands misses": PARTS picks the tables)
 #
 # Needs jq and ss. Prints Markdown tables; the raw JSON reports stay in $OUT (default a new
 # temporary directory).
@@ -20,6 +21,7 @@ set -euo pipefail
 build=${1:-build/test}
 seconds=${2:-10}
 repeats=${3:-3}
+parts=${4:-state commands misses}
 cli="$build/app/hapticon-cli"
 out=${OUT:-$(mktemp -d)}
 mkdir -p "$out"
@@ -39,6 +41,7 @@ ratio() {  # a b: a / b with two decimals
   jq -n --argjson a "$1" --argjson b "$2" '($a / $b * 100 | round) / 100'
 }
 
+if [[ " $parts " == *" state "* ]]; then
 echo "| rate | transport | received | lost | latency p50 [µs] | p99 [µs] | max [µs] | misses | p50, p99 vs bin |"
 echo "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"
 for rate in 1000 4000; do
@@ -71,7 +74,9 @@ for rate in 1000 4000; do
      "\(.latency_us.p50 | floor) | \(.latency_us.p99 | floor) | \(.latency_us.max | floor) | " +
      "\($run[0].missed_deadlines) of \($run[0].cycles) | \($r) |"' "$g.echo.json"
 done
+fi
 
+if [[ " $parts " == *" commands "* ]]; then
 echo
 echo "| rate | transport | sent | accepted | dropped | p50 [µs] | p99 [µs] | max [µs] | misses | p50, p99 vs bin |"
 echo "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
@@ -104,7 +109,9 @@ for rate in 1000 4000; do
        "\(.missed_deadlines) of \(.cycles) | \($r) |"' "$file.run.json"
   done
 done
+fi
 
+if [[ " $parts " == *" misses "* ]]; then
 echo
 echo "| rate | run | misses without streams | with --stream dds |"
 echo "| --- | --- | --- | --- |"
@@ -122,4 +129,5 @@ for rate in 1000 4000; do
       "| $(jq .missed_deadlines "$f.dds.json") of $(jq .cycles "$f.dds.json") |"
   done
 done
+fi
 echo "raw reports: $out" >&2

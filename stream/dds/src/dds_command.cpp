@@ -17,6 +17,9 @@ namespace {
 
 constexpr double kRateWindow = 0.25;  // [s]
 constexpr int kTakeBatch = 16;
+// The reader keeps the last 16 samples, so that the receiver sees (and counts) every command that
+// arrived while it was waking up; the engine still renders only the newest.
+constexpr int kReaderDepth = 16;
 
 std::string guidText(const dds_guid_t& g) {
   std::string out;
@@ -48,7 +51,7 @@ DdsCommandReceiver::DdsCommandReceiver(std::shared_ptr<DdsDomain> domain, Sink s
   const dds_entity_t p = impl_->participant.get();
   const dds_entity_t topic =
       createTopic(p, &geometry_msgs_msg_dds__WrenchStamped__desc, kWrenchCommandTopic);
-  const QosPtr qos = latestOnlyQos();
+  const QosPtr qos = latestOnlyQos(kReaderDepth);
   impl_->reader = check(dds_create_reader(p, topic, qos.get(), nullptr),
                         std::string("creating the reader of ") + kWrenchCommandTopic);
   impl_->waitset = OwnedEntity(check(dds_create_waitset(p), "creating a waitset"));

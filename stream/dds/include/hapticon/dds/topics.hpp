@@ -7,8 +7,9 @@
 //
 // QoS (docs/streams.md, "DDS", says why): the state topics best effort, volatile, keep last 1
 // (a late sample is worth nothing, a retransmission only delays the next); the command topic's
-// reader best effort, volatile, keep last 1, which matches a reliable writer (ROS 2's default)
-// as well as a best-effort one.
+// reader best effort, volatile, keep last 16 (every command that arrived while the receiver woke
+// is seen and counted; the engine renders the newest), which matches a reliable writer (ROS 2's
+// default) as well as a best-effort one.
 //
 // Threads: constants.
 
