@@ -67,10 +67,14 @@ DdsStateReceiver::DdsStateReceiver(std::shared_ptr<DdsDomain> domain)
     m.topics[i] = createTopic(p, kDescriptors[i], kNames[i]);
     m.readers[i] = check(dds_create_reader(p, m.topics[i], qos.get(), nullptr),
                          std::string("creating the reader of ") + kNames[i]);
-    const dds_entity_t rc = check(dds_create_readcondition(m.readers[i], DDS_ANY_STATE),
-                                  "creating a read condition");
-    check(dds_waitset_attach(m.waitset.get(), rc, i), "attaching a condition");
   }
+  // The waitset wakes on the state topic only. The publisher writes it last of a sample's five,
+  // so when it is there the other four normally are too, and one wake-up takes the whole sample
+  // (waking on each topic cost five wake-ups per sample, milliseconds on a loaded machine). A
+  // message of the sample that comes after its state message waits for the next wake-up.
+  const dds_entity_t rc = check(dds_create_readcondition(m.readers[kTopics - 1], DDS_ANY_STATE),
+                                "creating a read condition");
+  check(dds_waitset_attach(m.waitset.get(), rc, 0), "attaching a condition");
 }
 
 DdsStateReceiver::~DdsStateReceiver() {
