@@ -10,6 +10,9 @@
 // one topic lost), and malformed ones (a frame_id other than kBaseFrame, JointState names or
 // array lengths other than the seven joints'), dropped.
 //
+// It wakes when a state message arrives (the publisher writes that topic last of the five) and
+// then takes what the five readers hold, so one wake-up usually completes a sample.
+//
 // Threads: one thread uses a receiver.
 
 #include <array>
