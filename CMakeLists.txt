@@ -40,6 +40,8 @@ if(HAPTICON_WITH_DDS AND NOT CycloneDDS_FOUND)
 endif()
 if(HAPTICON_WITH_DDS)
   message(STATUS "DDS transport: ON (Cyclone DDS ${CycloneDDS_VERSION})")
+elseif(CycloneDDS_FOUND)
+  message(STATUS "DDS transport: OFF (HAPTICON_WITH_DDS=OFF)")
 else()
   message(STATUS "DDS transport: OFF (Cyclone DDS not found: install cyclonedds-dev and "
                  "cyclonedds-tools, scripts/install-deps.sh, to build it)")
