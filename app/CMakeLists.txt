@@ -10,6 +10,9 @@ target_include_directories(hapticon_cli_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/c
 target_link_libraries(hapticon_cli_lib PUBLIC hapticon::core hapticon::device hapticon::stream
                                               CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_link_libraries(hapticon_cli_lib PRIVATE hapticon::version)
+if(HAPTICON_WITH_DDS)
+  target_link_libraries(hapticon_cli_lib PUBLIC hapticon::dds)
+endif()
 hapticon_target_defaults(hapticon_cli_lib)
 
 add_executable(hapticon-cli cli/main.cpp)
@@ -31,3 +34,7 @@ if(HAPTICON_BUILD_UI)
 endif()
 
 install(DIRECTORY ${HAPTICON_RESOURCE_DIR}/devices DESTINATION share/hapticon)
+if(HAPTICON_WITH_DDS)
+  # The loopback DDS configuration, for a ROS 2 node's CYCLONEDDS_URI (docs/streams.md, "DDS").
+  install(DIRECTORY ${HAPTICON_RESOURCE_DIR}/dds DESTINATION share/hapticon)
+endif()
