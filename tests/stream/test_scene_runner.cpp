@@ -1,0 +1,168 @@
+// SPDX-License-Identifier: MIT
+// The scene runner live: the engine on the simulated device in stepped mode with force on, the
+// runner posting through a CommandArbiter into its external wrench slot. Each cycle's command is
+// the scene's closed-form force at the handle of the sample before (one cycle of delay),
+// placed at the first valid handle position; switching off posts a zero command and frees the
+// slot; with force off nothing is posted.
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <memory>
+#include <thread>
+#include <vector>
+
+#include "hapticon/core/engine/engine.hpp"
+#include "hapticon/device/sim/sim_device.hpp"
+#include "hapticon/stream/command_arbiter.hpp"
+#include "hapticon/stream/scene_runner.hpp"
+#include "hapticon/stream/state_packet.hpp"
+
+namespace hapticon::stream {
+namespace {
+
+struct SceneFixture : ::testing::Test {
+  core::DeviceModel model;
+  std::unique_ptr<core::Engine> engine;
+  std::unique_ptr<core::TelemetrySubscription> tel;
+  std::unique_ptr<CommandArbiter> arbiter;
+  int source = 0;
+  std::unique_ptr<SceneRunner> runner;
+  std::vector<core::TelemetrySample> samples;
+
+  void SetUp() override {
+    device::SimDeviceOptions so;
+    so.scenario = "static";
+    so.rate_hz = 1000.0;
+    so.seed = 3;
+    so.scenario_controller = true;
+    core::EngineOptions eo;
+    eo.rate_hz = 1000.0;
+    engine = std::make_unique<core::Engine>(model, std::make_unique<device::SimDevice>(model, so),
+                                            core::makeEstimator("nmkf", model, 1000.0), eo);
+    engine->connect();
+    tel = engine->subscribe();
+    arbiter = std::make_unique<CommandArbiter>(
+        [this](const core::ExternalWrenchCommand& c) { engine->postExternalWrench(c); });
+    source = arbiter->addSource("scene");
+    runner = std::make_unique<SceneRunner>(engine->subscribe(), 1000.0, arbiter->sinkFor(source),
+                                           [this] { arbiter->release(source); });
+  }
+  void TearDown() override { runner.reset(); }
+
+  // One engine cycle, then waits (bounded) until the runner has handled its sample.
+  void step() {
+    engine->runCycles(1);
+    const std::uint64_t want = engine->status().cycles;
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while (runner->status().samples < want && std::chrono::steady_clock::now() < until)
+      std::this_thread::sleep_for(std::chrono::microseconds(50));
+    ASSERT_EQ(runner->status().samples, want);
+    core::TelemetrySample s;
+    while (tel->pop(s))
+      samples.push_back(s);
+  }
+};
+
+core::HapticScene wallScene() {
+  core::HapticScene s;
+  s.relative = true;
+  s.wall.enabled = true;
+  s.wall.point = core::Vec3(0.002, 0.0, 0.0);  // 2 mm above the first handle position
+  s.wall.normal = core::Vec3(1.0, 0.0, 0.0);
+  s.wall.stiffness = 1500.0;
+  s.wall.damping = 3.0;
+  return s;
+}
+
+TEST_F(SceneFixture, EachCommandIsTheWallsClosedFormAtThePreviousSamplesHandle) {
+  runner->setScene(wallScene());
+  ASSERT_TRUE(engine->enableForce(true).posted());
+  constexpr int kCycles = 150;
+  for (int k = 0; k < kCycles; ++k)
+    ASSERT_NO_FATAL_FAILURE(step());
+  ASSERT_EQ(samples.size(), std::size_t(kCycles));
+
+  // The origin: the first sample with a valid estimate and handle.
+  std::size_t first = 0;
+  while (first < samples.size() && !(samples[first].primary.valid && samples[first].handle_valid))
+    ++first;
+  ASSERT_LT(first, samples.size());
+  const core::Vec3 wall_point = samples[first].handle_position + core::Vec3(0.002, 0.0, 0.0);
+  const SceneRunnerStatus st = runner->status();
+  EXPECT_EQ(st.origin, samples[first].handle_position);
+
+  int checked = 0;
+  double max_applied = 0.0;
+  for (std::size_t j = first + 1; j < samples.size(); ++j) {
+    const core::ExternalWrenchTelemetry& e = samples[j].external;
+    if (!e.fresh) continue;
+    // The wall's law at sample j - 1, written out: d = -(x - x_w), f = max(0, k d - b v_x) e_x.
+    const core::TelemetrySample& src = samples[j - 1];
+    const double d = wall_point.x() - src.handle_position.x();
+    const double f = d > 0.0 ? std::max(0.0, 1500.0 * d - 3.0 * src.handle_twist(0)) : 0.0;
+    EXPECT_NEAR(e.demanded(0), f, 1e-12) << j;
+    EXPECT_EQ(e.demanded.tail<5>(), (core::Vec6::Zero().tail<5>())) << j;
+    EXPECT_TRUE(samples[j].force_enabled);
+    ++checked;
+    max_applied = std::max(max_applied, e.applied(0));
+  }
+  // Every cycle after the first valid one took the command of the cycle before.
+  EXPECT_EQ(checked, int(samples.size() - first - 1));
+  // The wall pushed (about 3 N at 2 mm) and threw the free handle out: nothing holds it there.
+  EXPECT_GT(max_applied, 2.0);
+  EXPECT_EQ(samples.back().external.applied, core::Vec6::Zero());
+  EXPECT_EQ(st.delay_cycles[1], std::uint64_t(checked));
+  EXPECT_EQ(st.latency_count, std::uint64_t(checked));
+  EXPECT_GT(st.wall_contact_cycles, 0u);
+  EXPECT_NEAR(st.peak_wall_penetration, 0.002, 2e-4);
+  EXPECT_EQ(arbiter->owner(monotonicSeconds()), source);
+
+  // Off: one zero command, then the slot is free.
+  core::HapticScene off = wallScene();
+  off.wall.enabled = false;
+  runner->setScene(off);
+  const std::uint64_t posted = runner->status().posted;
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (runner->status().releases == 0 && std::chrono::steady_clock::now() < until) {
+    ASSERT_NO_FATAL_FAILURE(step());
+  }
+  ASSERT_EQ(runner->status().releases, 1u);
+  EXPECT_EQ(runner->status().posted, posted + 1);
+  EXPECT_EQ(arbiter->owner(monotonicSeconds()), 0);
+  ASSERT_NO_FATAL_FAILURE(step());
+  EXPECT_TRUE(samples.back().external.fresh);
+  EXPECT_EQ(samples.back().external.demanded, core::Vec6::Zero());
+  EXPECT_EQ(runner->status().posted, posted + 1);  // nothing more
+}
+
+TEST_F(SceneFixture, NothingIsPostedWhileForceOutputIsOff) {
+  runner->setScene(wallScene());
+  for (int k = 0; k < 20; ++k)
+    ASSERT_NO_FATAL_FAILURE(step());
+  const SceneRunnerStatus st = runner->status();
+  EXPECT_EQ(st.posted, 0u);
+  EXPECT_GT(st.skipped_force_off, 0u);
+  EXPECT_EQ(st.skipped_force_off + st.skipped_invalid, 20u);
+  EXPECT_GT(st.force.x(), 0.0);  // evaluated for the read-out all the same
+  EXPECT_EQ(arbiter->owner(monotonicSeconds()), 0);
+  for (const core::TelemetrySample& s : samples)
+    EXPECT_FALSE(s.external.active);
+}
+
+TEST_F(SceneFixture, AnInvalidSceneIsRefusedWithItsReasonAndTheOldOneKept) {
+  core::HapticScene bad = wallScene();
+  bad.wall.stiffness = 1e5;
+  try {
+    runner->setScene(bad);
+    FAIL() << "accepted";
+  } catch (const core::SceneError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "scene: wall.stiffness: expected a number from 0 to 6666.67 [N/m], got 100000");
+  }
+  ASSERT_NO_FATAL_FAILURE(step());
+  EXPECT_FALSE(runner->status().scene.anyEnabled());
+}
+
+}  // namespace
+}  // namespace hapticon::stream
