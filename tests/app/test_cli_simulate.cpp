@@ -140,7 +140,7 @@ TEST(CliSimulate, BadInputExitsWithStatus2) {
   std::filesystem::remove(path);
   expectBadInput({"simulate", "--scenario", "nope", "--duration", "1", "--out", path},
                  "unknown scenario 'nope' (expected one of: paper, operator, static, smooth, "
-                 "impacts, release, noisy)");
+                 "impacts, release, noisy, push)");
   expectBadInput({"simulate", "--duration", "1", "--rate", "0", "--out", path}, "--rate");
   expectBadInput({"simulate", "--duration", "1", "--rate", "-100", "--out", path}, "--rate");
   expectBadInput({"simulate", "--duration", "0", "--out", path}, "--duration");

@@ -11,6 +11,7 @@
 
 #include "alloc_guard.hpp"
 #include "hapticon/core/haptics/haptic_scene.hpp"
+#include "hapticon/core/simulation/plant_simulator.hpp"
 
 namespace hc = hapticon::core;
 
@@ -318,4 +319,26 @@ TEST(HapticScene, ParametersSetByDottedKey) {
   EXPECT_EQ(err("sphere.centre", "1,2"),
             "scene: sphere.centre: expected 3 comma-separated numbers [m], got '1,2'");
   EXPECT_EQ(err("cube.size", "1").rfind("scene: cube.size: unknown parameter (expected ", 0), 0u);
+}
+
+TEST(HapticScene, PushScenarioPressesDownWithThreeNewtonsAndLetsGo) {
+  // The wall test's hand (scenario_push.cpp): -x, raised-cosine rise 0.3-0.5 s, fall 1.5-1.7 s.
+  const auto push = hc::makeScenario("push", 1);
+  const hc::DeviceModel m;
+  hc::PlantState s = push->initialState(m);
+  const auto fx = [&](double t) {
+    s.t = t;
+    const hc::Vec6 w = push->externalWrench(m, s);
+    EXPECT_EQ(w.tail<5>(), (hc::Vec6::Zero().tail<5>()));
+    return w(0);
+  };
+  EXPECT_EQ(fx(0.0), 0.0);
+  EXPECT_EQ(fx(0.3), 0.0);
+  EXPECT_NEAR(fx(0.4), -1.5, 1e-12);  // half-way up the rise: 3 (1 - cos(pi/2)) / 2
+  EXPECT_NEAR(fx(0.45), -3.0 * (0.5 - 0.5 * std::cos(0.75 * kPi)), 1e-12);
+  EXPECT_EQ(fx(0.5), -3.0);
+  EXPECT_EQ(fx(1.2), -3.0);
+  EXPECT_NEAR(fx(1.6), -1.5, 1e-12);
+  EXPECT_EQ(fx(1.7), 0.0);
+  EXPECT_EQ(fx(3.0), 0.0);
 }

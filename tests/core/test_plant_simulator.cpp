@@ -412,7 +412,8 @@ TEST(PlantSimulator, SubStepsForRateKeepTheSubStepRate) {
 
 TEST(Scenarios, FactoryNamesAndErrors) {
   EXPECT_EQ(scenarioNames(), (std::vector<std::string>{"paper", "operator", "static", "smooth",
-                                                       "impacts", "release", "noisy"}));
+                                                       "impacts", "release", "noisy",
+                                                       "push"}));
   for (const std::string& n : scenarioNames()) {
     const auto s = makeScenario(n, 1);
     EXPECT_EQ(s->name(), n);

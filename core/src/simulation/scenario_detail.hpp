@@ -377,5 +377,7 @@ inline void describedEncoder(EncoderModel& enc) {
 // The stress scenarios (scenarios_stress.cpp): `smooth`, `impacts`, `release`, `noisy`, or
 // nullptr for another name.
 std::unique_ptr<Scenario> makeStressScenario(std::string_view name, std::uint64_t seed);
+// `push` (scenario_push.cpp): a known hand force down and a release, for the haptic scene.
+std::unique_ptr<Scenario> makePushScenario(std::uint64_t seed);
 
 }  // namespace hapticon::core::scenario_detail

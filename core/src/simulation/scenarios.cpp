@@ -205,13 +205,14 @@ class StaticScenario final : public ScenarioBase {
 }  // namespace
 
 std::vector<std::string> scenarioNames() {
-  return {"paper", "operator", "static", "smooth", "impacts", "release", "noisy"};
+  return {"paper", "operator", "static", "smooth", "impacts", "release", "noisy", "push"};
 }
 
 std::unique_ptr<Scenario> makeScenario(std::string_view name, std::uint64_t seed) {
   if (name == "paper") return std::make_unique<PaperScenario>(seed);
   if (name == "operator") return std::make_unique<OperatorScenario>(seed);
   if (name == "static") return std::make_unique<StaticScenario>(seed);
+  if (name == "push") return scenario_detail::makePushScenario(seed);
   if (std::unique_ptr<Scenario> s = scenario_detail::makeStressScenario(name, seed)) return s;
   std::string known;
   for (const std::string& n : scenarioNames())
