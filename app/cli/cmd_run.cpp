@@ -24,6 +24,7 @@
 #include "hapticon/device/backends.hpp"
 #include "hapticon/device/canopen/canopen_device.hpp"
 #include "hapticon/device/replay/replay_device.hpp"
+#include "scene_options.hpp"
 #include "stream_options.hpp"
 
 namespace hapticon::cli {
@@ -49,6 +50,7 @@ struct RunOptions {
   BackendOptions dev;      // --plant-device and the canopen options
   StreamOptions streams;   // --stream, --stream-rate, --allow-remote
   CommandOptions command;  // --command (uses --allow-remote too)
+  SceneOptions scene;      // --scene, --scene-param
 };
 
 // The soft joint spring of --enable-force. Joints 1-6: 1 N*m/rad, 0.02 N*m*s/rad (damping rate
@@ -154,6 +156,11 @@ void runEngine(CliContext& ctx, const RunOptions& given) {
   const std::vector<stream::Endpoint> stream_to = parseStreamOptions(o.streams);
   const std::optional<stream::Endpoint> command_at =
       parseCommandOptions(o.command, o.streams.allow_remote);
+  const std::optional<core::HapticScene> scene = parseSceneOptions(o.scene, o.rate_hz);
+  if (scene && command_at) {
+    // The run's command port posts straight into the engine's one-writer slot.
+    throw CliError("--scene: not with --command (one command source per run)");
+  }
 
   const core::DeviceModel& model = ctx.model();
   BackendOptions bo = o.dev;
@@ -255,6 +262,9 @@ void runEngine(CliContext& ctx, const RunOptions& given) {
     command_port->start();
   }
 
+  std::unique_ptr<ScenePort> scene_port;
+  if (scene) scene_port = std::make_unique<ScenePort>(*engine, *scene, o.scene);
+
   const auto wall_start = std::chrono::steady_clock::now();
   engine->start();
   engine->wait();
@@ -263,6 +273,7 @@ void runEngine(CliContext& ctx, const RunOptions& given) {
   if (recorder) recorder->stop();
   if (streamer) streamer->stop();
   if (command_port) command_port->stop();
+  if (scene_port) scene_port->stop();
 
   const core::EngineStatus st = engine->status();
   nlohmann::json faults = nlohmann::json::array();
@@ -390,6 +401,7 @@ void runEngine(CliContext& ctx, const RunOptions& given) {
   }
   if (streamer) doc["streams"] = streamsJson(*streamer);
   if (command_port) doc["command"] = command_port->report();
+  if (scene_port) doc["scene"] = scene_port->report();
   ctx.print(doc);
 }
 
@@ -450,6 +462,7 @@ void registerRunCommands(CLI::App& app, CliContext& ctx) {
   addReplayOptions(sub, o->dev);
   addStreamOptions(sub, o->streams);
   addCommandOptions(sub, o->command);
+  addSceneOptions(sub, o->scene);
   sub->callback([&ctx, o, sub] {
     o->duration_given = sub->get_option("--duration")->count() > 0;
     ctx.action = [&ctx, o] { runEngine(ctx, *o); };

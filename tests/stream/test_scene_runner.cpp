@@ -7,12 +7,15 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Dense>
 #include <chrono>
 #include <memory>
 #include <thread>
 #include <vector>
 
 #include "hapticon/core/engine/engine.hpp"
+#include "hapticon/core/model/kinematics.hpp"
+#include "hapticon/core/simulation/plant_simulator.hpp"
 #include "hapticon/device/sim/sim_device.hpp"
 #include "hapticon/stream/command_arbiter.hpp"
 #include "hapticon/stream/scene_runner.hpp"
@@ -22,7 +25,7 @@ namespace hapticon::stream {
 namespace {
 
 struct SceneFixture : ::testing::Test {
-  core::DeviceModel model;
+  core::DeviceModel model = core::referenceDevice();
   std::unique_ptr<core::Engine> engine;
   std::unique_ptr<core::TelemetrySubscription> tel;
   std::unique_ptr<CommandArbiter> arbiter;
@@ -30,14 +33,20 @@ struct SceneFixture : ::testing::Test {
   std::unique_ptr<SceneRunner> runner;
   std::vector<core::TelemetrySample> samples;
 
-  void SetUp() override {
+  void SetUp() override { start("static", true, core::ControlParams{}); }
+
+  void start(const std::string& scenario, bool scenario_controller,
+             const core::ControlParams& control) {
+    runner.reset();
+    engine.reset();
     device::SimDeviceOptions so;
-    so.scenario = "static";
+    so.scenario = scenario;
     so.rate_hz = 1000.0;
     so.seed = 3;
-    so.scenario_controller = true;
+    so.scenario_controller = scenario_controller;
     core::EngineOptions eo;
     eo.rate_hz = 1000.0;
+    eo.control = control;
     engine = std::make_unique<core::Engine>(model, std::make_unique<device::SimDevice>(model, so),
                                             core::makeEstimator("nmkf", model, 1000.0), eo);
     engine->connect();
@@ -162,6 +171,97 @@ TEST_F(SceneFixture, AnInvalidSceneIsRefusedWithItsReasonAndTheOldOneKept) {
   }
   ASSERT_NO_FATAL_FAILURE(step());
   EXPECT_FALSE(runner->status().scene.anyEnabled());
+}
+
+// The push scenario's hand (3 N down from 0.5 s to 1.5 s) against a 1500 N/m wall at the
+// handle's first position, the engine holding the set point with the CLI's soft joint spring
+// (1 N*m/rad on joints 1-6) and compensating gravity; the scene one cycle behind. The true
+// penetration while held matches the static closed form of the wall and the joint spring in
+// parallel, d = f [(J K^-1 J^T)^-1 + k e_x e_x^T]^-1_xx (a little below f/k); it does not ring
+// up, and after the hand lets go the handle comes back out and settles.
+TEST_F(SceneFixture, TheWallHoldsTheScriptedPushAtTheClosedFormPenetrationAndStaysStable) {
+  core::ControlParams cp;
+  cp.spring_mode = core::SpringMode::Joint;
+  const core::Vec7 q0 = core::makeScenario("push", 3)->initialState(model).q;
+  cp.joint_setpoint = q0;
+  cp.joint_stiffness = (core::Vec7() << 1, 1, 1, 1, 1, 1, 0.05).finished();
+  cp.joint_damping = (core::Vec7() << 0.02, 0.02, 0.02, 0.02, 0.02, 0.02, 0.001).finished();
+  ASSERT_NO_FATAL_FAILURE(start("push", false, cp));
+  constexpr double k = 1500.0, f = 3.0;
+  core::HapticScene scene;
+  scene.wall.enabled = true;
+  scene.wall.point = core::Vec3::Zero();
+  scene.wall.normal = core::Vec3(1.0, 0.0, 0.0);
+  scene.wall.stiffness = k;
+  scene.wall.damping = 3.0;
+  runner->setScene(scene);
+  ASSERT_TRUE(engine->enableForce(true).posted());
+  constexpr int kCycles = 2500;
+  for (int i = 0; i < kCycles; ++i)
+    ASSERT_NO_FATAL_FAILURE(step());
+  const SceneRunnerStatus st = runner->status();
+  ASSERT_TRUE(st.placed);
+  EXPECT_EQ(st.delay_cycles[1], st.latency_count);  // always one cycle behind
+  EXPECT_GT(st.posted, std::uint64_t(kCycles - 10));
+  EXPECT_TRUE(engine->faults().empty());
+
+  // The closed form at the set point.
+  core::Mat6 J;
+  ASSERT_EQ(core::handleJacobian(model, q0.head<6>(), J), core::KinStatus::Ok);
+  const core::Mat6 C = J * cp.joint_stiffness.head<6>().cwiseInverse().asDiagonal() * J.transpose();
+  core::Mat6 K = C.inverse();
+  K(0, 0) += k;
+  const double d_expected = f * K.inverse()(0, 0);
+  EXPECT_LT(d_expected, f / k);
+  EXPECT_GT(d_expected, 0.9 * f / k);
+
+  // The true penetration, from the plant's state.
+  const double x_wall = st.origin.x();
+  std::vector<double> t, d, speed;
+  for (const core::TelemetrySample& s : samples) {
+    ASSERT_TRUE(s.has_truth);
+    core::HandlePose pose;
+    ASSERT_EQ(core::handleForward(model, s.true_q.head<6>(), pose), core::KinStatus::Ok);
+    core::Mat6 Jt;
+    ASSERT_EQ(core::handleJacobian(model, s.true_q.head<6>(), Jt), core::KinStatus::Ok);
+    t.push_back(s.t);
+    d.push_back(x_wall - pose.position.x());
+    speed.push_back((Jt * s.true_qd.head<6>()).head<3>().norm());
+  }
+  const auto window = [&](double a, double b, double& lo, double& hi, double& mean,
+                          double& vmax) {
+    lo = 1e9, hi = -1e9, mean = 0.0, vmax = 0.0;
+    int n = 0;
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      if (t[i] < a || t[i] >= b) continue;
+      lo = std::min(lo, d[i]);
+      hi = std::max(hi, d[i]);
+      mean += d[i];
+      vmax = std::max(vmax, speed[i]);
+      ++n;
+    }
+    mean /= n;
+  };
+  double lo1, hi1, mean1, v1, lo2, hi2, mean2, v2, lo3, hi3, mean3, v3;
+  window(0.9, 1.2, lo1, hi1, mean1, v1);
+  window(1.2, 1.5, lo2, hi2, mean2, v2);
+  window(2.2, 2.5, lo3, hi3, mean3, v3);
+  // Held: at the closed form within 0.05 mm (the wall sits at the estimated first position; the
+  // encoders' +-150 arcsec put it within a few hundredths of a millimetre of the true one).
+  // Measured: 1.9017 mm against 1.8952 mm (f/k = 2 mm).
+  EXPECT_NEAR(mean2, d_expected, 5e-5) << "f/k " << f / k;
+  double peak = 0.0;
+  for (double v : d)
+    peak = std::max(peak, v);
+  EXPECT_LT(peak, 1.1 * f / k);  // the slow rise barely overshoots
+  // No growing oscillation: the later window's spread is not larger and is small.
+  // (Measured spreads 5.6 and 1.5 µm, speeds 0.26 and 0.11 mm/s.)
+  EXPECT_LT(hi2 - lo2, 0.01 * f / k);
+  EXPECT_LE(hi2 - lo2, hi1 - lo1 + 1e-6);
+  EXPECT_LT(v2, 1e-3);  // [m/s]
+  // Let go: back out of the wall (within 0.02 mm of its surface) and nearly at rest.
+  EXPECT_LT(hi3, 0.01 * f / k);
+  EXPECT_LT(v3, 2e-3);
 }
 
 }  // namespace
