@@ -81,6 +81,9 @@ EngineController::EngineController(DeviceSession& session, QObject* parent)
 }
 
 EngineController::~EngineController() {
+  // Children first (the haptic scene's runner posts into commands_ from its own thread), while
+  // the arbiter and the engine still exist.
+  qDeleteAll(findChildren<QObject*>(QString(), Qt::FindDirectChildrenOnly));
   setCommandTarget(nullptr);
   timer_.stop();
   recorder_.reset();

@@ -15,6 +15,7 @@
 
 #include "hapticon/ui/device/device_panel.hpp"
 #include "hapticon/ui/device/replay_settings_form.hpp"
+#include "hapticon/ui/haptics/haptics_panel.hpp"
 #include "hapticon/ui/session/engine_controller.hpp"
 #include "hapticon/ui/plots/live_plots_panel.hpp"
 #include "hapticon/ui/shell/main_window.hpp"
@@ -58,6 +59,7 @@ EngineController& addDeviceConsole(MainWindow& window, DeviceSession& session) {
   window.addPanel(QString::fromLatin1(DevicePanel::kId), QStringLiteral("Device"), device);
   auto* plots = new LivePlotsPanel(*controller);
   window.addPanel(QString::fromLatin1(LivePlotsPanel::kId), QStringLiteral("Live plots"), plots);
+  addHapticsPanel(window, *controller);
 
   // Device actions.
   QAction* connect_action = window.connectAction();
