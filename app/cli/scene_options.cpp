@@ -88,10 +88,9 @@ ScenePort::ScenePort(core::Engine& engine, const core::HapticScene& scene, const
   ro.rt_priority = o.priority;
   stream::CommandArbiter* arbiter = arbiter_.get();
   const int source = source_;
-  runner_ = std::make_unique<stream::SceneRunner>(std::move(sub), engine.options().rate_hz,
-                                                  arbiter->sinkFor(source),
-                                                  [arbiter, source] { arbiter->release(source); },
-                                                  ro);
+  runner_ = std::make_unique<stream::SceneRunner>(
+      std::move(sub), engine.options().rate_hz, arbiter->sinkFor(source),
+      [arbiter, source] { arbiter->release(source); }, ro);
   runner_->setScene(scene);
 }
 

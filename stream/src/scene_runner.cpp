@@ -15,15 +15,17 @@
 
 namespace hapticon::stream {
 
-SceneRunner::SceneRunner(std::unique_ptr<core::TelemetrySubscription> subscription,
-                         double rate_hz, Sink sink, Release release, SceneRunnerOptions options)
+SceneRunner::SceneRunner(std::unique_ptr<core::TelemetrySubscription> subscription, double rate_hz,
+                         Sink sink, Release release, SceneRunnerOptions options)
     : subscription_(std::move(subscription)),
       limits_(core::sceneLimits(rate_hz)),
       sink_(std::move(sink)),
       release_(std::move(release)),
       options_(options) {
-  if (!subscription_) throw std::invalid_argument("scene runner: expected a telemetry subscription");
-  if (!sink_ || !release_) throw std::invalid_argument("scene runner: expected a sink and a release");
+  if (!subscription_)
+    throw std::invalid_argument("scene runner: expected a telemetry subscription");
+  if (!sink_ || !release_)
+    throw std::invalid_argument("scene runner: expected a sink and a release");
   if (!(options_.poll_interval_s > 0.0 && options_.poll_interval_s <= 0.1)) {
     throw std::invalid_argument("scene runner: poll_interval_s must be in (0, 0.1] s, got " +
                                 std::to_string(options_.poll_interval_s));

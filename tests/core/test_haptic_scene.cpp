@@ -93,7 +93,7 @@ TEST(HapticScene, SolidSphereForceIsRadialWithMagnitudeStiffnessTimesDepth) {
     const hc::Vec3 p = s.sphere.centre + dist * dir;
     const hc::Vec3 f = force(s, p);
     EXPECT_NEAR((f - 300.0 * (0.025 - dist) * dir).norm(), 0.0, 1e-12) << i;
-    EXPECT_NEAR(f.normalized().dot(dir), 1.0, 1e-12);  // radial, outwards
+    EXPECT_NEAR(f.normalized().dot(dir), 1.0, 1e-12);                       // radial, outwards
     EXPECT_EQ(force(s, s.sphere.centre + 0.0251 * dir), hc::Vec3::Zero());  // outside
   }
   // Radial damping: moving inwards at 0.1 m/s adds b * 0.1 along the outward normal.

@@ -228,8 +228,7 @@ TEST_F(SceneFixture, TheWallHoldsTheScriptedPushAtTheClosedFormPenetrationAndSta
     d.push_back(x_wall - pose.position.x());
     speed.push_back((Jt * s.true_qd.head<6>()).head<3>().norm());
   }
-  const auto window = [&](double a, double b, double& lo, double& hi, double& mean,
-                          double& vmax) {
+  const auto window = [&](double a, double b, double& lo, double& hi, double& mean, double& vmax) {
     lo = 1e9, hi = -1e9, mean = 0.0, vmax = 0.0;
     int n = 0;
     for (std::size_t i = 0; i < t.size(); ++i) {

@@ -52,9 +52,10 @@ TEST_F(HapticsTab, TheWallSwitchedOnWithForceAppliesItsClosedFormAtTheHandle) {
   ASSERT_EQ(controller.connectDevice(stepped()), QString());
   controller.runCycles(3);
   controller.refreshStatus();
-  EXPECT_NE(panel.forceNote()->text().indexOf(QStringLiteral("Force output is off: nothing is "
-                                                             "felt until \u201cEnable force\u201d")),
-            -1)
+  EXPECT_NE(
+      panel.forceNote()->text().indexOf(QStringLiteral("Force output is off: nothing is "
+                                                       "felt until \u201cEnable force\u201d")),
+      -1)
       << panel.forceNote()->text().toStdString();
   ASSERT_EQ(controller.enableForce(true), QString());
   controller.runCycles(2);

@@ -92,8 +92,8 @@ void validate(const HapticScene& s, const SceneLimits& limits) {
   checkPoint("wall.point", s.wall.point);
   const double n = s.wall.normal.norm();
   if (!finite(s.wall.normal) || !(n > 1e-9)) {
-    throw SceneError("wall.normal", "expected a non-zero finite direction, got " +
-                                        vec(s.wall.normal));
+    throw SceneError("wall.normal",
+                     "expected a non-zero finite direction, got " + vec(s.wall.normal));
   }
   gains("wall", s.wall.stiffness, s.wall.damping);
   checkPoint("sphere.centre", s.sphere.centre);
@@ -103,12 +103,11 @@ void validate(const HapticScene& s, const SceneLimits& limits) {
   gains("spring", s.spring.stiffness, s.spring.damping);
   const double used = limits.used(s);
   if (used > limits.budget * (1.0 + 1e-12)) {
-    throw SceneError(
-        "passivity",
-        "the enabled elements need sum(K*1.5*T + B) = " + number(used) +
-            " N*s/m at " + number(limits.rate_hz) + " Hz, above the budget of " +
-            number(limits.budget) + " N*s/m (lower a stiffness or a damping, or switch an "
-            "element off; docs/haptics.md)");
+    throw SceneError("passivity", "the enabled elements need sum(K*1.5*T + B) = " + number(used) +
+                                      " N*s/m at " + number(limits.rate_hz) +
+                                      " Hz, above the budget of " + number(limits.budget) +
+                                      " N*s/m (lower a stiffness or a damping, or switch an "
+                                      "element off; docs/haptics.md)");
   }
 }
 

@@ -38,7 +38,8 @@ class Reader {
   }
 
   void keys(const Json& obj, const std::string& pointer, const std::set<std::string>& known) const {
-    if (!obj.is_object()) fail(pointer.empty() ? "/" : pointer, "expected an object, got " + describe(obj));
+    if (!obj.is_object())
+      fail(pointer.empty() ? "/" : pointer, "expected an object, got " + describe(obj));
     for (const auto& [k, v] : obj.items()) {
       if (known.count(k) == 0) {
         std::string list;

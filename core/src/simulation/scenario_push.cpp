@@ -16,10 +16,10 @@ namespace {
 class PushScenario final : public ScenarioBase {
  public:
   static constexpr double kCutoffHz = 50.0;
-  static constexpr double kForce = 3.0;      // [N], along -x (down, with gravity)
-  static constexpr double kStart = 0.3;      // the push starts rising [s]
-  static constexpr double kRise = 0.2;       // raised-cosine rise and fall [s]
-  static constexpr double kRelease = 1.5;    // the fall starts [s]
+  static constexpr double kForce = 3.0;    // [N], along -x (down, with gravity)
+  static constexpr double kStart = 0.3;    // the push starts rising [s]
+  static constexpr double kRise = 0.2;     // raised-cosine rise and fall [s]
+  static constexpr double kRelease = 1.5;  // the fall starts [s]
   // The static scenario's holding impedance (its controller, without --enable-force).
   static constexpr std::array<double, 7> kStiffness{2.0, 2.0, 2.0, 1.0, 1.0, 1.0, 0.05};
   static constexpr std::array<double, 7> kDamping{0.05, 0.05, 0.05, 0.03, 0.03, 0.02, 0.001};

@@ -18,7 +18,10 @@ core::HapticScene allOff() {
 }  // namespace
 
 HapticsController::HapticsController(EngineController& controller, QObject* parent)
-    : QObject(parent), controller_(controller), scene_(allOff()), limits_(core::sceneLimits(1000.0)) {
+    : QObject(parent),
+      controller_(controller),
+      scene_(allOff()),
+      limits_(core::sceneLimits(1000.0)) {
   setObjectName(QString::fromLatin1(kControllerName));
   source_ = controller_.commands().addSource("scene");
   timer_.setInterval(kRefreshMs);
@@ -64,9 +67,9 @@ void HapticsController::startRunner() {
   }
   stream::CommandArbiter* arbiter = &controller_.commands();
   const int source = source_;
-  runner_ = std::make_unique<stream::SceneRunner>(
-      std::move(sub), engine->options().rate_hz, arbiter->sinkFor(source),
-      [arbiter, source] { arbiter->release(source); });
+  runner_ = std::make_unique<stream::SceneRunner>(std::move(sub), engine->options().rate_hz,
+                                                  arbiter->sinkFor(source),
+                                                  [arbiter, source] { arbiter->release(source); });
   runner_->setScene(scene_);
   timer_.start();
 }

@@ -25,9 +25,9 @@ namespace hapticon::ui {
 
 namespace {
 
-const std::array<core::Vec3, 6> kNormals{core::Vec3(1, 0, 0),  core::Vec3(-1, 0, 0),
-                                         core::Vec3(0, 1, 0),  core::Vec3(0, -1, 0),
-                                         core::Vec3(0, 0, 1),  core::Vec3(0, 0, -1)};
+const std::array<core::Vec3, 6> kNormals{core::Vec3(1, 0, 0), core::Vec3(-1, 0, 0),
+                                         core::Vec3(0, 1, 0), core::Vec3(0, -1, 0),
+                                         core::Vec3(0, 0, 1), core::Vec3(0, 0, -1)};
 
 QDoubleSpinBox* spin(QWidget* parent, double lo, double hi, int decimals, const QString& suffix,
                      double step) {
@@ -300,8 +300,9 @@ void HapticsPanel::refreshReadout() {
   const bool force_on = connected && controller_.status().force_enabled;
   const core::HapticScene& scene = haptics_.scene();
   if (!connected) {
-    note_->setText(QStringLiteral("No device connected: the scene starts when one connects "
-                                  "(Device tab, or --connect sim)."));
+    note_->setText(
+        QStringLiteral("No device connected: the scene starts when one connects "
+                       "(Device tab, or --connect sim)."));
     note_->setStyleSheet(warningStyle());
   } else if (!haptics_.problem().isEmpty()) {
     note_->setText(QStringLiteral("\u26a0 Not rendering: ") + haptics_.problem());
@@ -331,10 +332,10 @@ void HapticsPanel::refreshReadout() {
                         .arg(st.force.y(), 0, 'f', 2)
                         .arg(st.force.z(), 0, 'f', 2)
                         .arg(st.force.norm(), 0, 'f', 2));
-    wall_pen_->setText(scene.wall.enabled ? mm(st.contact.wall_penetration) +
-                                                QStringLiteral("  (peak ") +
-                                                mm(st.peak_wall_penetration) + QLatin1Char(')')
-                                          : QStringLiteral("off"));
+    wall_pen_->setText(scene.wall.enabled
+                           ? mm(st.contact.wall_penetration) + QStringLiteral("  (peak ") +
+                                 mm(st.peak_wall_penetration) + QLatin1Char(')')
+                           : QStringLiteral("off"));
     sphere_pen_->setText(scene.sphere.enabled
                              ? mm(st.contact.sphere_penetration) + QStringLiteral("  (peak ") +
                                    mm(st.peak_sphere_penetration) + QLatin1Char(')')

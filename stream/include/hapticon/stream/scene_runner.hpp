@@ -55,12 +55,12 @@ struct SceneRunnerOptions {
 inline constexpr int kSceneDelayBins = 5;  // commands by delay: 0, 1, 2, 3, >= 4 cycles
 
 struct SceneRunnerStatus {
-  core::HapticScene scene;       // in force, absolute (origin added) once placed
-  bool placed = false;           // a relative scene has its origin (or the scene is absolute)
+  core::HapticScene scene;  // in force, absolute (origin added) once placed
+  bool placed = false;      // a relative scene has its origin (or the scene is absolute)
   core::Vec3 origin = core::Vec3::Zero();  // [m]
-  std::uint64_t samples = 0;     // telemetry samples seen
-  std::uint64_t evaluated = 0;   // cycles the scene was evaluated (on, estimate and handle valid)
-  std::uint64_t posted = 0;      // commands posted to the sink
+  std::uint64_t samples = 0;               // telemetry samples seen
+  std::uint64_t evaluated = 0;  // cycles the scene was evaluated (on, estimate and handle valid)
+  std::uint64_t posted = 0;     // commands posted to the sink
   std::uint64_t skipped_invalid = 0;    // scene on, estimate or handle not valid
   std::uint64_t skipped_force_off = 0;  // scene on, force output off (or not enabled, program)
   std::uint64_t releases = 0;           // times the slot was given up
@@ -140,8 +140,8 @@ class SceneRunner {
   std::atomic<bool> started_{false};
   std::string scheduler_;
   // Runner thread only.
-  core::HapticScene scene_;     // as given
-  core::HapticScene placed_;    // absolute
+  core::HapticScene scene_;   // as given
+  core::HapticScene placed_;  // absolute
   SceneRunnerStatus st_;
   core::TelemetrySample last_;
   bool have_last_ = false;

@@ -35,17 +35,17 @@ namespace hapticon::core {
 
 // The physical damping [N·s/m] the scene's passivity budget counts on at the handle.
 inline constexpr double kHandleDamping = 10.0;
-inline constexpr double kSceneMaxForce = 10.0;      // upper bound of max_force [N]
-inline constexpr double kSceneMaxDistance = 0.5;    // |coordinate| of any point [m]
-inline constexpr double kSceneMaxRadius = 0.2;      // [m]
-inline constexpr double kSceneDelayCycles = 1.0;    // the runner's delay, in the budget
+inline constexpr double kSceneMaxForce = 10.0;    // upper bound of max_force [N]
+inline constexpr double kSceneMaxDistance = 0.5;  // |coordinate| of any point [m]
+inline constexpr double kSceneMaxRadius = 0.2;    // [m]
+inline constexpr double kSceneDelayCycles = 1.0;  // the runner's delay, in the budget
 
 struct SceneWall {
   bool enabled = false;
-  Vec3 point = Vec3::Zero();           // a point on the plane [m]
-  Vec3 normal = Vec3(1.0, 0.0, 0.0);   // into free space (normalised by validate/wrench)
-  double stiffness = 1500.0;           // [N/m]
-  double damping = 3.0;                // [N·s/m]
+  Vec3 point = Vec3::Zero();          // a point on the plane [m]
+  Vec3 normal = Vec3(1.0, 0.0, 0.0);  // into free space (normalised by validate/wrench)
+  double stiffness = 1500.0;          // [N/m]
+  double damping = 3.0;               // [N·s/m]
 };
 
 struct SceneSphere {
@@ -80,9 +80,9 @@ struct HapticScene {
 // The limits at a loop rate [Hz].
 struct SceneLimits {
   double rate_hz = 1000.0;
-  double period = 1e-3;           // T [s]
-  double budget = kHandleDamping; // [N·s/m]
-  double max_stiffness = 0.0;     // budget / ((0.5 + delay) T) [N/m], one element with B = 0
+  double period = 1e-3;                 // T [s]
+  double budget = kHandleDamping;       // [N·s/m]
+  double max_stiffness = 0.0;           // budget / ((0.5 + delay) T) [N/m], one element with B = 0
   double max_damping = kHandleDamping;  // [N·s/m], one element with K = 0
   // What a scene uses of the budget: sum of K (0.5 + delay) T + B over enabled elements.
   double used(const HapticScene& s) const;
@@ -110,13 +110,14 @@ struct SceneContact {
   bool sphere = false;            // inside the sphere
   double wall_penetration = 0.0;  // d [m] (0 when outside)
   double sphere_penetration = 0.0;
-  double spring_stretch = 0.0;    // |p - a| [m] (0 when the spring is off)
-  bool clamped = false;           // |f| was clamped to max_force
+  double spring_stretch = 0.0;  // |p - a| [m] (0 when the spring is off)
+  bool clamped = false;         // |f| was clamped to max_force
 };
 
 // The scene's wrench at handle point p [m] with velocity v [m/s] (f [N]; n = 0), base frame.
 // Pure, real-time safe. A scene that fails validate() still gives a finite result.
-Vec6 wrench(const HapticScene& scene, const Vec3& p, const Vec3& v, SceneContact* contact = nullptr);
+Vec6 wrench(const HapticScene& scene, const Vec3& p, const Vec3& v,
+            SceneContact* contact = nullptr);
 
 // The JSON scene file (docs/haptics.md, "Scene file"): parse throws SceneError naming the JSON
 // pointer ("/wall/stiffness") for a bad or unknown key; the result is validated against limits.

@@ -31,8 +31,7 @@ class HapticsPanel : public QWidget {
  public:
   static constexpr const char* kId = "haptics";
 
-  HapticsPanel(EngineController& controller, HapticsController& haptics,
-               QWidget* parent = nullptr);
+  HapticsPanel(EngineController& controller, HapticsController& haptics, QWidget* parent = nullptr);
 
   // The scene the form shows (positions relative, SI).
   core::HapticScene formScene() const;
