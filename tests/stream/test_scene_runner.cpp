@@ -8,11 +8,14 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <atomic>
 #include <chrono>
 #include <memory>
+#include <optional>
 #include <thread>
 #include <vector>
 
+#include "alloc_guard.hpp"
 #include "hapticon/core/engine/engine.hpp"
 #include "hapticon/core/model/kinematics.hpp"
 #include "hapticon/core/simulation/plant_simulator.hpp"
@@ -157,6 +160,36 @@ TEST_F(SceneFixture, NothingIsPostedWhileForceOutputIsOff) {
   EXPECT_EQ(arbiter->owner(monotonicSeconds()), 0);
   for (const core::TelemetrySample& s : samples)
     EXPECT_FALSE(s.external.active);
+}
+
+// Between two of its posts the runner's thread goes once round its loop (take the parameters,
+// drain and copy the samples, evaluate, publish its status, sleep): an allocation guard opened
+// in one post and read in the next sees every allocation of that round.
+TEST_F(SceneFixture, TheRunnersCycleAllocatesNothing) {
+  runner.reset();
+  std::optional<hapticon::test::AllocationGuard> guard;  // the runner's thread only
+  std::atomic<long> worst{0};
+  std::atomic<int> rounds{0};
+  runner = std::make_unique<SceneRunner>(
+      engine->subscribe(), 1000.0,
+      [&](const core::ExternalWrenchCommand& c) {
+        if (guard) {
+          if (rounds.load() >= 2) worst.store(std::max(worst.load(), guard->count()));
+          rounds.fetch_add(1);
+        }
+        engine->postExternalWrench(c);
+        guard.emplace();
+      },
+      [this] {});
+  core::HapticScene s = wallScene();
+  s.sphere.enabled = s.spring.enabled = true;
+  runner->setScene(s);
+  ASSERT_TRUE(engine->enableForce(true).posted());
+  for (int k = 0; k < 100; ++k)
+    ASSERT_NO_FATAL_FAILURE(step());
+  EXPECT_GT(rounds.load(), 90);
+  EXPECT_EQ(worst.load(), 0);
+  runner.reset();  // joins the thread before the guard goes
 }
 
 TEST_F(SceneFixture, AnInvalidSceneIsRefusedWithItsReasonAndTheOldOneKept) {
