@@ -157,10 +157,6 @@ void runEngine(CliContext& ctx, const RunOptions& given) {
   const std::optional<stream::Endpoint> command_at =
       parseCommandOptions(o.command, o.streams.allow_remote);
   const std::optional<core::HapticScene> scene = parseSceneOptions(o.scene, o.rate_hz);
-  if (scene && command_at) {
-    // The run's command port posts straight into the engine's one-writer slot.
-    throw CliError("--scene: not with --command (one command source per run)");
-  }
 
   const core::DeviceModel& model = ctx.model();
   BackendOptions bo = o.dev;
@@ -256,14 +252,24 @@ void runEngine(CliContext& ctx, const RunOptions& given) {
   const std::unique_ptr<stream::StateStreamer> streamer =
       startStreams(*engine, stream_to, o.streams);
 
+  // With two command sources (--command and --scene) one arbiter serialises them into the
+  // engine's one-writer slot, one source at a time (stream/command_arbiter.hpp).
+  std::unique_ptr<stream::CommandArbiter> arbiter;
+  if (command_at && scene) {
+    core::Engine* e = engine.get();
+    arbiter = std::make_unique<stream::CommandArbiter>(
+        [e](const core::ExternalWrenchCommand& c) { e->postExternalWrench(c); });
+  }
   std::unique_ptr<CommandPort> command_port;
   if (command_at) {
-    command_port = std::make_unique<CommandPort>(*engine, *command_at);
+    command_port = std::make_unique<CommandPort>(
+        *engine, *command_at,
+        arbiter ? arbiter->sinkFor(arbiter->addSource("udp " + command_at->toString()))
+                : stream::CommandReceiver::Sink{});
     command_port->start();
   }
-
   std::unique_ptr<ScenePort> scene_port;
-  if (scene) scene_port = std::make_unique<ScenePort>(*engine, *scene, o.scene);
+  if (scene) scene_port = std::make_unique<ScenePort>(*engine, *scene, o.scene, arbiter.get());
 
   const auto wall_start = std::chrono::steady_clock::now();
   engine->start();

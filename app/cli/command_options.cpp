@@ -38,13 +38,17 @@ std::optional<stream::Endpoint> parseCommandOptions(const CommandOptions& o, boo
   }
 }
 
-CommandPort::CommandPort(core::Engine& engine, const stream::Endpoint& at) : endpoint_(at) {
+CommandPort::CommandPort(core::Engine& engine, const stream::Endpoint& at,
+                         stream::CommandReceiver::Sink sink)
+    : endpoint_(at) {
   sub_ = engine.subscribe();
   if (!sub_) throw std::runtime_error("--command: no telemetry subscription left for the monitor");
   latencies_.reserve(1 << 20);
   try {
-    receiver_ = std::make_unique<stream::CommandReceiver>(
-        at, [&engine](const core::ExternalWrenchCommand& c) { engine.postExternalWrench(c); });
+    if (!sink) {
+      sink = [&engine](const core::ExternalWrenchCommand& c) { engine.postExternalWrench(c); };
+    }
+    receiver_ = std::make_unique<stream::CommandReceiver>(at, std::move(sink));
   } catch (const stream::SocketError& e) {
     throw std::runtime_error(std::string("--command: ") + e.what());
   }

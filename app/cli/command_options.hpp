@@ -35,8 +35,11 @@ std::optional<stream::Endpoint> parseCommandOptions(const CommandOptions& o, boo
 
 class CommandPort {
  public:
-  // Binds the receiver and subscribes the monitor; std::runtime_error when either cannot.
-  CommandPort(core::Engine& engine, const stream::Endpoint& at);
+  // Binds the receiver and subscribes the monitor; std::runtime_error when either cannot. The
+  // receiver posts to `sink` (a CommandArbiter's, when the run has another command source such
+  // as --scene), else straight into the engine's external wrench slot.
+  CommandPort(core::Engine& engine, const stream::Endpoint& at,
+              stream::CommandReceiver::Sink sink = {});
   ~CommandPort();
   CommandPort(const CommandPort&) = delete;
   CommandPort& operator=(const CommandPort&) = delete;

@@ -77,20 +77,24 @@ std::optional<core::HapticScene> parseSceneOptions(const SceneOptions& o, double
   return scene;
 }
 
-ScenePort::ScenePort(core::Engine& engine, const core::HapticScene& scene, const SceneOptions& o)
-    : spec_(o.spec) {
-  arbiter_ = std::make_unique<stream::CommandArbiter>(
-      [&engine](const core::ExternalWrenchCommand& c) { engine.postExternalWrench(c); });
+ScenePort::ScenePort(core::Engine& engine, const core::HapticScene& scene, const SceneOptions& o,
+                     stream::CommandArbiter* arbiter)
+    : spec_(o.spec), arbiter_(arbiter) {
+  if (arbiter_ == nullptr) {
+    own_arbiter_ = std::make_unique<stream::CommandArbiter>(
+        [&engine](const core::ExternalWrenchCommand& c) { engine.postExternalWrench(c); });
+    arbiter_ = own_arbiter_.get();
+  }
   source_ = arbiter_->addSource("scene");
   auto sub = engine.subscribe();
   if (!sub) throw std::runtime_error("--scene: no telemetry subscription left for the scene");
   stream::SceneRunnerOptions ro;
   ro.rt_priority = o.priority;
-  stream::CommandArbiter* arbiter = arbiter_.get();
+  stream::CommandArbiter* target = arbiter_;
   const int source = source_;
   runner_ = std::make_unique<stream::SceneRunner>(
-      std::move(sub), engine.options().rate_hz, arbiter->sinkFor(source),
-      [arbiter, source] { arbiter->release(source); }, ro);
+      std::move(sub), engine.options().rate_hz, target->sinkFor(source),
+      [target, source] { target->release(source); }, ro);
   runner_->setScene(scene);
 }
 
@@ -138,10 +142,18 @@ nlohmann::json ScenePort::report() {
                          {"2", st.delay_cycles[2]},
                          {"3", st.delay_cycles[3]},
                          {"4+", st.delay_cycles[4]}};
+  // Every source of the arbiter (the scene, and the command port when the run has one).
   std::uint64_t refused = 0;
-  for (const stream::CommandSourceStatus& s : arbiter_->sources(stream::monotonicSeconds()))
-    refused += s.refused;
+  nlohmann::json sources = nlohmann::json::array();
+  for (const stream::CommandSourceStatus& src : arbiter_->sources(stream::monotonicSeconds())) {
+    if (src.id == source_) refused = src.refused;
+    sources.push_back({{"name", src.name},
+                       {"posted", src.posted},
+                       {"refused", src.refused},
+                       {"owner", src.owner}});
+  }
   doc["refused"] = refused;
+  doc["sources"] = sources;
   doc["scheduler"] = runner_->scheduler();
   return doc;
 }

@@ -3,7 +3,8 @@
 // The haptic scene options of run (docs/haptics.md): --scene SPEC (a scene file, or the elements
 // wall, sphere, spring, comma-separated, with their defaults, placed at the handle's first
 // position) and --scene-param KEY=VALUE (repeatable: "wall.stiffness=1500"), and ScenePort, which
-// owns the run's CommandArbiter into the engine and the SceneRunner posting through it.
+// owns the SceneRunner posting through a CommandArbiter into the engine (the run's, shared with
+// --command, or one of its own).
 //
 // Threads: ScenePort is built, started, stopped and reported on the command's thread; the runner
 // has a thread of its own.
@@ -37,7 +38,9 @@ std::optional<core::HapticScene> parseSceneOptions(const SceneOptions& o, double
 class ScenePort {
  public:
   // Subscribes the runner and gives it the scene; std::runtime_error when no subscription is left.
-  ScenePort(core::Engine& engine, const core::HapticScene& scene, const SceneOptions& o);
+  // arbiter: the run's, shared with the command port (--command); null: one of its own.
+  ScenePort(core::Engine& engine, const core::HapticScene& scene, const SceneOptions& o,
+            stream::CommandArbiter* arbiter = nullptr);
   void stop();  // after the engine has stopped
   // {"spec", "scene": the scene file in force, "origin", "samples", "evaluated", "posted",
   //  "skipped": {...}, "contact_cycles": {...}, "peak_force_n", "peak_penetration_m": {...},
@@ -46,7 +49,8 @@ class ScenePort {
 
  private:
   std::string spec_;
-  std::unique_ptr<stream::CommandArbiter> arbiter_;
+  std::unique_ptr<stream::CommandArbiter> own_arbiter_;
+  stream::CommandArbiter* arbiter_ = nullptr;
   int source_ = 0;
   std::unique_ptr<stream::SceneRunner> runner_;
 };

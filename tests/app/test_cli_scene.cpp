@@ -6,15 +6,22 @@
 // SceneFixture.TheWallHoldsTheScriptedPush...), the report counts the scene's commands and their
 // delay, and bad scene options are refused with their reason. No timing is asserted.
 
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 #include <array>
+#include <cerrno>
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "cli_run.hpp"
@@ -31,6 +38,37 @@ std::string writeFile(const std::string& name, const std::string& text) {
   const std::string path = ::testing::TempDir() + name;
   std::ofstream(path) << text;
   return path;
+}
+
+std::uint16_t freePort() {
+  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a));
+  socklen_t len = sizeof(a);
+  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
+  ::close(fd);
+  return ntohs(a.sin_port);
+}
+
+// Waits (bounded) until something has bound 127.0.0.1:port.
+void waitBound(std::uint16_t port) {
+  const auto bound = [port] {
+    const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    a.sin_port = htons(port);
+    const bool in_use =
+        ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a)) != 0 && errno == EADDRINUSE;
+    ::close(fd);
+    return in_use;
+  };
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (!bound() && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  ASSERT_TRUE(bound()) << "nothing bound 127.0.0.1:" << port;
 }
 
 // Columns of a recording by name.
@@ -113,6 +151,38 @@ TEST(CliScene, TheWallPushesTheScriptedHandBackWithinItsClosedFormBound) {
   EXPECT_GT(s["peak_penetration_m"]["wall"].get<double>(), 0.5 * 0.002);
 }
 
+// --scene with --command: one arbiter of the run between the scene and the command port. Each
+// command the port accepted was either passed to the engine or refused while the other source
+// held the slot, and the report lists both sources.
+TEST(CliScene, WithTheCommandPortOneArbiterServesOneSourceAtATime) {
+  const std::uint16_t q = freePort();
+  const std::string spec = "json:127.0.0.1:" + std::to_string(q);
+  test::CliResult r;
+  std::thread t([&] {
+    r = run({"run", "--device", "sim", "--rate", "1000", "--duration", "0.8", "--no-realtime",
+             "--enable-force", "--scene", "spring", "--command", spec});
+  });
+  waitBound(q);
+  const test::CliResult s = run(
+      {"send-wrench", "--to", spec, "--force", "0.5,0,0", "--rate", "200", "--duration", "0.2"});
+  t.join();
+  ASSERT_EQ(s.code, 0) << s.err;
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json rep = json::parse(r.out);
+  EXPECT_EQ(rep["command"]["accepted"], 40);
+  const json& sources = rep["scene"]["sources"];
+  ASSERT_EQ(sources.size(), 2u) << sources;
+  const json& udp = sources[0]["name"] == "scene" ? sources[1] : sources[0];
+  const json& scene = sources[0]["name"] == "scene" ? sources[0] : sources[1];
+  EXPECT_EQ(udp["name"], "udp " + spec);
+  EXPECT_EQ(udp["posted"].get<int>() + udp["refused"].get<int>(), 40);
+  // The runner's count is of the commands it handed to the arbiter: passed on or refused.
+  EXPECT_EQ(scene["posted"].get<int>() + scene["refused"].get<int>(),
+            rep["scene"]["posted"].get<int>());
+  EXPECT_GT(scene["posted"].get<int>(), 0);
+  EXPECT_EQ(scene["refused"], rep["scene"]["refused"]);
+}
+
 TEST(CliScene, BadSceneOptionsAreRefusedWithTheirReason) {
   const auto refused = [](const std::vector<std::string>& args, const std::string& expected) {
     std::vector<std::string> a{"run", "--device", "sim", "--duration", "0.01"};
@@ -131,8 +201,6 @@ TEST(CliScene, BadSceneOptionsAreRefusedWithTheirReason) {
   refused({"--scene", "wall", "--scene-param", "wall.stiffness"},
           "--scene-param: expected KEY=VALUE, got 'wall.stiffness'");
   refused({"--scene-param", "wall.stiffness=100"}, "--scene-param: needs --scene");
-  refused({"--scene", "wall", "--command", "json:127.0.0.1:9"},
-          "--scene: not with --command (one command source per run)");
   refused({"--scene", writeFile("hapticon_bad_scene.json",
                                 R"({"format": "hapticon-haptic-scene", "version": 1,
                                     "sphere": {"radius": -1}})")},
