@@ -25,6 +25,7 @@
 #include "hapticon/device/backends.hpp"
 #include "hapticon/device/canopen/canopen_device.hpp"
 #include "hapticon/device/replay/replay_device.hpp"
+#include "scene_options.hpp"
 #include "stream_options.hpp"
 
 namespace hapticon::cli {
@@ -51,6 +52,7 @@ struct RunOptions {
   StreamOptions streams;   // --stream, --stream-rate, --allow-remote
   CommandOptions command;  // --command (uses --allow-remote too)
   DdsCliOptions dds;       // --dds-domain, --dds-config (--stream dds, --command dds)
+  SceneOptions scene;      // --scene, --scene-param
 };
 
 // The soft joint spring of --enable-force. Joints 1-6: 1 N*m/rad, 0.02 N*m*s/rad (damping rate
@@ -158,6 +160,7 @@ void runEngine(CliContext& ctx, const RunOptions& given) {
   const CommandTargets command_at = parseCommandOptions(o.command, o.streams.allow_remote);
   // Bad DDS options are refused before the engine starts; the domain is held for the run.
   const auto dds_domain = stream_dds || command_at.dds ? openDdsDomain(o.dds) : nullptr;
+  const std::optional<core::HapticScene> scene = parseSceneOptions(o.scene, o.rate_hz);
 
   const core::DeviceModel& model = ctx.model();
   BackendOptions bo = o.dev;
@@ -264,6 +267,13 @@ void runEngine(CliContext& ctx, const RunOptions& given) {
     command_port = std::make_unique<CommandPort>(*engine, command_at, o.dds);
     command_port->start();
   }
+  std::unique_ptr<ScenePort> scene_port;
+  // With --command too, the scene is one more source of the command port's arbiter (one source
+  // at a time, stream/command_arbiter.hpp).
+  if (scene) {
+    scene_port = std::make_unique<ScenePort>(*engine, *scene, o.scene,
+                                             command_port ? &command_port->arbiter() : nullptr);
+  }
 
   const auto wall_start = std::chrono::steady_clock::now();
   engine->start();
@@ -274,6 +284,7 @@ void runEngine(CliContext& ctx, const RunOptions& given) {
   if (streamer) streamer->stop();
   if (dds_stream) dds_stream->stop();
   if (command_port) command_port->stop();
+  if (scene_port) scene_port->stop();
 
   const core::EngineStatus st = engine->status();
   nlohmann::json faults = nlohmann::json::array();
@@ -402,6 +413,7 @@ void runEngine(CliContext& ctx, const RunOptions& given) {
   if (streamer) doc["streams"] = streamsJson(*streamer);
   if (dds_stream) doc["dds"] = dds_stream->report();
   if (command_port) doc["command"] = command_port->report();
+  if (scene_port) doc["scene"] = scene_port->report();
   ctx.print(doc);
 }
 
@@ -463,6 +475,7 @@ void registerRunCommands(CLI::App& app, CliContext& ctx) {
   addStreamOptions(sub, o->streams);
   addCommandOptions(sub, o->command);
   addDdsOptions(sub, o->dds);
+  addSceneOptions(sub, o->scene);
   sub->callback([&ctx, o, sub] {
     o->duration_given = sub->get_option("--duration")->count() > 0;
     ctx.action = [&ctx, o] { runEngine(ctx, *o); };

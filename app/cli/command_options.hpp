@@ -60,6 +60,8 @@ class CommandPort {
   //  "sources": [{"name", "posted", "refused"}]}: the receiver's fields are the UDP port's, or
   // the DDS topic's without one ("format": "dds"); with both, "dds" holds the DDS topic's.
   nlohmann::json report() const;
+  // The arbiter its receivers post through, for another source of the run (--scene).
+  stream::CommandArbiter& arbiter() { return *arbiter_; }
 
  private:
   struct DdsSide;
