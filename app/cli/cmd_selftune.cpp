@@ -57,7 +57,7 @@ void registerSelfTuneCommands(CLI::App& app, CliContext& ctx) {
       "{\"adaptive\"|\"fixed_default\"|\"optimum\": {\"q\", \"qd\", \"qdd\"} (RMSE from the "
       "warm-up on), \"ratio\" (adaptive/optimum q̈), \"warmup_needed_s\" (earliest start within "
       "15 % to the end; -1 never), \"tunes\", \"late\", \"skipped\", \"step_ns\", "
-      "\"search_ns_per_step\", \"invalid\", \"restarts\", \"optimum_parameters\"}}}}; --markdown a table.");
+      "\"search_ns_per_step\", \"invalid\", \"restarts\", \"optimum_invalid\", \"optimum_restarts\", \"optimum_parameters\"}}}}; --markdown a table.");
   sub->add_option("--scenarios", a->scenarios, "Comma-separated scenarios");
   sub->add_option("--estimators", a->estimators, "Comma-separated estimators");
   sub->add_option("--duration", a->duration, "Simulated time [s]");
@@ -88,8 +88,9 @@ void registerSelfTuneCommands(CLI::App& app, CliContext& ctx) {
       md << "Self-tuning (" << a->criterion << ") at " << a->rate << " Hz, " << a->duration << " s, seed " << a->seed
          << "; q̈ RMSE [rad/s²] from " << a->warmup << " s on.\n\n"
          << "| scenario | estimator | self-tuning | fixed defaults | truth optimum | ratio | "
-            "warm-up to 15 % [s] | tunes (late) | restarts | step [ns] | search [ns/step] |\n"
-         << "|---|---|---|---|---|---|---|---|---|---|---|\n";
+            "warm-up to 15 % [s] | tunes (late) | restarts | optimum restarts | step [ns] | "
+            "search [ns/step] |\n"
+         << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
       nlohmann::json scen = nlohmann::json::object();
       for (const std::string& sname : splitList(a->scenarios)) {
         core::SimulationSettings settings;
@@ -135,11 +136,14 @@ void registerSelfTuneCommands(CLI::App& app, CliContext& ctx) {
           j["search_ns_per_step"] = r.search_ns_per_step;
           j["invalid"] = r.invalid;
           j["restarts"] = r.restarts;
+          j["optimum_invalid"] = r.optimum_invalid;
+          j["optimum_restarts"] = r.optimum_restarts;
           per[ename] = j;
           md << "| " << sname << " | " << ename << " | " << num(r.adaptive.qdd, 4) << " | "
              << num(r.fixed_default.qdd, 4) << " | " << num(r.optimum.qdd, 4) << " | "
              << num(r.ratio, 3) << " | " << num(r.warmup_needed_s, 3) << " | " << r.status.tunes
-             << " (" << r.status.late << ") | " << r.restarts << " | " << num(r.step_ns, 4) << " | "
+             << " (" << r.status.late << ") | " << r.restarts << " | " << r.optimum_restarts << " | "
+             << num(r.step_ns, 4) << " | "
              << num(r.search_ns_per_step, 4) << " |\n";
         }
         scen[sname] = per;

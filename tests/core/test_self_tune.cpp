@@ -9,10 +9,13 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <map>
+#include <string>
 #include <vector>
 
 #include "alloc_guard.hpp"
 #include "estimator_test_signals.hpp"
+#include "hapticon/core/estimation/autotune.hpp"
 #include "hapticon/core/estimation/estimator.hpp"
 #include "hapticon/core/estimation/self_tune_evaluation.hpp"
 #include "hapticon/core/model/device_model.hpp"
@@ -304,4 +307,83 @@ TEST(SelfTune, KfPllAtRestKeepsOmegaNAboveItsMinimum) {
   const hc::SelfTuneEvaluation r = kfPllAgainstOptimum("static", 10.0, 4000.0, 1);
   EXPECT_GT(r.status.tunes, 0u);
   EXPECT_LE(r.ratio, 1.15) << "self-tuning " << r.adaptive.qdd << " vs optimum " << r.optimum.qdd;
+}
+
+namespace {
+
+// A fixed nmkf at `values` over `sim`, scored from `first` on, computed here apart from
+// truthTune: the invalid outputs and the mean over joints 1-6 of the per-joint q̈ RMSE.
+struct DirectScore {
+  std::size_t invalid = 0, scored = 0;
+  double rmse_qdd = 0.0;
+};
+DirectScore scoreFixedNmkf(const hc::SimulatedSamples& sim,
+                           const std::map<std::string, double>& values, std::size_t first) {
+  auto e = hc::makeFixedEstimator("nmkf", model(), 1000.0);
+  for (const auto& [k, v] : values)
+    e->setParameter(k, v);
+  e->reset(sim.in.front().q_meas);
+  DirectScore d;
+  hc::Vec6 sq = hc::Vec6::Zero();
+  hc::EstimatorOutput out;
+  for (std::size_t k = 0; k < sim.in.size(); ++k) {
+    e->step(sim.in[k], out);
+    if (k < first) continue;
+    ++d.scored;
+    if (!out.valid) ++d.invalid;
+    for (int j = 0; j < 6; ++j)
+      sq(j) += std::pow(out.qdd(j) - sim.truth.qdd[k](j), 2);
+  }
+  for (int j = 0; j < 6; ++j)
+    d.rmse_qdd += std::sqrt(sq(j) / double(d.scored)) / 6.0;
+  return d;
+}
+
+}  // namespace
+
+// Under the paper's 0.1 rad noise an nmkf at the encoder-level sigma_q is restarted by the
+// divergence guard about every other sample, and each restart outputs q̈ = 0: on `noisy` that
+// scored better (4.38 rad/s²) than any consistent filter, and was the "optimum" the self-tuning
+// was measured against. A tuning with more than 1 % invalid outputs is not a candidate.
+TEST(TruthTune, ATuningTheGuardRestartsIsNotACandidate) {
+  hc::SimulationSettings s;
+  s.scenario = "noisy";
+  s.duration_s = 4.0;
+  const hc::SimulatedSamples sim = hc::simulateSamples(model(), s);
+  ASSERT_EQ(sim.result.status, hc::KinStatus::Ok);
+  const std::size_t first = 1000;  // truthTune's default warm-up of 1 s at 1 kHz
+  // The premise: the description's tuning is invalid for far more than 1 % of the samples.
+  const DirectScore defaults = scoreFixedNmkf(sim, {}, first);
+  EXPECT_GT(defaults.invalid * 10, defaults.scored) << defaults.invalid << " invalid";
+
+  hc::TruthTuneOptions o;
+  o.grid_points = 3;
+  o.max_refine_evaluations = 0;
+  // Around the defaults (sigma_q at the encoder's 4.2e-4 rad) every point is restarted.
+  const hc::TruthTuneResult near = hc::truthTune(model(), 1000.0, sim.in, sim.truth, o);
+  EXPECT_FALSE(near.best.feasible());
+  for (const hc::TruthTunePoint& p : near.trace) {
+    EXPECT_FALSE(p.feasible());
+    EXPECT_EQ(p.scored, defaults.scored);
+  }
+  const DirectScore at_best = scoreFixedNmkf(sim, near.best.parameters, first);
+  EXPECT_EQ(near.best.invalid, at_best.invalid);
+
+  // At the noise's sigma_q the search finds consistent filters; the best is one of them, and
+  // its score is the direct one.
+  o.start["sigma_q"] = 0.1;
+  o.start["tau_ext_rw"] = 1e-4;
+  const hc::TruthTuneResult far = hc::truthTune(model(), 1000.0, sim.in, sim.truth, o);
+  ASSERT_TRUE(far.best.feasible());
+  std::map<std::string, double> values = far.best.parameters;
+  values["sigma_q"] = 0.1;
+  const DirectScore d = scoreFixedNmkf(sim, values, first);
+  EXPECT_LE(d.invalid * 100, d.scored);
+  EXPECT_EQ(far.best.invalid, d.invalid);
+  EXPECT_NEAR(far.best.rmse_qdd, d.rmse_qdd, 1e-9 * d.rmse_qdd);
+  for (const hc::TruthTunePoint& p : far.trace) {
+    if (p.feasible()) {
+      EXPECT_GE(p.rmse_qdd, far.best.rmse_qdd);
+    }
+  }
 }

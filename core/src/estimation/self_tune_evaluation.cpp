@@ -92,7 +92,12 @@ SelfTuneEvaluation evaluateSelfTune(const DeviceModel& model, double rate_hz,
     if (p.adaptive) to.start[p.key] = adaptive->parameter(p.key);
   }
   const TruthTuneResult from_adapted = truthTune(model, rate_hz, samples, truth, to);
-  const bool second = from_adapted.best.rmse_qdd < from_defaults.best.rmse_qdd;
+  // A tuning whose outputs are invalid for more than 1 % of the samples is not a candidate
+  // (TruthTunePoint::feasible): a feasible one wins over one that is not.
+  const TruthTunePoint& pa = from_adapted.best;
+  const TruthTunePoint& pd = from_defaults.best;
+  const bool second =
+      pa.feasible() != pd.feasible() ? pa.feasible() : pa.rmse_qdd < pd.rmse_qdd;
   const TruthTuneResult& tt = second ? from_adapted : from_defaults;
   r.optimum_parameters = tt.best.parameters;
   auto best = makeFixedEstimator(options.estimator, model, rate_hz);
@@ -108,6 +113,9 @@ SelfTuneEvaluation evaluateSelfTune(const DeviceModel& model, double rate_hz,
   }
   const std::vector<EstimatorOutput> b_out = runAll(*best, samples);
   r.optimum = scores(b_out, truth, first);
+  for (std::size_t k = first; k < n; ++k)
+    r.optimum_invalid += b_out[k].valid ? 0 : 1;
+  r.optimum_restarts = b_out.back().restarts;
   r.ratio = r.optimum.qdd > 0.0 ? r.adaptive.qdd / r.optimum.qdd : 0.0;
 
   // The earliest start (on a grid) from which the self-tuning stays within tolerance.

@@ -57,6 +57,8 @@ TruthTuneResult truthTune(const DeviceModel& model, double rate_hz,
     est->reset(samples.front().q_meas);
     EstimatorOutput out;
     Vec6 sq = Vec6::Zero(), sqd = Vec6::Zero(), sqdd = Vec6::Zero();
+    p.invalid = 0;
+    p.scored = n - first;
     for (std::size_t k = 0; k < n; ++k) {
       if (k % 1000 == 0 && detail::cancelled(options.cancel)) {
         stop = true;
@@ -64,6 +66,7 @@ TruthTuneResult truthTune(const DeviceModel& model, double rate_hz,
       }
       est->step(samples[k], out);
       if (k < first) continue;
+      if (!out.valid) ++p.invalid;
       sq += (out.q - truth.q[k]).head<6>().cwiseAbs2();
       sqd += (out.qd - truth.qd[k]).head<6>().cwiseAbs2();
       sqdd += (out.qdd - truth.qdd[k]).head<6>().cwiseAbs2();
@@ -74,7 +77,10 @@ TruthTuneResult truthTune(const DeviceModel& model, double rate_hz,
     p.rmse_qdd = (sqdd / m).cwiseSqrt().mean();
     p.parameters = detail::valuesOf(*est, keys);
     const double v = sig == 0 ? p.rmse_q : sig == 1 ? p.rmse_qd : p.rmse_qdd;
-    return std::isfinite(v) ? v : detail::kInf;
+    // A restart outputs q̂ = q_meas and q̂̇ = q̂̈ = 0: a tuning the guard restarts often would win
+    // by those outputs, not by its estimates (nmkf on `noisy`: restarted every other sample, q̈
+    // RMSE 4.38 against 5.16 on its valid samples), so it is not a candidate.
+    return std::isfinite(v) && p.feasible() ? v : detail::kInf;
   };
   auto evaluate = [&](const std::vector<double>& x) -> double {
     if (stop || detail::cancelled(options.cancel)) {

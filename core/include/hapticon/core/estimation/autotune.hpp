@@ -169,6 +169,12 @@ struct TruthTuneOptions {
 struct TruthTunePoint {
   std::map<std::string, double> parameters;
   double rmse_q = 0.0, rmse_qd = 0.0, rmse_qdd = 0.0;  // mean of per-joint RMSE, joints 1-6
+  // Invalid outputs from the warm-up on (divergence-guard restarts, model errors). A tuning with
+  // more than 1 % of them is not a candidate (the auto-tune's rule): a restart outputs q̂̈ = 0,
+  // and under heavy noise a filter the guard restarts every other sample scores better than any
+  // consistent one (docs/estimation-results.md, section 7).
+  std::size_t invalid = 0, scored = 0;
+  bool feasible() const { return invalid * 100 <= scored; }
 };
 
 struct TruthTuneResult {
@@ -181,7 +187,9 @@ struct TruthTuneResult {
 };
 
 // Searches options.keys for the lowest RMSE of options.signal against `truth` (one entry per
-// sample) over `samples`, scored from warmup_s on as evaluateEstimator does. Throws
+// sample) over `samples`, scored from warmup_s on as evaluateEstimator does, among the tunings
+// whose outputs are valid for at least 99 % of those samples (TruthTunePoint::feasible; when no
+// point evaluated is, `best` is the start and not feasible). Throws
 // std::invalid_argument on an unknown estimator, key or signal, or a truth of another length.
 TruthTuneResult truthTune(const DeviceModel& model, double rate_hz,
                           std::span<const EstimatorInput> samples, const EvaluationTruth& truth,

@@ -44,6 +44,9 @@ struct SelfTuneEvaluation {
   double search_ns_per_step = 0.0;  // its searches' CPU time per sample [ns]
   std::size_t invalid = 0;  // its invalid outputs from warmup_s on
   std::size_t restarts = 0;  // its divergence-guard restarts over the whole run
+  // The optimum's invalid outputs from warmup_s on (at most 1 % when it is a candidate,
+  // TruthTunePoint::feasible) and its restarts over the whole run.
+  std::size_t optimum_invalid = 0, optimum_restarts = 0;
 };
 
 // Throws std::invalid_argument on an unknown estimator, a truth of another length or a
