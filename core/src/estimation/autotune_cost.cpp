@@ -22,16 +22,19 @@ double innovationLogLikelihood(Estimator& estimator, std::span<const EstimatorIn
   estimator.reset(samples.front().q_meas);
   EstimatorOutput out;
   double ll = 0.0;
+  std::size_t invalid = 0;
   for (std::size_t k = 0; k < samples.size(); ++k) {
     if (k % 1000 == 0 && cancelled(cancel)) return kNegInf;
     estimator.step(samples[k], out);
     if (k < warmup) continue;
     if (!out.has_innovation) return kNegInf;
+    if (!out.valid) ++invalid;
     const Eigen::LLT<Mat6> llt(out.innovation_cov);
     if (llt.info() != Eigen::Success) return kNegInf;
     const double logdet = 2.0 * llt.matrixLLT().diagonal().array().log().sum();
     ll += -0.5 * (logdet + out.innovation.dot(llt.solve(out.innovation)));
   }
+  if (invalid * 100 > samples.size() - std::min(warmup, samples.size())) return kNegInf;
   return std::isfinite(ll) ? ll : kNegInf;
 }
 

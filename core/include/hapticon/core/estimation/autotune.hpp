@@ -118,7 +118,9 @@ std::vector<std::string> autotuneScaleKeys(const std::string& estimator);
 
 // The innovation log-likelihood of `estimator` (reset to the first sample's positions) over
 // `samples`, skipping the first `warmup` samples. Returns -inf if the estimator reports no
-// innovation or a non-positive-definite S.
+// innovation or a non-positive-definite S, or if more than 1 % of its outputs after the warm-up
+// are invalid (the prediction error's rule): a divergence-guard restart reports a zero
+// innovation, so a tuning the guard restarts often would hide its largest innovations.
 double innovationLogLikelihood(Estimator& estimator, std::span<const EstimatorInput> samples,
                                std::size_t warmup, const std::atomic<bool>* cancel = nullptr);
 
