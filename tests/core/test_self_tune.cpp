@@ -255,15 +255,16 @@ TEST(SelfTune, TheRescaleKeepsTheIntensitiesADecadeInsideTheirRanges) {
 
 // Under heavy white noise (`noisy`, the paper's 0.1 rad on hand motion, a seed no one tuned
 // for), ti-kf and kf-pll predict 0.2 and 0.4 s ahead: with 2-5 ms (ti-kf) and 50-100 ms
-// (kf-pll) they were 1.30x and 1.38x off the optimum on this recording.
-TEST(SelfTune, UnderHeavyWhiteNoiseTiKfAndKfPllWithinFifteenPercentOfTheTruthOptimum) {
+// (kf-pll) they were 1.30x and 1.38x off the optimum on this recording. nmkf uses its filtered
+// positions and chooses both process noises by the likelihood (1.33x off at 20 s without).
+TEST(SelfTune, UnderHeavyWhiteNoiseTheKalmanFiltersWithinFifteenPercentOfTheTruthOptimum) {
   hc::SimulationSettings s;
   s.scenario = "noisy";
   s.duration_s = 12.0;
   s.seed = 2;
   const hc::SimulatedSamples sim = hc::simulateSamples(model(), s);
   ASSERT_EQ(sim.result.status, hc::KinStatus::Ok);
-  for (const char* name : {"ti-kf", "kf-pll"}) {
+  for (const char* name : {"ti-kf", "kf-pll", "nmkf"}) {
     hc::SelfTuneEvaluationOptions o;
     o.estimator = name;
     o.truth_grid_points = 5;
@@ -386,4 +387,50 @@ TEST(TruthTune, ATuningTheGuardRestartsIsNotACandidate) {
       EXPECT_GE(p.rmse_qdd, far.best.rmse_qdd);
     }
   }
+}
+
+// Under a white noise well above the description's, the self-tuning nmkf evaluates its model at
+// its filtered positions: at the measured ones the noise enters q̈ through G(q), B(q), tau_s(q)
+// unfiltered. On encoder-level noise it keeps the measured ones, and a pinned value stays.
+TEST(SelfTune, NmkfUnderHeavyWhiteNoiseUsesItsFilteredPositions) {
+  const std::vector<ht::TruthSample> noisy = plant(0.1, 4.0);
+  const std::vector<ht::TruthSample> clean = plant(0.0, 4.0);
+  auto heavy = hc::makeEstimator("nmkf", model(), 1000.0);
+  auto quiet = hc::makeEstimator("nmkf", model(), 1000.0);
+  auto pinned = hc::makeEstimator("nmkf", model(), 1000.0);
+  EXPECT_EQ(heavy->parameter("filtered_positions"), 0.0);
+  pinned->setParameter("filtered_positions", 0.0);
+  runAll(*heavy, noisy);
+  runAll(*quiet, clean);
+  runAll(*pinned, noisy);
+  ASSERT_GT(heavy->selfTuneStatus().tunes, 0u);
+  ASSERT_GT(quiet->selfTuneStatus().tunes, 0u);
+  EXPECT_EQ(heavy->parameter("filtered_positions"), 1.0);
+  EXPECT_EQ(quiet->parameter("filtered_positions"), 0.0);
+  EXPECT_EQ(pinned->parameter("filtered_positions"), 0.0);
+  // When the noise is gone, the measured positions again (time goes back: a new recording).
+  runAll(*heavy, clean);
+  EXPECT_EQ(heavy->parameter("filtered_positions"), 0.0);
+}
+
+// The innovation likelihood by the same rule: a restart reports a zero innovation, so a tuning
+// the guard restarts every other sample hid its largest innovations and won (on `paper` the
+// self-tuning's search chose tau_ext_rw = 1000 that way). More than 1 % invalid is -inf.
+TEST(Autotune, TheLikelihoodOfATuningTheGuardRestartsIsMinusInfinity) {
+  hc::SimulationSettings s;
+  s.scenario = "noisy";
+  s.duration_s = 2.0;
+  const hc::SimulatedSamples sim = hc::simulateSamples(model(), s);
+  ASSERT_EQ(sim.result.status, hc::KinStatus::Ok);
+  const std::size_t warmup = 500;
+  const DirectScore restarted = scoreFixedNmkf(sim, {}, warmup);
+  ASSERT_GT(restarted.invalid * 100, restarted.scored);  // the premise, counted directly
+  auto e = hc::makeFixedEstimator("nmkf", model(), 1000.0);
+  EXPECT_EQ(hc::innovationLogLikelihood(*e, sim.in, warmup), -HUGE_VAL);
+  const std::map<std::string, double> consistent{{"sigma_q", 0.1}, {"tau_ext_rw", 1e-4}};
+  const DirectScore valid = scoreFixedNmkf(sim, consistent, warmup);
+  ASSERT_LE(valid.invalid * 100, valid.scored);
+  for (const auto& [k, v] : consistent)
+    e->setParameter(k, v);
+  EXPECT_TRUE(std::isfinite(hc::innovationLogLikelihood(*e, sim.in, warmup)));
 }

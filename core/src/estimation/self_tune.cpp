@@ -218,6 +218,12 @@ void SelfTuner::search(Job& job) {
     }
     return true;  // not a parameter of this estimator: leave it alone
   };
+  auto heavyNoise = [&](double w) {  // a white noise well above the description's
+    for (const ParameterInfo& p : schema_) {
+      if (p.key == "sigma_q") return w > kNoiseJump * p.default_value;
+    }
+    return false;
+  };
   try {
     AutotuneOptions o;
     o.estimator = estimator_;
@@ -235,7 +241,17 @@ void SelfTuner::search(Job& job) {
         o.criterion = AutotuneCriterion::InnovationLikelihood;
       }
     }
-    for (const std::string& k : defaultAutotuneKeys(estimator_, o.criterion)) {
+    std::vector<std::string> keys = defaultAutotuneKeys(estimator_, o.criterion);
+    // nmkf under that noise: sigma_q is known from the window's third differences (below),
+    // and the likelihood chooses the two process noises instead, as the prediction error does.
+    // The best filter there may carry the hand's motion by the input noise with tau_ext nearly
+    // constant, which sigma_q and tau_ext_rw alone cannot reach (on `noisy`, seed 2: the
+    // optimum's torque_noise is 9 times its default; 1.33x off it without, 1.01x with).
+    const bool heavy = heavyNoise(white);
+    if (estimator_ == "nmkf" && heavy && o.criterion == AutotuneCriterion::InnovationLikelihood) {
+      keys = {"tau_ext_rw", "torque_noise"};
+    }
+    for (const std::string& k : keys) {
       if (!isPinned(k)) o.keys.push_back(k);
     }
     for (std::size_t i = 0; i < schema_.size(); ++i) {
@@ -246,6 +262,19 @@ void SelfTuner::search(Job& job) {
       if (white > kNoiseJump * job.start[i]) {
         o.start["sigma_q"] = std::clamp(white, schema_[i].min_value, schema_[i].max_value);
         job.result[i] = o.start["sigma_q"];
+      }
+    }
+    // nmkf evaluates B, C, G and tau_s at the measured positions by default (the paper's
+    // choice): on an encoder that is exact, but under a white noise well above the
+    // description's it puts that noise straight into q̈ = B^-1 (tau_m + tau_s - G - C qd +
+    // tau_ext), where no noise intensity can filter it (on `noisy`, 0.1 rad: q̈ RMSE 5.17 rad/s²
+    // at the self-tuned intensities, 3.52 at the filtered positions). It then uses its filtered
+    // positions, as the ekf always does, and returns to the measured ones when the noise is gone.
+    if (estimator_ == "nmkf") {
+      for (std::size_t i = 0; i < schema_.size(); ++i) {
+        if (schema_[i].key != "filtered_positions" || job.pinned[i]) continue;
+        job.result[i] = heavy ? 1.0 : 0.0;
+        o.start["filtered_positions"] = job.result[i];
       }
     }
     const int bits = std::clamp(model_.encoders.bits_per_turn, 1, 40);
@@ -267,11 +296,7 @@ void SelfTuner::search(Job& job) {
     o.grid_decades = job.wide ? kWideDecades : kNarrowDecades;
     o.max_refine_evaluations = job.wide ? kWideRefine : kNarrowRefine;
     o.warmup_s = kSearchWarmupS;
-    bool white_noise = false;  // well above the description's: kNoiseHorizons
-    for (const ParameterInfo& p : schema_) {
-      if (p.key == "sigma_q") white_noise = white > kNoiseJump * p.default_value;
-    }
-    if ((estimator_ == "ti-kf" || estimator_ == "kf-pll") && white_noise) {
+    if ((estimator_ == "ti-kf" || estimator_ == "kf-pll") && heavy) {  // kNoiseHorizons
       o.horizons_s.assign(std::begin(kNoiseHorizons), std::end(kNoiseHorizons));
     } else if (estimator_ == "kf-pll") {
       o.horizons_s.assign(std::begin(kCentralHorizons), std::end(kCentralHorizons));
