@@ -585,7 +585,9 @@ struct TruthTuneArgs {
 
 nlohmann::json pointJson(const core::TruthTunePoint& p) {
   return {{"parameters", p.parameters},
-          {"rmse", {{"q", p.rmse_q}, {"qd", p.rmse_qd}, {"qdd", p.rmse_qdd}}}};
+          {"rmse", {{"q", p.rmse_q}, {"qd", p.rmse_qd}, {"qdd", p.rmse_qdd}}},
+          {"invalid", p.invalid},
+          {"scored", p.scored}};
 }
 
 void registerTruthTune(CLI::App& app, CliContext& ctx) {
@@ -595,8 +597,10 @@ void registerTruthTune(CLI::App& app, CliContext& ctx) {
       "The reference for autotune: searches an estimator's parameters for the lowest RMSE "
       "against the recording's ground truth (columns q*, qd*, qdd* required), over the whole "
       "recording after the 1 s warm-up: a log grid (--grid-points per parameter over +-"
-      "--decades around the start), then Nelder-Mead (--refine runs). Prints {\"estimator\", "
-      "\"signal\", \"best\": {\"parameters\", \"rmse\": {\"q\", \"qd\", \"qdd\"}}, \"start\", "
+      "--decades around the start), then Nelder-Mead (--refine runs), among the tunings whose "
+      "estimates are valid for at least 99 % of the scored samples. Prints {\"estimator\", "
+      "\"signal\", \"best\": {\"parameters\", \"rmse\": {\"q\", \"qd\", \"qdd\"}, \"invalid\", "
+      "\"scored\"}, \"start\", "
       "\"scores\" (full scores at the best), \"evaluations\"} and with --trace every point.");
   sub->add_option("--input", a->input, "Recording CSV with ground truth")->required();
   sub->add_option("--estimator", a->estimator, "Estimator: " + knownEstimators());

@@ -304,8 +304,10 @@ TEST(CliTruthTune, FindsTheLowestRmseOfItsTrace) {
   const json doc = json::parse(r.out);
   const double best = doc["best"]["rmse"]["qdd"].get<double>();
   double lowest = 1e300;
-  for (const json& p : doc["trace"])
-    lowest = std::min(lowest, p["rmse"]["qdd"].get<double>());
+  for (const json& p : doc["trace"]) {  // among the usable points: at most 1 % invalid
+    if (p["invalid"].get<std::size_t>() * 100 <= p["scored"].get<std::size_t>())
+      lowest = std::min(lowest, p["rmse"]["qdd"].get<double>());
+  }
   EXPECT_DOUBLE_EQ(best, lowest);
   EXPECT_LE(best, doc["start"]["rmse"]["qdd"].get<double>());
   EXPECT_EQ(doc["trace"].size(), doc["evaluations"].get<std::size_t>());
