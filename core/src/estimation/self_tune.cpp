@@ -267,9 +267,10 @@ void SelfTuner::search(Job& job) {
     // nmkf evaluates B, C, G and tau_s at the measured positions by default (the paper's
     // choice): on an encoder that is exact, but under a white noise well above the
     // description's it puts that noise straight into q̈ = B^-1 (tau_m + tau_s - G - C qd +
-    // tau_ext), where no noise intensity can filter it (on `noisy`, 0.1 rad: q̈ RMSE 5.17 rad/s²
-    // at the self-tuned intensities, 3.52 at the filtered positions). It then uses its filtered
-    // positions, as the ekf always does, and returns to the measured ones when the noise is gone.
+    // tau_ext), where no noise intensity can filter it (on `noisy`, 0.1 rad: the self-tuning's
+    // q̈ RMSE 5.17 rad/s² at the measured positions, 3.52 at the filtered ones). It then uses its
+    // filtered positions, as the ekf always does, and returns to the measured ones when the noise
+    // is gone.
     if (estimator_ == "nmkf") {
       for (std::size_t i = 0; i < schema_.size(); ++i) {
         if (schema_[i].key != "filtered_positions" || job.pinned[i]) continue;
