@@ -301,6 +301,10 @@ void runEngine(CliContext& ctx, const RunOptions& given) {
       {"tolerated", st.miss_tolerance}};
   doc["final_state"] = std::string(core::toString(st.state));
   doc["force_enabled"] = st.force_enabled;
+  doc["external_commands"] = {{"accepted", st.external_accepted},
+                              {"stale", st.external_stale},
+                              {"timeouts", st.external_timeouts},
+                              {"active", st.external_active}};
   doc["sim_time_s"] = st.sim_time;
   doc["wall_time_s"] = wall_s;
   doc["realtime_factor"] = wall_s > 0.0 ? (double(st.cycles) / o.rate_hz) / wall_s : 0.0;

@@ -38,13 +38,15 @@ std::optional<stream::Endpoint> parseCommandOptions(const CommandOptions& o, boo
   }
 }
 
-CommandPort::CommandPort(core::Engine& engine, const stream::Endpoint& at) : endpoint_(at) {
+CommandPort::CommandPort(core::Engine& engine, const stream::Endpoint& at)
+    : endpoint_(at),
+      arbiter_([&engine](const core::ExternalWrenchCommand& c) { engine.postExternalWrench(c); }) {
   sub_ = engine.subscribe();
   if (!sub_) throw std::runtime_error("--command: no telemetry subscription left for the monitor");
   latencies_.reserve(1 << 20);
+  source_ = arbiter_.addSource("udp " + at.toString());
   try {
-    receiver_ = std::make_unique<stream::CommandReceiver>(
-        at, [&engine](const core::ExternalWrenchCommand& c) { engine.postExternalWrench(c); });
+    receiver_ = std::make_unique<stream::CommandReceiver>(at, arbiter_.sinkFor(source_));
   } catch (const stream::SocketError& e) {
     throw std::runtime_error(std::string("--command: ") + e.what());
   }
@@ -111,6 +113,10 @@ nlohmann::json CommandPort::report() const {
                      {"age_s", st.client.age},         {"last_seq", st.client.last_seq}};
   } else {
     doc["client"] = nullptr;
+  }
+  for (const stream::CommandSourceStatus& src : arbiter_.sources(stream::monotonicSeconds())) {
+    if (src.id == source_)
+      doc["arbiter"] = {{"source", src.name}, {"posted", src.posted}, {"refused", src.refused}};
   }
   doc["engine"] = {{"accepted", last_.accepted},
                    {"stale", last_.stale},

@@ -1,8 +1,9 @@
 // SPDX-License-Identifier: MIT
 #pragma once
 // The command-port option of run: --command SPEC (json:HOST:PORT or bin:HOST:PORT, loopback
-// unless --allow-remote), and CommandPort, which owns the receiver (posting to the engine's
-// external wrench slot) and a monitor on its own telemetry subscription that measures, for each
+// unless --allow-remote, the one flag that also governs --stream), and CommandPort, which owns
+// the receiver, posting through a CommandArbiter (stream/command_arbiter.hpp, one source: the
+// port) into the engine's external wrench slot as the console does, and a monitor on its own telemetry subscription that measures, for each
 // command the engine took, the latency from the client's send (t_send) to the torque written
 // (ExternalWrenchTelemetry::t_written), both on CLOCK_MONOTONIC.
 //
@@ -19,6 +20,7 @@
 #include <vector>
 
 #include "hapticon/core/engine/engine.hpp"
+#include "hapticon/stream/command_arbiter.hpp"
 #include "hapticon/stream/command_receiver.hpp"
 #include "hapticon/stream/endpoint.hpp"
 
@@ -44,6 +46,7 @@ class CommandPort {
   void start();
   void stop();  // after the engine has stopped: drains the last samples
   // {"endpoint", "format", "datagrams", "accepted", "dropped": {...}, "client": {...},
+  //  "arbiter": {"source", "posted", "refused"},
   //  "engine": {"accepted", "stale", "timeouts", "fading_cycles"}, "latency_us": {...}}.
   nlohmann::json report() const;
 
@@ -53,6 +56,8 @@ class CommandPort {
 
   stream::Endpoint endpoint_;
   std::unique_ptr<core::TelemetrySubscription> sub_;
+  stream::CommandArbiter arbiter_;
+  int source_ = 0;  // the port's source in arbiter_
   std::unique_ptr<stream::CommandReceiver> receiver_;
   std::thread thread_;
   std::atomic<bool> stop_{false};

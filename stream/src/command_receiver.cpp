@@ -3,6 +3,7 @@
 
 #include <arpa/inet.h>
 
+#include <algorithm>
 #include <utility>
 #include <vector>
 
@@ -155,7 +156,16 @@ CommandReceiverStatus CommandReceiver::status() const {
   std::lock_guard lock(mutex_);
   s.counts = counts_;
   s.client = client_;
-  if (s.client.present) s.client.age = now - s.client.last_receipt;
+  if (s.client.present) {
+    s.client.age = now - s.client.last_receipt;
+    // A client that went quiet: its rate is at most what one more command now would make it
+    // over the open window, so the rate shown falls toward 0 instead of keeping its last value.
+    const double open = now - rate_window_start_;
+    if (open > kRateWindow) {
+      s.client.rate_hz =
+          std::min(s.client.rate_hz, static_cast<double>(rate_window_count_ + 1) / open);
+    }
+  }
   s.last_error = last_error_;
   return s;
 }

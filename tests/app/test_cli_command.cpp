@@ -101,6 +101,16 @@ TEST(CliCommand, SendWrenchReachesTheEngineAndTheReportCountsIt) {
   EXPECT_EQ(c["client"]["address"].get<std::string>().rfind("127.0.0.1:", 0), 0u);
   EXPECT_GT(c["engine"]["accepted"].get<int>(), 0);
   EXPECT_GE(c["engine"]["timeouts"].get<int>(), 1);  // the sender stopped: the last one faded
+  // Through the arbiter, one source (the port), which passed every accepted command on.
+  EXPECT_EQ(c["arbiter"]["source"], "udp json:127.0.0.1:" + std::to_string(q));
+  EXPECT_EQ(c["arbiter"]["posted"], 40);
+  EXPECT_EQ(c["arbiter"]["refused"], 0);
+  // The engine's status counts the same as its telemetry did.
+  ASSERT_TRUE(rep.contains("external_commands")) << r.out;
+  EXPECT_EQ(rep["external_commands"]["accepted"], c["engine"]["accepted"]);
+  EXPECT_EQ(rep["external_commands"]["stale"], c["engine"]["stale"]);
+  EXPECT_EQ(rep["external_commands"]["timeouts"], c["engine"]["timeouts"]);
+  EXPECT_EQ(rep["external_commands"]["active"], false);  // faded by the end
   EXPECT_GT(c["latency_us"]["count"].get<int>(), 0);
   EXPECT_LE(c["latency_us"]["p50"].get<double>(), c["latency_us"]["max"].get<double>());
 }

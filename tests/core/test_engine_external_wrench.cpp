@@ -230,6 +230,48 @@ TEST_F(ExternalFixture, DropsDuplicateAndOlderSequenceNumbersOfTheSameSender) {
   EXPECT_FALSE(last().external.fresh);
 }
 
+// EngineStatus carries the command counters of the last cycle, equal to its telemetry's, so a
+// report needs no telemetry: taken, dropped by seq, timeouts, and whether one is held.
+TEST_F(ExternalFixture, StatusCountsCommandsAsTheTelemetryDoes) {
+  make();
+  EngineStatus st = engine->status();
+  EXPECT_EQ(st.external_accepted, 0u);
+  EXPECT_EQ(st.external_stale, 0u);
+  EXPECT_EQ(st.external_timeouts, 0u);
+  EXPECT_FALSE(st.external_active);
+  enableForce();
+  post(1, Vec6::Constant(0.1));
+  run(1);
+  post(2, Vec6::Constant(0.1));
+  run(1);
+  post(2, Vec6::Constant(0.2));  // duplicate: the engine drops it
+  run(1);
+  post(1, Vec6::Constant(0.2));  // older: dropped too
+  run(1);
+  st = engine->status();
+  EXPECT_EQ(st.external_accepted, 2u);
+  EXPECT_EQ(st.external_stale, 2u);
+  EXPECT_EQ(st.external_timeouts, 0u);
+  EXPECT_TRUE(st.external_active);
+  EXPECT_EQ(st.external_accepted, last().external.accepted);
+  EXPECT_EQ(st.external_stale, last().external.stale);
+  // Silence: the held command times out (20 ms) and fades (10 ms) to nothing.
+  const ExternalCommandLimits& lim = model.commands;
+  const int quiet = static_cast<int>(std::ceil((lim.timeout + lim.fade) * 1000.0)) + 2;
+  run(quiet);
+  st = engine->status();
+  EXPECT_FALSE(last().external.active);
+  EXPECT_FALSE(st.external_active);
+  EXPECT_EQ(st.external_timeouts, 1u);
+  EXPECT_EQ(st.external_timeouts, last().external.timeouts);
+  // A new command is held again.
+  post(3, Vec6::Constant(0.1));
+  run(1);
+  st = engine->status();
+  EXPECT_TRUE(st.external_active);
+  EXPECT_EQ(st.external_accepted, 3u);
+}
+
 TEST_F(ExternalFixture, EmergencyStopAndFaultsWinAndDropTheCommand) {
   make();
   enableForce();

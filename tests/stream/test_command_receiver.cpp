@@ -112,6 +112,33 @@ TEST(CommandReceiver, JsonCommandsAndMalformedOnesByReason) {
   EXPECT_EQ(c.got[0].wrench(2), 3.0);
 }
 
+// The client's rate: 1 kHz while it sends (windows of 0.25 s), and once it has been quiet, at
+// most (commands since the window opened + 1) / time since, so it falls instead of holding.
+TEST(CommandReceiver, TheRateFallsWhenTheClientGoesQuiet) {
+  Collect c;
+  CommandReceiver r(StreamFormat::Binary, c.sink(), {.sender_silence_s = 100.0, .stale_s = 0.0});
+  const SourceAddress a{kLoopback, 40000};
+  // 1000 commands at 1 kHz, the last of them 10 s before now.
+  const double t0 = monotonicSeconds() - 11.0;
+  for (std::uint64_t k = 0; k < 1000; ++k)
+    ASSERT_TRUE(r.process(packet(k + 1, 1.0), a, t0 + 1e-3 * static_cast<double>(k)));
+  const CommandReceiverStatus s = r.status();
+  ASSERT_TRUE(s.client.present);
+  EXPECT_GE(s.client.age, 10.0);
+  // At most 251 commands in an open window (250 per 0.25 s window plus the one that closed the
+  // last), over at least 10 s.
+  EXPECT_LE(s.client.rate_hz, 251.0 / 10.0);
+  EXPECT_GT(s.client.rate_hz, 0.0);
+  // While it sends, the closed window's rate: 251 commands over 0.25 s. The commands are
+  // stamped 100 s ahead of now, so status() sees no quiet time whatever the machine's load.
+  CommandReceiver live(StreamFormat::Binary, c.sink(), {.sender_silence_s = 100.0, .stale_s = 0.0});
+  const double t1 = monotonicSeconds() + 100.0;
+  for (std::uint64_t k = 0; k < 300; ++k)
+    ASSERT_TRUE(live.process(packet(k + 1, 1.0), a, t1 + 1e-3 * static_cast<double>(k)));
+  const CommandReceiverStatus l = live.status();
+  EXPECT_NEAR(l.client.rate_hz, 251.0 / 0.25, 5.0);
+}
+
 TEST(CommandReceiver, ReceivesOnTheLoopbackPort) {
   Collect c;
   const Endpoint at = parseEndpoint("bin:127.0.0.1:" + std::to_string(test::freeLoopbackPort()));

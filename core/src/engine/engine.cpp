@@ -329,6 +329,10 @@ EngineStatus Engine::status() {
   s.late_samples = late_samples_.load(std::memory_order_relaxed);
   s.longest_gap_cycles = longest_gap_.load(std::memory_order_relaxed);
   s.miss_tolerance = miss_tolerance_.load(std::memory_order_relaxed);
+  s.external_accepted = external_accepted_.load(std::memory_order_relaxed);
+  s.external_stale = external_stale_.load(std::memory_order_relaxed);
+  s.external_timeouts = external_timeouts_.load(std::memory_order_relaxed);
+  s.external_active = external_active_.load(std::memory_order_relaxed);
   return s;
 }
 

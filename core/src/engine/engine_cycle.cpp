@@ -243,6 +243,13 @@ void Engine::cycle(double period, double wake_latency, double wake_time) {
   }
   external_.state().t_written = monotonicNow();
   if (state != DeviceState::Enabled) external_.drop();
+  {
+    const ExternalWrenchTelemetry& x = external_.state();
+    external_accepted_.store(x.accepted, std::memory_order_relaxed);
+    external_stale_.store(x.stale, std::memory_order_relaxed);
+    external_timeouts_.store(x.timeouts, std::memory_order_relaxed);
+    external_active_.store(x.active, std::memory_order_relaxed);
+  }
   tau_prev_ = tau;
   if (!predicted) tau_hold_ = tau;
   if (sample_.has_truth) device_.backend().completeTruth(tau, sample_.truth);

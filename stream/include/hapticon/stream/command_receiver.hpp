@@ -62,7 +62,9 @@ struct CommandClient {
   std::string address;  // "127.0.0.1:40000"
   std::uint64_t accepted = 0;
   std::uint64_t last_seq = 0;
-  double rate_hz = 0.0;       // accepted commands per second, over the last ~0.25 s
+  // Accepted commands per second over the last ~0.25 s; once the client is quiet for longer,
+  // at most (commands since + 1) / time since, so it falls toward 0.
+  double rate_hz = 0.0;
   double last_receipt = 0.0;  // CLOCK_MONOTONIC [s]
   double age = 0.0;           // since its last accepted command, at status() [s]
 };

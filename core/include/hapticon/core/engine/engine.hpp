@@ -168,6 +168,14 @@ struct EngineStatus {
   std::uint64_t late_samples = 0;
   std::uint32_t longest_gap_cycles = 0;
   int miss_tolerance = 0;
+  // External wrench commands (postExternalWrench, external_wrench.hpp), as of the last cycle:
+  // the commands the engine took, the ones it dropped because their seq was not newer than the
+  // sender's last, the timeouts (fades started), and whether a command is held now (rendered,
+  // fresh or fading). The same counters as TelemetrySample::external, without the telemetry.
+  std::uint64_t external_accepted = 0;
+  std::uint64_t external_stale = 0;
+  std::uint64_t external_timeouts = 0;
+  bool external_active = false;
 };
 
 // A slot's self-tuning and parameters, read when the worker is not running.
@@ -390,6 +398,10 @@ class Engine {
   std::atomic<std::uint64_t> late_samples_{0};
   std::atomic<std::uint32_t> longest_gap_{0};
   std::atomic<int> miss_tolerance_{0};
+  std::atomic<std::uint64_t> external_accepted_{0};
+  std::atomic<std::uint64_t> external_stale_{0};
+  std::atomic<std::uint64_t> external_timeouts_{0};
+  std::atomic<bool> external_active_{false};
   std::atomic<FaultCode> fault_code_{FaultCode::None};
   std::atomic<bool> force_flag_{false};
   std::atomic<double> sim_time_{0.0};
