@@ -13,6 +13,7 @@
 #include "hapticon/stream/stream_receiver.hpp"
 #include "hapticon/ui/session/device_session.hpp"
 #include "hapticon/ui/session/engine_controller.hpp"
+#include "hapticon/ui/streams/commands_controller.hpp"
 #include "hapticon/ui/streams/streams_controller.hpp"
 #include "hapticon/ui/streams/streams_panel.hpp"
 #include "qt_app.hpp"
@@ -53,7 +54,7 @@ TEST_F(StreamsTab, StreamsSendWhileConnectedAndShowTheirCounters) {
   EngineController controller(session_);
   StreamsController& streams = streamsController(controller);
   EXPECT_EQ(&streams, &streamsController(controller));  // one per controller
-  StreamsPanel panel(streams);
+  StreamsPanel panel(streams, commandsController(controller));
   auto json_rx = receiver(stream::StreamFormat::Json);
   auto bin_rx = receiver(stream::StreamFormat::Binary);
 
@@ -112,7 +113,7 @@ TEST_F(StreamsTab, StreamsSendWhileConnectedAndShowTheirCounters) {
 
 TEST_F(StreamsTab, RemoteAddressesNeedAllowRemoteAndStayWarnedAbout) {
   EngineController controller(session_);
-  StreamsPanel panel(streamsController(controller));
+  StreamsPanel panel(streamsController(controller), commandsController(controller));
   panel.setForm(QStringLiteral("json"), QStringLiteral("192.168.7.9"), 9870, 0.0, false);
   EXPECT_TRUE(panel.warning()->isVisibleTo(&panel));
   EXPECT_NE(panel.warning()->text().indexOf(QStringLiteral("tick \"Allow remote\"")), -1);

@@ -81,6 +81,7 @@ EngineController::EngineController(DeviceSession& session, QObject* parent)
 }
 
 EngineController::~EngineController() {
+  emit closing();
   setCommandTarget(nullptr);
   timer_.stop();
   recorder_.reset();
@@ -321,6 +322,10 @@ void EngineController::refreshStatus() {
   status_.memory_locked = s.memory_locked;
   status_.memory_lock_error = s.memory_lock_error;
   status_.fault_count = s.fault_count;
+  status_.external_accepted = s.external_accepted;
+  status_.external_stale = s.external_stale;
+  status_.external_timeouts = s.external_timeouts;
+  status_.external_active = s.external_active;
   if (s.fault_count != seen_fault_count_) {
     const std::vector<core::FaultInfo> faults = engine_->faults();
     if (!faults.empty()) {

@@ -22,6 +22,7 @@
 #include "hapticon/ui/shell/panel_busy.hpp"
 #include "hapticon/ui/analysis/springs_panel.hpp"
 #include "hapticon/ui/shell/style.hpp"
+#include "hapticon/ui/streams/command_port_box.hpp"
 #include "hapticon/ui/streams/streams_panel.hpp"
 #include "hapticon/ui/tuning/tuning_panel.hpp"
 #include "hapticon/ui/analysis/workspace_panel.hpp"
@@ -109,10 +110,15 @@ ParsedOptions parseConsoleOptions(const QStringList& arguments) {
       QStringLiteral("Add a stream of the device's state to the Streams tab, e.g. "
                      "json:127.0.0.1:9870 (repeatable; loopback only, docs/streams.md)."),
       QStringLiteral("SPEC"));
+  const QCommandLineOption command_option(
+      QStringLiteral("command"),
+      QStringLiteral("Listen for external wrench commands on the Streams tab's command port, "
+                     "e.g. json:127.0.0.1:9880 (loopback only, docs/streams.md)."),
+      QStringLiteral("SPEC"));
   parser.addOptions({help_option, version_option, device_option, shot_option, tab_option,
                      after_option, connect_option, size_option, rate_option, scenario_option,
                      stats_option, stats_from_option, compare_option, can_option,
-                     can_lockstep_option, stream_option});
+                     can_lockstep_option, stream_option, command_option});
 
   auto fail = [&](const QString& message) {
     parsed.action = ParsedOptions::Action::Error;
@@ -145,6 +151,10 @@ ParsedOptions parseConsoleOptions(const QStringList& arguments) {
   }
   o.tab = parser.value(tab_option);
   o.streams = parser.values(stream_option);
+  o.command = parser.value(command_option);
+  if (parser.isSet(command_option) && o.command.isEmpty()) {
+    return fail(QStringLiteral("--command: expected FORMAT:HOST:PORT, got an empty string"));
+  }
   bool ok = false;
   const QString after = parser.value(after_option);
   o.after_ms = after.toInt(&ok);
@@ -285,6 +295,16 @@ int runConsole(QApplication& app, const QStringList& arguments) {
                                              : streams->addSpec(spec);
     if (!error.isEmpty()) {
       printLine(stderr, QStringLiteral("hapticon: --stream: ") + error);
+      return 2;
+    }
+  }
+  if (!o.command.isEmpty()) {
+    auto* streams =
+        qobject_cast<StreamsPanel*>(window.panel(QString::fromLatin1(StreamsPanel::kId)));
+    const QString error = streams == nullptr ? QStringLiteral("the Streams panel is missing")
+                                             : streams->commandPort()->listenSpec(o.command);
+    if (!error.isEmpty()) {
+      printLine(stderr, QStringLiteral("hapticon: --command: ") + error);
       return 2;
     }
   }

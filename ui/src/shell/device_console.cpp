@@ -31,11 +31,18 @@ QString statusLine(const EngineController& c) {
   QString rec =
       s.recording ? QStringLiteral("<b style='color:#c0171d'>REC</b> %1 rows").arg(s.recording_rows)
                   : QStringLiteral("Recording: off");
-  return QStringLiteral("Loop: %1 Hz  |  jitter p99 %2 \u00b5s  |  missed %3  |  %4")
+  QString commands;
+  if (s.external_accepted > 0) {
+    commands = QStringLiteral("  |  commands %1%2, timeouts %3")
+                   .arg(s.external_accepted)
+                   .arg(s.external_active ? QStringLiteral(" (holding one)") : QString())
+                   .arg(s.external_timeouts);
+  }
+  return QStringLiteral("Loop: %1 Hz  |  jitter p99 %2 \u00b5s  |  missed %3%4  |  %5")
       .arg(s.achieved_rate_hz, 0, 'f', 1)
       .arg(s.jitter_p99_us, 0, 'f', 0)
       .arg(s.missed_deadlines)
-      .arg(rec);
+      .arg(commands, rec);
 }
 
 }  // namespace

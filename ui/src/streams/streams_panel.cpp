@@ -18,6 +18,8 @@
 
 #include "hapticon/ui/shell/main_window.hpp"
 #include "hapticon/ui/shell/style.hpp"
+#include "hapticon/ui/streams/command_port_box.hpp"
+#include "hapticon/ui/streams/commands_controller.hpp"
 #include "hapticon/ui/streams/streams_controller.hpp"
 
 namespace hapticon::ui {
@@ -38,10 +40,20 @@ QString warningStyle() {
 
 }  // namespace
 
-StreamsPanel::StreamsPanel(StreamsController& streams, QWidget* parent)
+StreamsPanel::StreamsPanel(StreamsController& streams, CommandsController& commands,
+                           QWidget* parent)
     : QWidget(parent), streams_(streams) {
   auto* layout = new QVBoxLayout(this);
 
+  // One rule for every endpoint of the tab: the streams and the command port.
+  allow_remote_ = new QCheckBox(
+      QStringLiteral("Allow remote addresses (outside 127.0.0.0/8) for the streams and the "
+                     "command port: the state leaves this machine and forces may come from "
+                     "another, unencrypted and unauthenticated"),
+      this);
+  layout->addWidget(allow_remote_);
+
+  auto* top = new QHBoxLayout;
   auto* form_box = new QGroupBox(QStringLiteral("New stream"), this);
   auto* form = new QFormLayout(form_box);
   form->setFieldGrowthPolicy(QFormLayout::FieldsStayAtSizeHint);
@@ -68,11 +80,6 @@ StreamsPanel::StreamsPanel(StreamsController& streams, QWidget* parent)
   rate_->setValue(0.0);
   rate_->setMinimumWidth(140);
   form->addRow(QStringLiteral("Rate"), rate_);
-  allow_remote_ = new QCheckBox(
-      QStringLiteral("Allow remote (an address outside 127.0.0.0/8: the state leaves this "
-                     "machine, unencrypted)"),
-      form_box);
-  form->addRow(QString(), allow_remote_);
   auto* buttons = new QHBoxLayout;
   add_ = new QPushButton(QStringLiteral("Add stream"), form_box);
   buttons->addWidget(add_);
@@ -83,7 +90,10 @@ StreamsPanel::StreamsPanel(StreamsController& streams, QWidget* parent)
   message_->setStyleSheet(QStringLiteral("color: %1;").arg(palette::kError.name()));
   message_->hide();
   form->addRow(QString(), message_);
-  layout->addWidget(form_box);
+  top->addWidget(form_box);
+  command_port_ = new CommandPortBox(commands, allow_remote_, this);
+  top->addWidget(command_port_, 1);
+  layout->addLayout(top);
 
   warning_ = new QLabel(this);
   warning_->setWordWrap(true);
@@ -130,6 +140,7 @@ StreamsPanel::StreamsPanel(StreamsController& streams, QWidget* parent)
   });
   connect(host_, &QLineEdit::textChanged, this, &StreamsPanel::refreshWarning);
   connect(allow_remote_, &QCheckBox::toggled, this, &StreamsPanel::refreshWarning);
+  connect(command_port_, &CommandPortBox::warningsChanged, this, &StreamsPanel::refreshWarning);
   connect(&streams_, &StreamsController::streamsChanged, this, [this] {
     refreshTable();
     refreshWarning();
@@ -191,6 +202,7 @@ void StreamsPanel::refreshWarning() {
                                  "this machine, unencrypted and readable on the network.")
                       .arg(remote.join(QStringLiteral(", "))));
   }
+  lines << command_port_->warnings();
   warning_->setText(QStringLiteral("⚠ ") + lines.join(QStringLiteral("\n⚠ ")));
   warning_->setVisible(!lines.isEmpty());
 }
@@ -251,7 +263,7 @@ void StreamsPanel::refreshTable() {
 
 void addStreamsPanel(MainWindow& window, EngineController& controller) {
   window.addPanel(QString::fromLatin1(StreamsPanel::kId), QStringLiteral("Streams"),
-                  new StreamsPanel(streamsController(controller)));
+                  new StreamsPanel(streamsController(controller), commandsController(controller)));
 }
 
 }  // namespace hapticon::ui

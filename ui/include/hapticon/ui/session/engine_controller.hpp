@@ -86,6 +86,12 @@ struct ControllerStatus {
   std::uint64_t telemetry_received = 0;  // samples drained into the history
   std::uint64_t telemetry_dropped = 0;   // samples lost because the console lagged
   QString last_error;                    // last refused command or failed connect
+  // External wrench commands (core::EngineStatus): taken by the engine, dropped by seq, timed
+  // out, one held now.
+  std::uint64_t external_accepted = 0;
+  std::uint64_t external_stale = 0;
+  std::uint64_t external_timeouts = 0;
+  bool external_active = false;
 };
 
 // The fault's reason in the console's units: "joint 2 beyond its limit: 93.1° (limit 93.0°)".
@@ -155,6 +161,9 @@ class EngineController : public QObject {
   void statusChanged();
   // A new engine was made (connect) or the current one went away (disconnect).
   void engineChanged();
+  // Emitted first thing in the destructor, while everything is still alive: a command source
+  // posting through commands() from a thread of its own stops it here, before the arbiter goes.
+  void closing();
   // The engine's answer to a command: type ("enable_force", ...), ok, the engine's message.
   void commandFinished(const QString& type, bool ok, const QString& message);
   void recordingChanged(bool on);

@@ -32,6 +32,7 @@ struct ConsoleOptions {
   QString compare;          // --compare NAME: a comparison estimator started after --connect
   QSize size{1600, 1000};   // --size WxH [px]
   QStringList streams;      // --stream SPEC (repeatable): Streams tab entries, loopback only
+  QString command;          // --command SPEC: the Streams tab's command port, loopback only
 };
 
 struct ParsedOptions {

@@ -1,10 +1,12 @@
 // SPDX-License-Identifier: MIT
 #pragma once
 // StreamsPanel ("Streams" tab, id "streams"): the device's state sent over UDP to other programs
-// (docs/streams.md). A form adds a stream (format, host, port, rate; "Allow remote" for an
-// address outside 127.0.0.0/8), a table shows each stream with its counters (sent, failed,
-// skipped, dropped, last error), and a warning stays visible while a remote stream is in the
-// list or the host typed is not loopback.
+// and the commands received from them (docs/streams.md). A form adds a stream (format, host,
+// port, rate), a table shows each stream with its counters (sent, failed, skipped, dropped, last
+// error), and the "Commands in" group (CommandPortBox) runs the console's command port. One
+// "Allow remote" checkbox governs both (an address outside 127.0.0.0/8), and a warning stays
+// visible while a remote stream is in the list, the command port listens on a remote address,
+// or a host typed is not loopback.
 //
 // Threads: GUI thread only; the StreamsController does the work.
 
@@ -21,6 +23,8 @@ class QTableWidget;
 
 namespace hapticon::ui {
 
+class CommandPortBox;
+class CommandsController;
 class EngineController;
 class MainWindow;
 class StreamsController;
@@ -31,7 +35,8 @@ class StreamsPanel : public QWidget {
  public:
   static constexpr const char* kId = "streams";
 
-  explicit StreamsPanel(StreamsController& streams, QWidget* parent = nullptr);
+  StreamsPanel(StreamsController& streams, CommandsController& commands,
+               QWidget* parent = nullptr);
 
   // The form's values as the operator would enter them; add() presses Add.
   void setForm(const QString& format, const QString& host, int port, double rate_hz,
@@ -42,6 +47,8 @@ class StreamsPanel : public QWidget {
   QTableWidget* table() const { return table_; }
   QLabel* warning() const { return warning_; }
   QLabel* message() const { return message_; }
+  CommandPortBox* commandPort() const { return command_port_; }
+  QCheckBox* allowRemote() const { return allow_remote_; }
 
  private:
   void refreshTable();
@@ -60,6 +67,7 @@ class StreamsPanel : public QWidget {
   QLabel* warning_ = nullptr;
   QLabel* status_ = nullptr;
   QTableWidget* table_ = nullptr;
+  CommandPortBox* command_port_ = nullptr;
 };
 
 // Registers the Streams tab on `window` for `controller`.
