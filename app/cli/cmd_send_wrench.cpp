@@ -23,7 +23,7 @@ struct SendOptions {
   bool allow_remote = false;
   std::vector<double> force{0.0, 0.0, 0.0};   // [N]
   std::vector<double> torque{0.0, 0.0, 0.0};  // [N·m]
-  double gripper = 0.0;                       // [N·m]
+  double gripper = 0.0;                       // [N]
   double rate_hz = 0.0;                       // 0: one command
   double duration_s = 1.0;
   std::uint64_t first_seq = 1;
@@ -42,7 +42,7 @@ void checkTriple(const std::vector<double>& v, const char* option, const char* u
 void sendWrench(CliContext& ctx, const SendOptions& o) {
   checkTriple(o.force, "--force", "N");
   checkTriple(o.torque, "--torque", "N·m");
-  if (!std::isfinite(o.gripper)) throw CliError("--gripper: expected a finite number [N·m]");
+  if (!std::isfinite(o.gripper)) throw CliError("--gripper: expected a finite number [N]");
   if (!(std::isfinite(o.rate_hz) && o.rate_hz >= 0.0 && o.rate_hz <= 10000.0)) {
     throw CliError("--rate: expected 0 (one command) or a rate up to 10000 Hz, got " +
                    std::to_string(o.rate_hz));
@@ -121,7 +121,8 @@ void registerSendWrenchCommands(CLI::App& app, CliContext& ctx) {
                 "Allow sending to an address outside 127.0.0.0/8");
   sub->add_option("--force", o->force, "fx,fy,fz [N], base frame")->delimiter(',');
   sub->add_option("--torque", o->torque, "nx,ny,nz [N·m], base frame")->delimiter(',');
-  sub->add_option("--gripper", o->gripper, "Torque on the gripper joint [N·m]");
+  sub->add_option("--gripper", o->gripper,
+                  "Gripper force at the finger pad [N], positive toward opening");
   sub->add_option("--rate", o->rate_hz, "Send at this rate [Hz] (0: one command)");
   sub->add_option("--duration", o->duration_s, "With --rate: send for this long [s]");
   sub->add_option("--seq", o->first_seq, "The first command's sequence number");

@@ -10,7 +10,11 @@
 // "Commands in"); this file decodes them by hand as any client would.
 //
 //   sphere_client --state-port 9870 --command-port 9880 --center 0,0,0.2 --radius 0.05
-//                 --stiffness 400 --duration 2 [--relative] [--log packets.csv]
+//                 --stiffness 400 --duration 2 [--gripper N] [--relative] [--log packets.csv]
+//
+// --gripper: a constant gripper force [N] at the finger pad sent with every command (positive
+// opens; the console renders it on joint 7 through its description's gripper lever), 0 if not
+// given.
 //
 // --relative: the centre is given relative to the first valid handle position (so a test can
 // put the handle a known depth inside the sphere wherever the device starts). --stamp-sample:
@@ -82,8 +86,8 @@ bool parseTriple(const char* s, double out[3]) {
 int usage() {
   std::fprintf(stderr,
                "usage: sphere_client --state-port P --command-port Q [--center x,y,z] "
-               "[--radius m] [--stiffness N/m] [--duration s] [--relative] [--stamp-sample] "
-               "[--log file.csv]\n");
+               "[--radius m] [--stiffness N/m] [--duration s] [--gripper N] [--relative] "
+               "[--stamp-sample] [--log file.csv]\n");
   return 2;
 }
 
@@ -92,6 +96,7 @@ int usage() {
 int main(int argc, char** argv) {
   int state_port = 0, command_port = 0;
   double center[3] = {0.0, 0.0, 0.2}, radius = 0.05, stiffness = 400.0, duration = 2.0;
+  double gripper = 0.0;  // [N]
   const char* log_path = nullptr;
   bool relative = false, stamp_sample = false;
   for (int i = 1; i < argc; ++i) {
@@ -115,12 +120,15 @@ int main(int argc, char** argv) {
       stiffness = std::atof(v);
     else if (a == "--duration")
       duration = std::atof(v);
+    else if (a == "--gripper")
+      gripper = std::atof(v);
     else if (a == "--log")
       log_path = v;
     else
       return usage();
   }
-  if (state_port <= 0 || state_port > 65535 || command_port <= 0 || command_port > 65535)
+  if (state_port <= 0 || state_port > 65535 || command_port <= 0 || command_port > 65535 ||
+      !std::isfinite(gripper))
     return usage();
 
   // Both sockets on the loopback interface only.
@@ -217,7 +225,7 @@ int main(int argc, char** argv) {
       putF64(out + 24 + 8 * i, f[i]);
       putF64(out + 48 + 8 * i, 0.0);
     }
-    putF64(out + 72, 0.0);
+    putF64(out + 72, gripper);  // the gripper force [N]
     if (::send(tx, out, sizeof out, 0) == static_cast<ssize_t>(sizeof out))
       ++sent;
     else

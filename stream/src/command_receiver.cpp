@@ -143,7 +143,7 @@ bool CommandReceiver::process(std::span<const std::uint8_t> bytes, const SourceA
   cmd.t_receive = now;
   for (int i = 0; i < 6; ++i)
     cmd.wrench(i) = p.wrench[static_cast<std::size_t>(i)];
-  cmd.gripper = p.gripper;
+  cmd.gripper_force = p.gripper;
   if (sink_) sink_(cmd);
   return true;
 }

@@ -44,12 +44,13 @@ TEST(DeviceModelCommands, DefaultsWhenAbsentAndEveryFieldInItsUnit) {
 
   Json doc = referenceJson();
   doc["commands"] = Json::parse(R"({"force_cap_n": [5, 6, 7], "torque_cap_nm": [0.1, 0.2, 0.25],
-      "gripper_cap_nm": 0.05, "force_rate_n_per_s": 500, "torque_rate_nm_per_s": 20,
+      "gripper_cap_n": 2.5, "gripper_lever_m": 0.045, "force_rate_n_per_s": 500, "torque_rate_nm_per_s": 20,
       "timeout_ms": 50, "fade_ms": 5})");
   const DeviceModel m = parseDeviceModel(doc.dump(), "x.json");
   EXPECT_EQ(m.commands.force_cap, Vec3(5, 6, 7));
   EXPECT_EQ(m.commands.torque_cap, Vec3(0.1, 0.2, 0.25));
-  EXPECT_EQ(m.commands.gripper_cap, 0.05);
+  EXPECT_EQ(m.commands.gripper_cap, 2.5);
+  EXPECT_EQ(m.commands.gripper_lever, 0.045);
   EXPECT_EQ(m.commands.force_rate, 500.0);
   EXPECT_EQ(m.commands.torque_rate, 20.0);
   EXPECT_DOUBLE_EQ(m.commands.timeout, 0.050);
@@ -58,6 +59,7 @@ TEST(DeviceModelCommands, DefaultsWhenAbsentAndEveryFieldInItsUnit) {
   EXPECT_EQ(b.commands.force_cap, m.commands.force_cap);
   EXPECT_EQ(b.commands.torque_cap, m.commands.torque_cap);
   EXPECT_EQ(b.commands.gripper_cap, m.commands.gripper_cap);
+  EXPECT_EQ(b.commands.gripper_lever, m.commands.gripper_lever);
   EXPECT_EQ(b.commands.force_rate, m.commands.force_rate);
   EXPECT_DOUBLE_EQ(b.commands.timeout, m.commands.timeout);
   EXPECT_DOUBLE_EQ(b.commands.fade, m.commands.fade);
@@ -80,6 +82,16 @@ TEST(DeviceModelCommands, ErrorsNameTheFieldAndTheExpectation) {
   EXPECT_NE(errorOf(Json::parse(R"({"force_rate_n_per_s": 0})")).find("force_rate_n_per_s"),
             std::string::npos);
   EXPECT_NE(errorOf(Json(3)).find("/commands"), std::string::npos);
+  // The gripper lever: a length from 1 mm to 0.2 m (millimetres written as metres are caught).
+  EXPECT_NE(errorOf(Json::parse(R"({"gripper_lever_m": 30})"))
+                .find("/commands/gripper_lever_m: expected a number in [0.001, 0.2] [m], got 30"),
+            std::string::npos)
+      << errorOf(Json::parse(R"({"gripper_lever_m": 30})"));
+  EXPECT_NE(errorOf(Json::parse(R"({"gripper_lever_m": 0})")).find("gripper_lever_m"),
+            std::string::npos);
+  // The torque cap of the gripper is gone: its cap is a force now.
+  EXPECT_NE(errorOf(Json::parse(R"({"gripper_cap_nm": 0.1})")).find("gripper_cap_nm"),
+            std::string::npos);
 }
 
 }  // namespace

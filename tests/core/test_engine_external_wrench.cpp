@@ -88,7 +88,7 @@ struct ExternalFixture : ::testing::Test {
     c.sender = sender;
     c.seq = seq;
     c.wrench = w;
-    c.gripper = gripper;
+    c.gripper_force = gripper;
     engine->postExternalWrench(c);
   }
   Vec7 externalPart() const { return dev->writes.back().tau - gravityTorque(model, kHome); }
@@ -98,7 +98,7 @@ TEST_F(ExternalFixture, RendersTheTransposedJacobianTimesTheWrenchOnTopOfGravity
   make();
   enableForce();
   const Vec6 w = (Vec6() << 2.0, -1.0, 1.5, 0.05, -0.02, 0.03).finished();
-  post(1, w, 0.02);
+  post(1, w, 1.5);  // a gripper force [N]
   run(5);  // the rate limit reaches it in 1 cycle for f (2 N/ms) and n (0.06 N·m/ms)
   ASSERT_TRUE(last().external.active);
   EXPECT_FALSE(last().external.rate_limited);
@@ -107,7 +107,8 @@ TEST_F(ExternalFixture, RendersTheTransposedJacobianTimesTheWrenchOnTopOfGravity
   const Vec7 got = externalPart();
   for (int i = 0; i < 6; ++i)
     EXPECT_NEAR(got(i), expected(i), 1e-6) << "joint " << i;
-  EXPECT_NEAR(got(6), 0.02, 1e-12);
+  EXPECT_NEAR(got(6), 1.5 * 0.03, 1e-12);  // tau_7 = F * gripper_lever (0.03 m by default)
+  EXPECT_EQ(last().external.gripper_applied, 1.5);
   EXPECT_EQ(last().external.applied, w);
   EXPECT_EQ(last().external.accepted, 1u);
   EXPECT_EQ(last().saturated_mask, 0);
@@ -132,13 +133,16 @@ TEST_F(ExternalFixture, NothingIsRenderedWithForceOffAndTheCommandIsDropped) {
 TEST_F(ExternalFixture, CapsEveryAxis) {
   model.commands.force_rate = 1e6;
   model.commands.torque_rate = 1e6;
+  model.commands.gripper_lever = 0.05;
   make();
   enableForce();
-  post(1, (Vec6() << 50.0, -50.0, 3.0, 1.0, -1.0, 0.1).finished(), -1.0);
+  post(1, (Vec6() << 50.0, -50.0, 3.0, 1.0, -1.0, 0.1).finished(), -10.0);
   run(1);
   const Vec6 want = (Vec6() << 10.0, -10.0, 3.0, 0.3, -0.3, 0.1).finished();
   EXPECT_EQ(last().external.applied, want);
-  EXPECT_EQ(last().external.gripper_applied, -0.1);
+  EXPECT_EQ(last().external.gripper_demanded, -10.0);
+  EXPECT_EQ(last().external.gripper_applied, -3.0);  // the 3 N cap
+  EXPECT_NEAR(externalPart()(6), -3.0 * 0.05, 1e-12);  // through the description's lever
   EXPECT_TRUE(last().external.capped);
   EXPECT_EQ(last().external.demanded(0), 50.0);
   // A non-finite axis counts as capped and renders zero.
@@ -151,14 +155,14 @@ TEST_F(ExternalFixture, CapsEveryAxis) {
 TEST_F(ExternalFixture, LimitsTheRateOfChangePerAxis) {
   make();
   enableForce();
-  post(1, (Vec6() << 9.0, -3.0, 0.0, 0.2, 0.0, 0.0).finished(), 0.1);
+  post(1, (Vec6() << 9.0, -3.0, 0.0, 0.2, 0.0, 0.0).finished(), 2.5);
   for (int k = 1; k <= 6; ++k) {
     run(1);
     const ExternalWrenchTelemetry& e = last().external;
     EXPECT_DOUBLE_EQ(e.applied(0), std::min(2.0 * k, 9.0)) << k;  // 2000 N/s at 1 kHz
     EXPECT_DOUBLE_EQ(e.applied(1), -std::min(2.0 * k, 3.0)) << k;
     EXPECT_NEAR(e.applied(3), std::min(0.06 * k, 0.2), 1e-12) << k;  // 60 N·m/s
-    EXPECT_NEAR(e.gripper_applied, std::min(0.06 * k, 0.1), 1e-12) << k;
+    EXPECT_NEAR(e.gripper_applied, std::min(2.0 * k, 2.5), 1e-12) << k;  // 2000 N/s too
     EXPECT_EQ(e.rate_limited, k < 5) << k;
   }
 }

@@ -61,7 +61,7 @@ bool ExternalWrenchShaper::accept(const ExternalWrenchCommand& cmd, double delay
   steps_ = 0;
   state_.age = delay_;
   state_.demanded = cmd.wrench;
-  state_.gripper_demanded = cmd.gripper;
+  state_.gripper_demanded = cmd.gripper_force;
   return true;
 }
 
@@ -72,7 +72,7 @@ void ExternalWrenchShaper::drop() {
   state_.gripper_applied = 0.0;
 }
 
-void ExternalWrenchShaper::step(bool allowed, Vec6& wrench, double& gripper) {
+void ExternalWrenchShaper::step(bool allowed, Vec6& wrench, double& gripper_torque) {
   ExternalWrenchTelemetry& s = state_;
   // The age in this cycle, counted in periods (not summed), so the fade ends on the cycle it
   // should.
@@ -88,7 +88,7 @@ void ExternalWrenchShaper::step(bool allowed, Vec6& wrench, double& gripper) {
       target(i) = clampAbs(cmd_.wrench(i), limits_.force_cap(i), capped);
       target(i + 3) = clampAbs(cmd_.wrench(i + 3), limits_.torque_cap(i), capped);
     }
-    const double target_gripper = clampAbs(cmd_.gripper, limits_.gripper_cap, capped);
+    const double target_gripper = clampAbs(cmd_.gripper_force, limits_.gripper_cap, capped);
     s.capped = capped;
     if (s.age <= limits_.timeout) {
       bool limited = false;
@@ -96,7 +96,7 @@ void ExternalWrenchShaper::step(bool allowed, Vec6& wrench, double& gripper) {
         limited |= approach(s.applied(i), target(i), limits_.force_rate * period_);
         limited |= approach(s.applied(i + 3), target(i + 3), limits_.torque_rate * period_);
       }
-      limited |= approach(s.gripper_applied, target_gripper, limits_.torque_rate * period_);
+      limited |= approach(s.gripper_applied, target_gripper, limits_.force_rate * period_);
       s.rate_limited = limited;
     } else {
       if (!s.fading) {
@@ -116,7 +116,7 @@ void ExternalWrenchShaper::step(bool allowed, Vec6& wrench, double& gripper) {
     }
   }
   wrench = s.applied;
-  gripper = s.gripper_applied;
+  gripper_torque = s.gripper_applied * limits_.gripper_lever;
 }
 
 }  // namespace hapticon::core

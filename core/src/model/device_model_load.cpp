@@ -217,15 +217,17 @@ DeviceModel readModel(const Json& doc, const std::string& origin) {
 
   if (top.has("commands")) {
     const ObjectReader c = top.object(
-        "commands", {"force_cap_n", "torque_cap_nm", "gripper_cap_nm", "force_rate_n_per_s",
-                     "torque_rate_nm_per_s", "timeout_ms", "fade_ms"});
+        "commands", {"force_cap_n", "torque_cap_nm", "gripper_cap_n", "gripper_lever_m",
+                     "force_rate_n_per_s", "torque_rate_nm_per_s", "timeout_ms", "fade_ms"});
     ExternalCommandLimits& x = m.commands;
     if (c.has("force_cap_n"))
       x.force_cap = toVec(c.numbers<3>("force_cap_n", nonNegative("N", 1000.0)));
     if (c.has("torque_cap_nm"))
       x.torque_cap = toVec(c.numbers<3>("torque_cap_nm", nonNegative("N·m", 100.0)));
-    if (c.has("gripper_cap_nm"))
-      x.gripper_cap = c.number("gripper_cap_nm", nonNegative("N·m", 100.0));
+    if (c.has("gripper_cap_n"))
+      x.gripper_cap = c.number("gripper_cap_n", nonNegative("N", 1000.0));
+    if (c.has("gripper_lever_m"))
+      x.gripper_lever = c.number("gripper_lever_m", range(0.001, 0.2, "m"));
     if (c.has("force_rate_n_per_s"))
       x.force_rate = c.number("force_rate_n_per_s", positive("N/s", 1e6));
     if (c.has("torque_rate_nm_per_s"))

@@ -7,8 +7,9 @@
 //     default to 0; any other key is refused;
 //   - binary: kCommandBinarySize bytes, little-endian, magic "HPTC", version, size, seq, t_send,
 //     wrench, gripper.
-// The wrench is at the handle point in the base frame (f [N]; n [N·m]); gripper is the torque on
-// the gripper joint [N·m]; t_send is the sender's CLOCK_MONOTONIC at sending [s] (0: unknown).
+// The wrench is at the handle point in the base frame (f [N]; n [N·m]); gripper is the gripper
+// force at its finger pad [N], positive toward opening (the device renders it on joint 7 through
+// the description's commands.gripper_lever_m); t_send is the sender's CLOCK_MONOTONIC at sending [s] (0: unknown).
 // Every number must be finite. The decoders are strict and never throw: a malformed, truncated,
 // oversized or wrong-version packet gives a DecodeError (state_packet.hpp) and the field at
 // fault.
@@ -37,14 +38,14 @@ inline constexpr std::size_t kCommandOffsetSize = 6;      // u16, = kCommandBina
 inline constexpr std::size_t kCommandOffsetSeq = 8;       // u64
 inline constexpr std::size_t kCommandOffsetTSend = 16;    // f64 [s]
 inline constexpr std::size_t kCommandOffsetWrench = 24;   // f64[6] (f [N]; n [N·m])
-inline constexpr std::size_t kCommandOffsetGripper = 72;  // f64 [N·m]
+inline constexpr std::size_t kCommandOffsetGripper = 72;  // f64 [N]
 static_assert(kCommandOffsetGripper + 8 == kCommandBinarySize);
 
 struct CommandPacket {
   std::uint64_t seq = 0;
   double t_send = 0.0;             // [s], sender's CLOCK_MONOTONIC (0: unknown)
   std::array<double, 6> wrench{};  // (f [N]; n [N·m]) at the handle point, base frame
-  double gripper = 0.0;            // [N·m]
+  double gripper = 0.0;            // gripper force at the finger pad [N]
 };
 
 using CommandJsonBuffer = std::array<char, kMaxCommandJsonSize>;

@@ -1,14 +1,15 @@
 // SPDX-License-Identifier: MIT
 #pragma once
 // External wrench commands: forces from outside the console (a client on the command port,
-// docs/streams.md, "Commands in") rendered in the operator's hand as tau += J_h^T w (+ the
-// gripper torque on joint 7) on top of the control law, before its per-joint clamp.
+// docs/streams.md, "Commands in") rendered in the operator's hand as tau += J_h^T w, and
+// tau_7 += F * gripper_lever for the gripper force F, on top of the control law, before its
+// per-joint clamp.
 //
 // Safety (ExternalWrenchShaper, applied by the engine's worker each cycle):
 //   - each axis of the command is capped (ExternalCommandLimits: force [N], torque [N·m],
-//     gripper [N·m]);
+//     gripper force [N]);
 //   - the applied wrench moves toward the capped command at most force_rate [N/s] and
-//     torque_rate [N·m/s] per axis (the gripper at torque_rate);
+//     torque_rate [N·m/s] per axis (the gripper force at force_rate);
 //   - a command older than `timeout` fades linearly to zero over `fade`, from the value applied
 //     when it timed out (the fade is not rate-limited, so it always ends in `fade`);
 //   - a command from the sender of the last one whose seq is not newer is dropped (the receiver
@@ -33,7 +34,9 @@ struct ExternalWrenchCommand {
   double t_send = 0.0;         // the sender's CLOCK_MONOTONIC at sending [s] (0: unknown)
   double t_receive = 0.0;      // CLOCK_MONOTONIC when received [s] (0: when the engine takes it)
   Vec6 wrench = Vec6::Zero();  // (f [N]; n [N·m]) at the handle point, base frame
-  double gripper = 0.0;        // torque on the gripper joint 7 [N·m]
+  // The gripper force at the finger pad [N], positive toward a larger gripper angle (opening);
+  // rendered as tau_7 = gripper_force * ExternalCommandLimits::gripper_lever.
+  double gripper_force = 0.0;
 };
 
 // The external command in one cycle (TelemetrySample::external).
@@ -47,8 +50,8 @@ struct ExternalWrenchTelemetry {
   double age = 0.0;               // since it was received [s]
   Vec6 demanded = Vec6::Zero();   // as received (f [N]; n [N·m]), base frame
   Vec6 applied = Vec6::Zero();    // after caps, rate limit and fade, added to J_h^T w
-  double gripper_demanded = 0.0;  // [N·m]
-  double gripper_applied = 0.0;   // [N·m]
+  double gripper_demanded = 0.0;  // gripper force [N]
+  double gripper_applied = 0.0;   // gripper force [N], rendered as tau_7 = F * gripper_lever
   bool capped = false;            // some axis of the demand exceeded its cap
   bool rate_limited = false;      // some axis is still ramping toward the capped demand
   std::uint64_t accepted = 0;     // commands taken since construction
@@ -68,9 +71,10 @@ class ExternalWrenchShaper {
   // A command taken from the mailbox; delay: its age when taken [s]. False (counted in `stale`)
   // when its seq is not newer than the last one from the same sender.
   bool accept(const ExternalWrenchCommand& cmd, double delay);
-  // One cycle. allowed: the engine may render force now. Returns the wrench and gripper torque
-  // to add (zero when not allowed); then ages the held command by one period.
-  void step(bool allowed, Vec6& wrench, double& gripper);
+  // One cycle. allowed: the engine may render force now. Returns the wrench and the gripper
+  // torque [N·m] (the applied gripper force times the lever) to add, zero when not allowed; then
+  // ages the held command by one period.
+  void step(bool allowed, Vec6& wrench, double& gripper_torque);
   // Drops the held command (the applied wrench is zero from the next step).
   void drop();
 

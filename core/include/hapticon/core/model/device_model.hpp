@@ -127,9 +127,12 @@ struct CalibrationInfo {
 struct ExternalCommandLimits {
   Vec3 force_cap = Vec3::Constant(10.0);  // |f_i| per base axis [N]
   Vec3 torque_cap = Vec3::Constant(0.3);  // |n_i| per base axis [N·m]
-  double gripper_cap = 0.1;               // |tau_7| on the gripper joint [N·m]
-  double force_rate = 2000.0;             // per axis [N/s]
-  double torque_rate = 60.0;              // per axis, also the gripper's [N·m/s]
+  double gripper_cap = 3.0;               // |F| of the gripper force at the finger pad [N]
+  // From the gripper's axis (joint 7) to its finger pad [m]: a gripper force F is rendered as
+  // tau_7 = F * gripper_lever. The default is a nominal value for a sigma.7-class gripper.
+  double gripper_lever = 0.03;
+  double force_rate = 2000.0;             // per force axis, also the gripper force's [N/s]
+  double torque_rate = 60.0;              // per torque axis [N·m/s]
   double timeout = 0.020;                 // a command older than this starts fading [s]
   double fade = 0.010;                    // linear fade to zero over this long [s]
 };
