@@ -99,7 +99,7 @@ TEST_F(ExternalFixture, RendersTheTransposedJacobianTimesTheWrenchOnTopOfGravity
   enableForce();
   const Vec6 w = (Vec6() << 2.0, -1.0, 1.5, 0.05, -0.02, 0.03).finished();
   post(1, w, 1.5);  // a gripper force [N]
-  run(5);  // the rate limit reaches it in 1 cycle for f (2 N/ms) and n (0.06 N·m/ms)
+  run(5);           // the rate limit reaches it in 1 cycle for f (2 N/ms) and n (0.06 N·m/ms)
   ASSERT_TRUE(last().external.active);
   EXPECT_FALSE(last().external.rate_limited);
   const Mat6 J = finiteDifferenceJacobian(model, kHome.head<6>());
@@ -141,7 +141,7 @@ TEST_F(ExternalFixture, CapsEveryAxis) {
   const Vec6 want = (Vec6() << 10.0, -10.0, 3.0, 0.3, -0.3, 0.1).finished();
   EXPECT_EQ(last().external.applied, want);
   EXPECT_EQ(last().external.gripper_demanded, -10.0);
-  EXPECT_EQ(last().external.gripper_applied, -3.0);  // the 3 N cap
+  EXPECT_EQ(last().external.gripper_applied, -3.0);    // the 3 N cap
   EXPECT_NEAR(externalPart()(6), -3.0 * 0.05, 1e-12);  // through the description's lever
   EXPECT_TRUE(last().external.capped);
   EXPECT_EQ(last().external.demanded(0), 50.0);
@@ -161,7 +161,7 @@ TEST_F(ExternalFixture, LimitsTheRateOfChangePerAxis) {
     const ExternalWrenchTelemetry& e = last().external;
     EXPECT_DOUBLE_EQ(e.applied(0), std::min(2.0 * k, 9.0)) << k;  // 2000 N/s at 1 kHz
     EXPECT_DOUBLE_EQ(e.applied(1), -std::min(2.0 * k, 3.0)) << k;
-    EXPECT_NEAR(e.applied(3), std::min(0.06 * k, 0.2), 1e-12) << k;  // 60 N·m/s
+    EXPECT_NEAR(e.applied(3), std::min(0.06 * k, 0.2), 1e-12) << k;      // 60 N·m/s
     EXPECT_NEAR(e.gripper_applied, std::min(2.0 * k, 2.5), 1e-12) << k;  // 2000 N/s too
     EXPECT_EQ(e.rate_limited, k < 5) << k;
   }

@@ -134,8 +134,9 @@ TEST_F(CommandPort, ShowsTheClientItsRateAndEveryCounterAndReachesTheEngine) {
   const std::string junk = "not json";
   ASSERT_EQ(tx.send(junk.data(), junk.size()), 0);
   ASSERT_EQ(sendJson(other, 1), 0);  // the first client owns the port
-  ASSERT_TRUE(pollUntil(commands, [&] { return commands.receiver().counts.datagrams >= kSent + 4; }))
-      << commands.receiver().counts.datagrams;
+  ASSERT_TRUE(pollUntil(commands, [&] {
+    return commands.receiver().counts.datagrams >= kSent + 4;
+  })) << commands.receiver().counts.datagrams;
 
   const stream::CommandReceiverStatus& r = commands.receiver();
   EXPECT_EQ(r.counts.datagrams, kSent + 4);
@@ -156,7 +157,8 @@ TEST_F(CommandPort, ShowsTheClientItsRateAndEveryCounterAndReachesTheEngine) {
   EXPECT_TRUE(has(box->client(), QStringLiteral("sender 1")));
   EXPECT_TRUE(has(box->client(), QStringLiteral("%1 Hz").arg(r.client.rate_hz, 0, 'f', 0)))
       << box->client()->text().toStdString();
-  EXPECT_TRUE(has(box->client(), QStringLiteral("ms ago")) || has(box->client(), QStringLiteral("s ago")));
+  EXPECT_TRUE(has(box->client(), QStringLiteral("ms ago")) ||
+              has(box->client(), QStringLiteral("s ago")));
   EXPECT_TRUE(has(box->client(), QStringLiteral("<b>300</b> of 304 datagrams")))
       << box->client()->text().toStdString();
   EXPECT_TRUE(has(box->drops(), QStringLiteral("<b>4</b>"))) << box->drops()->text().toStdString();
@@ -172,7 +174,8 @@ TEST_F(CommandPort, ShowsTheClientItsRateAndEveryCounterAndReachesTheEngine) {
   EXPECT_EQ(commands.sources()[0].name, "udp " + spec);
   EXPECT_EQ(commands.sources()[0].posted, kSent);
   EXPECT_TRUE(commands.sources()[0].owner);
-  EXPECT_TRUE(has(box->engine(), QString::fromStdString("udp " + spec + " (posted 300, refused 0)")))
+  EXPECT_TRUE(
+      has(box->engine(), QString::fromStdString("udp " + spec + " (posted 300, refused 0)")))
       << box->engine()->text().toStdString();
 
   // The engine takes the newest command at its next cycle: what it demanded is what was sent.
@@ -205,14 +208,16 @@ TEST_F(CommandPort, ShowsTheClientItsRateAndEveryCounterAndReachesTheEngine) {
   EXPECT_FALSE(commands.engineSide().has_value());
   EXPECT_NE(box->note()->text().indexOf(QStringLiteral("No device connected")), -1);
   ASSERT_EQ(sendJson(tx, kSent + 1), 0);
-  ASSERT_TRUE(pollUntil(commands, [&] { return commands.receiver().counts.accepted == kSent + 1; }));
+  ASSERT_TRUE(
+      pollUntil(commands, [&] { return commands.receiver().counts.accepted == kSent + 1; }));
   ASSERT_EQ(controller.connectDevice(stepped()), QString());
   controller.runCycles(2);
   commands.refresh();
   ASSERT_TRUE(commands.engineSide().has_value());
   EXPECT_EQ(commands.engineSide()->accepted, 0u);  // nothing posted while disconnected arrives
   ASSERT_EQ(sendJson(tx, kSent + 2), 0);
-  ASSERT_TRUE(pollUntil(commands, [&] { return commands.receiver().counts.accepted == kSent + 2; }));
+  ASSERT_TRUE(
+      pollUntil(commands, [&] { return commands.receiver().counts.accepted == kSent + 2; }));
   controller.runCycles(1);
   commands.refresh();
   EXPECT_EQ(commands.engineSide()->accepted, 1u);

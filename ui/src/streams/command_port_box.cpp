@@ -12,7 +12,7 @@
 #include <QSpinBox>
 #include <QTableWidget>
 #include <QVBoxLayout>
-#include <cmath>
+#include <string_view>
 
 #include "hapticon/ui/shell/style.hpp"
 #include "hapticon/ui/streams/commands_controller.hpp"
@@ -40,18 +40,22 @@ QString count(std::uint64_t n) {
   return QString::number(n);
 }
 
+QString latin1(std::string_view s) {
+  return QString::fromLatin1(s.data(), static_cast<qsizetype>(s.size()));
+}
+
 // "3 (truncated 2, not_json 1)" or "0".
 QString malformedText(const stream::CommandCounts& c) {
   QStringList parts;
   for (std::size_t i = 1; i < c.malformed.size(); ++i) {
     if (c.malformed[i] == 0) continue;
     parts << QStringLiteral("%1 %2")
-                 .arg(QString::fromLatin1(
-                     stream::toString(static_cast<stream::DecodeError>(i)).data()))
+                 .arg(latin1(stream::toString(static_cast<stream::DecodeError>(i))))
                  .arg(c.malformed[i]);
   }
   QString text = count(c.malformedTotal());
-  if (!parts.isEmpty()) text += QStringLiteral(" (") + parts.join(QStringLiteral(", ")) + ')';
+  if (!parts.isEmpty())
+    text += QStringLiteral(" (") + parts.join(QStringLiteral(", ")) + QLatin1Char(')');
   return text;
 }
 
@@ -61,7 +65,8 @@ QString ageText(double seconds) {
 }
 
 QString noteStyle(bool alarm) {
-  return alarm ? QStringLiteral("QLabel { color: %1; font-weight: bold; }").arg(palette::kError.name())
+  return alarm ? QStringLiteral("QLabel { color: %1; font-weight: bold; }")
+                     .arg(palette::kError.name())
                : QStringLiteral("QLabel { color: #8a4b00; }");
 }
 
@@ -145,9 +150,8 @@ CommandPortBox::CommandPortBox(CommandsController& commands, QCheckBox* allow_re
     }
   }
   wrench_->resizeRowsToContents();
-  wrench_->setFixedHeight(wrench_->horizontalHeader()->sizeHint().height() +
-                          wrench_->rowHeight(0) + wrench_->rowHeight(1) +
-                          2 * wrench_->frameWidth() + 2);
+  wrench_->setFixedHeight(wrench_->horizontalHeader()->sizeHint().height() + wrench_->rowHeight(0) +
+                          wrench_->rowHeight(1) + 2 * wrench_->frameWidth() + 2);
   layout->addWidget(wrench_);
 
   note_ = new QLabel(this);
@@ -193,8 +197,7 @@ QString CommandPortBox::listenSpec(const QString& spec) {
   const QString error = commands_.listen(spec, false);
   if (error.isEmpty() && commands_.endpoint()) {
     const stream::Endpoint& e = *commands_.endpoint();
-    setEndpoint(QString::fromLatin1(stream::toString(e.format).data()),
-                QString::fromStdString(e.host), e.port);
+    setEndpoint(latin1(stream::toString(e.format)), QString::fromStdString(e.host), e.port);
   }
   emit warningsChanged();
   return error;
@@ -203,9 +206,10 @@ QString CommandPortBox::listenSpec(const QString& spec) {
 QStringList CommandPortBox::warnings() const {
   QStringList lines;
   if (commands_.remote()) {
-    lines << QStringLiteral("The command port listens on %1, not a loopback address: any machine "
-                            "that reaches it can push forces into the operator's hand, "
-                            "unauthenticated.")
+    lines << QStringLiteral(
+                 "The command port listens on %1, not a loopback address: any machine "
+                 "that reaches it can push forces into the operator's hand, "
+                 "unauthenticated.")
                  .arg(QString::fromStdString(commands_.endpoint()->toString()));
   }
   const QString host = host_->text().trimmed();
@@ -236,8 +240,9 @@ void CommandPortBox::refresh() {
   stop_->setEnabled(listening);
 
   if (listening) {
-    QString text = QStringLiteral("Listening on %1 on a thread of its own; commands go through "
-                                  "the console's arbiter to the engine.")
+    QString text = QStringLiteral(
+                       "Listening on %1 on a thread of its own; commands go through "
+                       "the console's arbiter to the engine.")
                        .arg(QString::fromStdString(commands_.endpoint()->toString()));
     if (commands_.remote()) text += QStringLiteral(" (remote)");
     state_->setText(text);
@@ -246,19 +251,20 @@ void CommandPortBox::refresh() {
                                    "again.")
                         .arg(QString::fromStdString(commands_.endpoint()->toString())));
   } else {
-    state_->setText(QStringLiteral("Not listening. Press Listen to open the command port; "
-                                   "clients: hapticon-cli send-wrench, examples/sphere_client."));
+    state_->setText(
+        QStringLiteral("Not listening. Press Listen to open the command port; "
+                       "clients: hapticon-cli send-wrench, examples/sphere_client."));
   }
 
   // The client.
   const stream::CommandClient& k = r.client;
   QString rows;
   if (k.present) {
-    rows += row(QStringLiteral("Client"),
-                bold(QString::fromStdString(k.address)) + QStringLiteral(", sender %1").arg(k.sender));
+    rows += row(QStringLiteral("Client"), bold(QString::fromStdString(k.address)) +
+                                              QStringLiteral(", sender %1").arg(k.sender));
     rows += row(QStringLiteral("Rate"), bold(QStringLiteral("%1 Hz").arg(k.rate_hz, 0, 'f', 0)));
-    rows += row(QStringLiteral("Last command"), bold(ageText(k.age)) +
-                                                    QStringLiteral(", seq %1").arg(k.last_seq));
+    rows += row(QStringLiteral("Last command"),
+                bold(ageText(k.age)) + QStringLiteral(", seq %1").arg(k.last_seq));
   } else {
     rows += row(QStringLiteral("Client"), QStringLiteral("none yet"));
   }
@@ -275,10 +281,10 @@ void CommandPortBox::refresh() {
   rows += row(QStringLiteral("stale"), count(c.stale));
   rows += row(QStringLiteral("other sender"), count(c.other_sender));
   if (r.last_error.error != stream::DecodeError::None) {
-    rows += row(QStringLiteral("last malformed"),
-                QStringLiteral("%1 (%2)")
-                    .arg(QString::fromLatin1(stream::toString(r.last_error.error).data()),
-                         QString::fromUtf8(r.last_error.detail).toHtmlEscaped()));
+    rows +=
+        row(QStringLiteral("last malformed"),
+            QStringLiteral("%1 (%2)").arg(latin1(stream::toString(r.last_error.error)),
+                                          QString::fromUtf8(r.last_error.detail).toHtmlEscaped()));
   }
   drops_->setText(table(rows));
 
@@ -298,7 +304,8 @@ void CommandPortBox::refresh() {
     }
   }
   rows += row(QStringLiteral("Slot owner"), owner);
-  if (!others.isEmpty()) rows += row(QStringLiteral("Other sources"), others.join(QStringLiteral("<br>")));
+  if (!others.isEmpty())
+    rows += row(QStringLiteral("Other sources"), others.join(QStringLiteral("<br>")));
   const std::optional<core::ExternalWrenchTelemetry>& e = commands_.engineSide();
   if (e) {
     QStringList flags;
@@ -307,7 +314,8 @@ void CommandPortBox::refresh() {
     if (e->rate_limited) flags << QStringLiteral("rate-limited");
     rows += row(QStringLiteral("Engine"),
                 bold(flags.isEmpty() ? QStringLiteral("idle") : flags.join(QStringLiteral(", "))));
-    rows += row(QStringLiteral("Taken"), QStringLiteral("%1, dropped by seq %2").arg(e->accepted).arg(e->stale));
+    rows += row(QStringLiteral("Taken"),
+                QStringLiteral("%1, dropped by seq %2").arg(e->accepted).arg(e->stale));
     rows += row(QStringLiteral("Timeouts"), count(e->timeouts));
   } else {
     rows += row(QStringLiteral("Engine"), QStringLiteral("no device connected"));
@@ -331,11 +339,13 @@ void CommandPortBox::refresh() {
   QString note;
   bool alarm = false;
   if (!commands_.connected()) {
-    note = QStringLiteral("No device connected: commands are received and counted, and go nowhere "
-                          "until a device connects.");
+    note = QStringLiteral(
+        "No device connected: commands are received and counted, and go nowhere "
+        "until a device connects.");
   } else if (!commands_.forceEnabled()) {
-    note = QStringLiteral("Force output is off: commands are received and counted, but nothing is "
-                          "rendered. Enable force on the Device tab.");
+    note = QStringLiteral(
+        "Force output is off: commands are received and counted, but nothing is "
+        "rendered. Enable force on the Device tab.");
     alarm = c.accepted > 0;
   }
   note_->setText(note);

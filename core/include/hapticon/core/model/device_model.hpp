@@ -131,10 +131,10 @@ struct ExternalCommandLimits {
   // From the gripper's axis (joint 7) to its finger pad [m]: a gripper force F is rendered as
   // tau_7 = F * gripper_lever. The default is a nominal value for a sigma.7-class gripper.
   double gripper_lever = 0.03;
-  double force_rate = 2000.0;             // per force axis, also the gripper force's [N/s]
-  double torque_rate = 60.0;              // per torque axis [N·m/s]
-  double timeout = 0.020;                 // a command older than this starts fading [s]
-  double fade = 0.010;                    // linear fade to zero over this long [s]
+  double force_rate = 2000.0;  // per force axis, also the gripper force's [N/s]
+  double torque_rate = 60.0;   // per torque axis [N·m/s]
+  double timeout = 0.020;      // a command older than this starts fading [s]
+  double fade = 0.010;         // linear fade to zero over this long [s]
 };
 
 struct DeviceModel {
