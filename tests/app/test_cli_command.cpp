@@ -24,7 +24,10 @@
 #include <thread>
 #include <vector>
 
+#include "cli_app.hpp"
 #include "cli_run.hpp"
+#include "command_options.hpp"
+#include "stream_options.hpp"
 
 namespace hapticon::cli {
 namespace {
@@ -128,6 +131,29 @@ TEST(CliCommand, BadSpecsAreRefused) {
   r = run({"send-wrench", "--to", "bin:192.168.0.1:9", "--force", "1,2,3"});
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("--to:"), std::string::npos) << r.err;
+}
+
+// One --allow-remote governs --stream and --command: without it both refuse a remote address
+// and name the flag; with it both parse (parse only: nothing is bound or sent off the loopback).
+TEST(CliCommand, OneAllowRemoteForStreamsAndCommands) {
+  StreamOptions streams;
+  streams.specs = {"json:192.168.7.9:9870"};
+  CommandOptions command;
+  command.spec = "bin:192.168.7.9:9880";
+  try {
+    parseCommandOptions(command, streams.allow_remote);
+    ADD_FAILURE() << "a remote --command parsed without --allow-remote";
+  } catch (const CliError& e) {
+    EXPECT_NE(std::string(e.what()).find("--allow-remote"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(parseStreamOptions(streams), CliError);
+  streams.allow_remote = true;
+  const std::optional<stream::Endpoint> at = parseCommandOptions(command, streams.allow_remote);
+  ASSERT_TRUE(at.has_value());
+  EXPECT_FALSE(at->loopback);
+  const std::vector<stream::Endpoint> to = parseStreamOptions(streams);
+  ASSERT_EQ(to.size(), 1u);
+  EXPECT_FALSE(to[0].loopback);
 }
 
 TEST(CliCommand, SphereClientRoundTrip) {
