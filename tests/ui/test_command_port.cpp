@@ -119,16 +119,22 @@ TEST_F(CommandPort, ShowsTheClientItsRateAndEveryCounterAndReachesTheEngine) {
   commands.refresh();
   EXPECT_FALSE(box->note()->isVisibleTo(&panel));
 
-  // 300 commands a millisecond or more apart (so the rate's 0.25 s window closes), then one of
+  // Batches of 100 commands a millisecond or more apart until the receiver has a rate (its
+  // 0.25 s window closed on a receipt; under load a batch may arrive in one burst), then one of
   // each drop: a duplicate, an older seq, a malformed datagram, another sender.
   const stream::Endpoint to = stream::parseEndpoint(spec);
   stream::UdpSocket tx = stream::UdpSocket::sender(to);
   stream::UdpSocket other = stream::UdpSocket::sender(to);
-  constexpr std::uint64_t kSent = 300;
-  for (std::uint64_t k = 1; k <= kSent; ++k) {
-    ASSERT_EQ(sendJson(tx, k), 0);
-    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  std::uint64_t sent = 0;
+  for (int batch = 0; batch < 20 && !(commands.receiver().client.rate_hz > 0.0); ++batch) {
+    for (int k = 0; k < 100; ++k) {
+      ASSERT_EQ(sendJson(tx, ++sent), 0);
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    ASSERT_TRUE(pollUntil(commands, [&] { return commands.receiver().counts.accepted >= sent; }));
   }
+  ASSERT_GT(commands.receiver().client.rate_hz, 0.0);
+  const std::uint64_t kSent = sent;
   ASSERT_EQ(sendJson(tx, kSent), 0);  // duplicate
   ASSERT_EQ(sendJson(tx, 10), 0);     // out of order
   const std::string junk = "not json";
@@ -149,7 +155,6 @@ TEST_F(CommandPort, ShowsTheClientItsRateAndEveryCounterAndReachesTheEngine) {
   ASSERT_TRUE(r.client.present);
   EXPECT_EQ(r.client.sender, 1u);
   EXPECT_EQ(r.client.last_seq, kSent);
-  EXPECT_GT(r.client.rate_hz, 0.0);  // the sends spanned more than one window
 
   // The panel shows what the controller read, in the same refresh.
   EXPECT_TRUE(has(box->client(), QString::fromStdString(r.client.address))) << r.client.address;
@@ -159,7 +164,8 @@ TEST_F(CommandPort, ShowsTheClientItsRateAndEveryCounterAndReachesTheEngine) {
       << box->client()->text().toStdString();
   EXPECT_TRUE(has(box->client(), QStringLiteral("ms ago")) ||
               has(box->client(), QStringLiteral("s ago")));
-  EXPECT_TRUE(has(box->client(), QStringLiteral("<b>300</b> of 304 datagrams")))
+  EXPECT_TRUE(
+      has(box->client(), QStringLiteral("<b>%1</b> of %2 datagrams").arg(kSent).arg(kSent + 4)))
       << box->client()->text().toStdString();
   EXPECT_TRUE(has(box->drops(), QStringLiteral("<b>4</b>"))) << box->drops()->text().toStdString();
   EXPECT_TRUE(has(box->drops(), QStringLiteral("not_json 1")));
@@ -174,8 +180,8 @@ TEST_F(CommandPort, ShowsTheClientItsRateAndEveryCounterAndReachesTheEngine) {
   EXPECT_EQ(commands.sources()[0].name, "udp " + spec);
   EXPECT_EQ(commands.sources()[0].posted, kSent);
   EXPECT_TRUE(commands.sources()[0].owner);
-  EXPECT_TRUE(
-      has(box->engine(), QString::fromStdString("udp " + spec + " (posted 300, refused 0)")))
+  EXPECT_TRUE(has(box->engine(), QString::fromStdString("udp " + spec + " (posted " +
+                                                        std::to_string(kSent) + ", refused 0)")))
       << box->engine()->text().toStdString();
 
   // The engine takes the newest command at its next cycle: what it demanded is what was sent.
