@@ -74,7 +74,7 @@ TEST(CommandReceiver, AcceptsInOrderCommandsFromOneSenderAndCountsEveryDrop) {
   EXPECT_EQ(c.got[1].seq, 2u);
   EXPECT_EQ(c.got[1].wrench(0), 3.0);
   EXPECT_EQ(c.got[1].wrench(5), -0.02);
-  EXPECT_EQ(c.got[1].gripper, 0.003);
+  EXPECT_EQ(c.got[1].gripper_force, 0.003);
   EXPECT_EQ(c.got[1].t_receive, 10.001);
   EXPECT_EQ(c.got[3].t_send, 10.025);
 
