@@ -37,8 +37,9 @@ wait_bound() {  # port
   return 1
 }
 
+# Every run lasts SECONDS + 2 s, so the deadline misses compare over the same number of cycles.
 baseline() {  # rate file
-  "$cli" run --device sim --rate "$1" --duration "$seconds" --enable-force >"$2"
+  "$cli" run --device sim --rate "$1" --duration "$((seconds + 2))" --enable-force >"$2"
 }
 send_cell() {  # rate fmt file
   "$cli" run --device sim --rate "$1" --duration "$((seconds + 2))" --enable-force \
@@ -50,10 +51,10 @@ send_cell() {  # rate fmt file
 }
 sphere_cell() {  # rate file
   "$sphere" --state-port "$port_state" --command-port "$port_cmd" --relative \
-    --center 0,0,0.046 --radius 0.05 --stiffness 300 --duration "$((seconds + 4))" --stamp-sample \
+    --center 0,0,0.046 --radius 0.05 --stiffness 300 --duration "$((seconds + 6))" --stamp-sample \
     >"${2%.json}-sphere.json" &
   wait_bound "$port_state"
-  "$cli" run --device sim --rate "$1" --duration "$seconds" --enable-force \
+  "$cli" run --device sim --rate "$1" --duration "$((seconds + 2))" --enable-force \
     --stream "bin:127.0.0.1:$port_state" --command "bin:127.0.0.1:$port_cmd" >"$2"
   wait
 }
