@@ -88,6 +88,7 @@ CommandPortBox::CommandPortBox(CommandsController& commands, QCheckBox* allow_re
   host_ = new QLineEdit(QStringLiteral("127.0.0.1"), this);
   host_->setToolTip(QStringLiteral("The address to listen on: an IPv4 address or localhost"));
   host_->setMinimumWidth(120);
+  host_->setMaximumWidth(260);
   form->addWidget(new QLabel(QStringLiteral("Host"), this));
   form->addWidget(host_, 1);
   port_ = new QSpinBox(this);
@@ -100,6 +101,7 @@ CommandPortBox::CommandPortBox(CommandsController& commands, QCheckBox* allow_re
   stop_ = new QPushButton(QStringLiteral("Stop"), this);
   form->addWidget(listen_);
   form->addWidget(stop_);
+  form->addStretch(1);
   layout->addLayout(form);
 
   message_ = new QLabel(this);
