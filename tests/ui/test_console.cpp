@@ -100,7 +100,22 @@ TEST(Console, BadDeviceOrTabExitsWithStatus2) {
   EXPECT_EQ(runConsole(app, QStringList{QStringLiteral("hapticon"), QStringLiteral("--size"),
                                         QStringLiteral("big")}),
             2);
+  // The command port of --command is loopback only: a remote address is refused before any
+  // socket is opened.
+  EXPECT_EQ(runConsole(app, QStringList{QStringLiteral("hapticon"), QStringLiteral("--command"),
+                                        QStringLiteral("json:192.168.7.9:9880"),
+                                        QStringLiteral("--screenshot"), shot}),
+            2);
   EXPECT_FALSE(QFile::exists(shot));
+}
+
+TEST(ConsoleOptions, CommandTakesASpec) {
+  ParsedOptions p = parseConsoleOptions(args({"--command", "bin:127.0.0.1:9880"}));
+  ASSERT_EQ(p.action, ParsedOptions::Action::Run) << p.message.toStdString();
+  EXPECT_EQ(p.options.command, QStringLiteral("bin:127.0.0.1:9880"));
+  p = parseConsoleOptions(args({"--command", ""}));
+  EXPECT_EQ(p.action, ParsedOptions::Action::Error);
+  EXPECT_TRUE(p.message.contains(QStringLiteral("--command"))) << p.message.toStdString();
 }
 
 }  // namespace
