@@ -24,8 +24,11 @@
 #include <thread>
 #include <vector>
 
+#include "cli_app.hpp"
 #include "cli_run.hpp"
 #include "udp_ports.hpp"
+#include "command_options.hpp"
+#include "stream_options.hpp"
 
 namespace hapticon::cli {
 namespace {
@@ -75,6 +78,17 @@ TEST(CliCommand, SendWrenchReachesTheEngineAndTheReportCountsIt) {
   EXPECT_EQ(c["client"]["address"].get<std::string>().rfind("127.0.0.1:", 0), 0u);
   EXPECT_GT(c["engine"]["accepted"].get<int>(), 0);
   EXPECT_GE(c["engine"]["timeouts"].get<int>(), 1);  // the sender stopped: the last one faded
+  // Through the arbiter, one source (the port), which passed every accepted command on.
+  ASSERT_EQ(c["sources"].size(), 1u) << c.dump();
+  EXPECT_EQ(c["sources"][0]["name"], "udp json:127.0.0.1:" + std::to_string(q));
+  EXPECT_EQ(c["sources"][0]["posted"], 40);
+  EXPECT_EQ(c["sources"][0]["refused"], 0);
+  // The engine's status counts the same as its telemetry did.
+  ASSERT_TRUE(rep.contains("external_commands")) << r.out;
+  EXPECT_EQ(rep["external_commands"]["accepted"], c["engine"]["accepted"]);
+  EXPECT_EQ(rep["external_commands"]["stale"], c["engine"]["stale"]);
+  EXPECT_EQ(rep["external_commands"]["timeouts"], c["engine"]["timeouts"]);
+  EXPECT_EQ(rep["external_commands"]["active"], false);  // faded by the end
   EXPECT_GT(c["latency_us"]["count"].get<int>(), 0);
   EXPECT_LE(c["latency_us"]["p50"].get<double>(), c["latency_us"]["max"].get<double>());
 }
@@ -92,6 +106,29 @@ TEST(CliCommand, BadSpecsAreRefused) {
   r = run({"send-wrench", "--to", "bin:192.168.0.1:9", "--force", "1,2,3"});
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("--to:"), std::string::npos) << r.err;
+}
+
+// One --allow-remote governs --stream and --command: without it both refuse a remote address
+// and name the flag; with it both parse (parse only: nothing is bound or sent off the loopback).
+TEST(CliCommand, OneAllowRemoteForStreamsAndCommands) {
+  StreamOptions streams;
+  streams.specs = {"json:192.168.7.9:9870"};
+  CommandOptions command;
+  command.specs = {"bin:192.168.7.9:9880"};
+  try {
+    parseCommandOptions(command, streams.allow_remote);
+    ADD_FAILURE() << "a remote --command parsed without --allow-remote";
+  } catch (const CliError& e) {
+    EXPECT_NE(std::string(e.what()).find("--allow-remote"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(parseStreamOptions(streams), CliError);
+  streams.allow_remote = true;
+  const CommandTargets at = parseCommandOptions(command, streams.allow_remote);
+  ASSERT_TRUE(at.udp.has_value());
+  EXPECT_FALSE(at.udp->loopback);
+  const std::vector<stream::Endpoint> to = parseStreamOptions(streams);
+  ASSERT_EQ(to.size(), 1u);
+  EXPECT_FALSE(to[0].loopback);
 }
 
 TEST(CliCommand, SphereClientRoundTrip) {

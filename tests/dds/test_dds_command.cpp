@@ -53,7 +53,7 @@ TEST_F(DdsStreamCommandRules, TheStampOrdersTheCommandsAndIsTheirSendTime) {
   EXPECT_NEAR(got[0].t_send, kMono - 0.002, 1e-9);
   EXPECT_EQ(got[0].t_receive, kMono);
   EXPECT_EQ(got[0].wrench, (core::Vec6() << 1.0, 2.0, 3.0, 0.1, 0.2, 0.3).finished());
-  EXPECT_EQ(got[0].gripper, 0.0);
+  EXPECT_EQ(got[0].gripper_force, 0.0);
   EXPECT_EQ(got[0].sender, 1u);
 
   EXPECT_FALSE(rx.process(at(1499, 998000000, 5.0), 7, kMono + 0.001, kReal + 0.001));  // same

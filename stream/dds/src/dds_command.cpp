@@ -218,7 +218,7 @@ bool DdsCommandReceiver::process(const WrenchCommandSample& sample, std::uint64_
   cmd.t_receive = now_mono;
   for (int i = 0; i < 6; ++i)
     cmd.wrench(i) = sample.wrench[static_cast<std::size_t>(i)];
-  cmd.gripper = 0.0;
+  cmd.gripper_force = 0.0;
   if (sink_) sink_(cmd);
   return true;
 }
