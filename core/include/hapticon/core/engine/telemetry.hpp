@@ -26,7 +26,9 @@
 namespace hapticon::core {
 
 inline constexpr int kMaxComparisonEstimators = 8;  // comparison slots beside the primary
-inline constexpr int kMaxTelemetrySubscribers = 4;
+// The console may hold one each for its history, the UDP streams, a recording, the haptic scene,
+// DDS and the CLI's monitors; an empty slot costs the worker one atomic load per cycle.
+inline constexpr int kMaxTelemetrySubscribers = 8;
 inline constexpr std::size_t kTelemetryRingCapacity = 2048;  // per subscriber (0.5 s at 4 kHz)
 // Parameter values of the primary estimator carried in every sample (the first ones of its
 // schema; the reference estimators have at most 16).
