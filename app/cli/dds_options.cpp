@@ -47,8 +47,7 @@ std::shared_ptr<dds::DdsDomain> openDdsDomain(const DdsCliOptions& o) {
   try {
     return dds::DdsDomain::open({o.domain, o.config});
   } catch (const dds::DdsError& e) {
-    throw CliError(std::string(o.config.empty() ? "--dds-domain: " : "--dds-config: ") +
-                   e.what());
+    throw CliError(std::string(o.config.empty() ? "--dds-domain: " : "--dds-config: ") + e.what());
   }
 }
 

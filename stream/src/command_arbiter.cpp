@@ -12,8 +12,9 @@ CommandArbiter::CommandArbiter(Post post, double silence_s)
     : post_(std::move(post)), silence_s_(silence_s) {
   if (!post_) throw std::invalid_argument("command arbiter: no post function");
   if (!(silence_s > 0.0) || !std::isfinite(silence_s))
-    throw std::invalid_argument("command arbiter: silence must be a positive number of seconds, got " +
-                                std::to_string(silence_s));
+    throw std::invalid_argument(
+        "command arbiter: silence must be a positive number of seconds, got " +
+        std::to_string(silence_s));
 }
 
 int CommandArbiter::addSource(std::string name) {
@@ -81,7 +82,8 @@ std::vector<CommandSourceStatus> CommandArbiter::sources(double now) const {
 }
 
 std::function<void(const core::ExternalWrenchCommand&)> CommandArbiter::sinkFor(int source) {
-  return [this, source](const core::ExternalWrenchCommand& c) { post(source, c, monotonicSeconds()); };
+  return
+      [this, source](const core::ExternalWrenchCommand& c) { post(source, c, monotonicSeconds()); };
 }
 
 }  // namespace hapticon::stream

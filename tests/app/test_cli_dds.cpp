@@ -89,9 +89,9 @@ TEST(CliDdsStream, RunStreamDdsRoundTripsToStreamEchoListenDds) {
       EXPECT_EQ(v[0], prev_seq + 1.0);
     }
     prev_seq = v[0];
-    EXPECT_EQ(v[0], v[1]);                  // seq, cycle
+    EXPECT_EQ(v[0], v[1]);                   // seq, cycle
     EXPECT_NEAR(v[2], v[1] / 1000.0, 1e-9);  // t
-    EXPECT_GT(v[4], v[3]);                  // received after the encoder sample
+    EXPECT_GT(v[4], v[3]);                   // received after the encoder sample
     // quaternion qx, qy, qz, qw at columns 34..37: unit, w >= 0
     const double n = std::sqrt(v[34] * v[34] + v[35] * v[35] + v[36] * v[36] + v[37] * v[37]);
     EXPECT_NEAR(n, 1.0, 1e-12);
@@ -108,9 +108,9 @@ TEST(CliDdsStream, SendWrenchToDdsReachesRunCommandDds) {
     r = run({"run", "--device", "sim", "--rate", "1000", "--duration", "4", "--no-realtime",
              "--enable-force", "--command", "dds", "--dds-domain", "201"});
   });
-  const test::CliResult s = test::runCliExecutable(
-      {"send-wrench", "--to", "dds", "--dds-domain", "201", "--force", "1,0,0", "--rate", "200",
-       "--duration", "1"});
+  const test::CliResult s =
+      test::runCliExecutable({"send-wrench", "--to", "dds", "--dds-domain", "201", "--force",
+                              "1,0,0", "--rate", "200", "--duration", "1"});
   t.join();
   ASSERT_EQ(s.code, 0) << s.err;
   const json sj = json::parse(s.out);

@@ -11,8 +11,8 @@
 
 #include <cmath>
 #include <limits>
-#include <mutex>
 #include <memory>
+#include <mutex>
 #include <vector>
 
 #include "dds_test_support.hpp"
@@ -57,7 +57,7 @@ TEST_F(DdsStreamCommandRules, TheStampOrdersTheCommandsAndIsTheirSendTime) {
   EXPECT_EQ(got[0].sender, 1u);
 
   EXPECT_FALSE(rx.process(at(1499, 998000000, 5.0), 7, kMono + 0.001, kReal + 0.001));  // same
-  EXPECT_FALSE(rx.process(at(1499, 997000000), 7, kMono + 0.001, kReal + 0.001));        // older
+  EXPECT_FALSE(rx.process(at(1499, 997000000), 7, kMono + 0.001, kReal + 0.001));       // older
   EXPECT_TRUE(rx.process(at(1499, 999000000), 7, kMono + 0.001, kReal + 0.001));
   // 21 ms old on arrival: stale (20 ms), and its stamp still counts as seen.
   EXPECT_FALSE(rx.process(at(1499, 999500000), 7, kMono + 0.0215, kReal + 0.0215));
@@ -212,7 +212,8 @@ TEST(DdsStreamCommand, AWrenchWrittenOnTheTopicReachesTheEngineAsJTransposeW) {
   DdsCommandReceiver rx(domain, arbiter.sinkFor(source));
   rx.start();
   DdsWrenchSender tx(domain);
-  ASSERT_TRUE(test::pollUntil([&] { return rx.matchedWriters() == 1 && tx.matchedReaders() == 1; }));
+  ASSERT_TRUE(
+      test::pollUntil([&] { return rx.matchedWriters() == 1 && tx.matchedReaders() == 1; }));
 
   const std::array<double, 6> w{2.0, -1.0, 1.5, 0.05, -0.02, 0.03};
   ASSERT_TRUE(test::pollUntil([&] {

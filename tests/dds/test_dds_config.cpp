@@ -100,8 +100,7 @@ TEST(DdsStreamConfig, BadInputIsRefusedWithAClearError) {
                            "</CycloneDDS>";
   o.config_file = broken;
   const std::string m = message(o);
-  EXPECT_NE(m.find("dds: creating domain 151 with config " + broken + " failed"),
-            std::string::npos)
+  EXPECT_NE(m.find("dds: creating domain 151 with config " + broken + " failed"), std::string::npos)
       << m;
 }
 

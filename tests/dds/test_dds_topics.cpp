@@ -55,7 +55,8 @@ TEST_F(DdsStreamTopics, TheTypeNamesAreExactlyRos2s) {
   open(10);
   DdsStatePublisher pub(domain, hub->subscribe());
   DdsStateReceiver rx(domain);
-  ASSERT_TRUE(test::pollUntil([&] { return rx.matchedWriters() >= 1 && pub.matchedReaders() >= 1; }));
+  ASSERT_TRUE(
+      test::pollUntil([&] { return rx.matchedWriters() >= 1 && pub.matchedReaders() >= 1; }));
   const std::array<std::string, 5> want{
       "geometry_msgs::msg::dds_::PoseStamped_", "geometry_msgs::msg::dds_::TwistStamped_",
       "geometry_msgs::msg::dds_::AccelStamped_", "sensor_msgs::msg::dds_::JointState_",
@@ -70,9 +71,8 @@ TEST_F(DdsStreamTopics, TheTypeNamesAreExactlyRos2s) {
   // A reader of another participant, created with Cyclone's C API on ROS 2's topic name and type,
   // matches the publisher's writer: the names and types are what a ROS 2 subscriber asks for.
   const dds_entity_t p = domain->createParticipant();
-  const dds_entity_t t =
-      dds_create_topic(p, &geometry_msgs_msg_dds__PoseStamped__desc, "rt/hapticon/pose", nullptr,
-                       nullptr);
+  const dds_entity_t t = dds_create_topic(p, &geometry_msgs_msg_dds__PoseStamped__desc,
+                                          "rt/hapticon/pose", nullptr, nullptr);
   ASSERT_GT(t, 0);
   char name[128] = {};
   ASSERT_GE(dds_get_type_name(t, name, sizeof(name)), 0);
@@ -105,7 +105,8 @@ TEST_F(DdsStreamTopics, EveryFieldOfEveryTopicEqualsTheTelemetrySampleItCameFrom
   ASSERT_TRUE(sub);
   DdsStatePublisher pub(domain, std::move(sub));
   DdsStateReceiver rx(domain);
-  ASSERT_TRUE(test::pollUntil([&] { return rx.matchedWriters() >= 1 && pub.matchedReaders() >= 1; }));
+  ASSERT_TRUE(
+      test::pollUntil([&] { return rx.matchedWriters() >= 1 && pub.matchedReaders() >= 1; }));
 
   constexpr int kSamples = 40;
   std::vector<core::TelemetrySample> sent;
@@ -146,8 +147,7 @@ TEST_F(DdsStreamTopics, EveryFieldOfEveryTopicEqualsTheTelemetrySampleItCameFrom
     // pose
     for (int i = 0; i < 3; ++i)
       EXPECT_EQ(p.position[std::size_t(i)], s.handle_position(i));
-    const Eigen::Quaterniond q(p.quaternion[3], p.quaternion[0], p.quaternion[1],
-                               p.quaternion[2]);
+    const Eigen::Quaterniond q(p.quaternion[3], p.quaternion[0], p.quaternion[1], p.quaternion[2]);
     EXPECT_NEAR(q.norm(), 1.0, 1e-12);
     EXPECT_GE(q.w(), 0.0);
     EXPECT_LT((q.toRotationMatrix() - s.handle_rotation).cwiseAbs().maxCoeff(), 1e-12);
@@ -176,8 +176,8 @@ TEST_F(DdsStreamTopics, EveryFieldOfEveryTopicEqualsTheTelemetrySampleItCameFrom
     EXPECT_EQ(p.fault, 0);
     // estimate valid, handle valid, measurement usable, force enabled, wrench applied (enabled,
     // force on, no program), wall contact on odd samples, saturated on every third.
-    const std::uint16_t flags = 0x01 | 0x02 | 0x04 | 0x08 | 0x10 | ((k % 2) == 1 ? 0x20 : 0) |
-                                ((k % 3) == 0 ? 0x100 : 0);
+    const std::uint16_t flags =
+        0x01 | 0x02 | 0x04 | 0x08 | 0x10 | ((k % 2) == 1 ? 0x20 : 0) | ((k % 3) == 0 ? 0x100 : 0);
     EXPECT_EQ(p.flags, flags);
     EXPECT_TRUE(p.valid());
     for (int j = 0; j < 7; ++j)
@@ -195,7 +195,8 @@ TEST_F(DdsStreamTopics, ARateDecimatesByDeviceTime) {
   o.rate_hz = 250.0;  // every 4th sample of a 1 kHz device time
   DdsStatePublisher pub(domain, hub->subscribe(), o);
   DdsStateReceiver rx(domain);
-  ASSERT_TRUE(test::pollUntil([&] { return rx.matchedWriters() >= 1 && pub.matchedReaders() >= 1; }));
+  ASSERT_TRUE(
+      test::pollUntil([&] { return rx.matchedWriters() >= 1 && pub.matchedReaders() >= 1; }));
   for (int k = 0; k < 40; ++k)
     hub->publish(sampleAt(k));
   std::vector<DdsStateSample> got;

@@ -100,19 +100,23 @@ TEST(CommandArbiter, SinksOfManyThreadsAreOneWriter) {
   std::atomic<int> inside{0};
   std::atomic<int> overlaps{0};
   std::atomic<int> posted{0};
-  CommandArbiter arbiter([&](const core::ExternalWrenchCommand&) {
-    if (inside.fetch_add(1) != 0) overlaps.fetch_add(1);
-    posted.fetch_add(1);
-    inside.fetch_sub(1);
-  }, 100.0);
+  CommandArbiter arbiter(
+      [&](const core::ExternalWrenchCommand&) {
+        if (inside.fetch_add(1) != 0) overlaps.fetch_add(1);
+        posted.fetch_add(1);
+        inside.fetch_sub(1);
+      },
+      100.0);
   const int a = arbiter.addSource("a");
   auto sink = arbiter.sinkFor(a);
   std::vector<std::thread> threads;
   for (int t = 0; t < 2; ++t)
     threads.emplace_back([&, t] {
-      for (int i = 0; i < 20000; ++i) sink(command(static_cast<std::uint32_t>(t + 1), i));
+      for (int i = 0; i < 20000; ++i)
+        sink(command(static_cast<std::uint32_t>(t + 1), i));
     });
-  for (auto& th : threads) th.join();
+  for (auto& th : threads)
+    th.join();
   EXPECT_EQ(overlaps.load(), 0);
   EXPECT_EQ(posted.load(), 40000);
 }

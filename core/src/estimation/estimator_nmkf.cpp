@@ -131,7 +131,11 @@ std::vector<ParameterInfo> nmkfSchema(const DeviceNoise& n) {
 class Nmkf final : public ModelBasedEstimator {
  public:
   Nmkf(const DeviceModel& model, double rate_hz)
-      : ModelBasedEstimator("nmkf", rate_hz, withSelfTune(nmkfSchema(deviceNoise(model)), {"sigma_q", "tau_ext_rw", "torque_noise", "gripper_jerk", "filtered_positions"}), model) {}
+      : ModelBasedEstimator(
+            "nmkf", rate_hz,
+            withSelfTune(nmkfSchema(deviceNoise(model)), {"sigma_q", "tau_ext_rw", "torque_noise",
+                                                          "gripper_jerk", "filtered_positions"}),
+            model) {}
 
  protected:
   void applyFilterParameters() override { filtered_ = value(kFilteredPositions) > 0.5; }

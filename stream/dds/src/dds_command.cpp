@@ -55,8 +55,8 @@ DdsCommandReceiver::DdsCommandReceiver(std::shared_ptr<DdsDomain> domain, Sink s
   impl_->reader = check(dds_create_reader(p, topic, qos.get(), nullptr),
                         std::string("creating the reader of ") + kWrenchCommandTopic);
   impl_->waitset = OwnedEntity(check(dds_create_waitset(p), "creating a waitset"));
-  impl_->condition = check(dds_create_readcondition(impl_->reader, DDS_ANY_STATE),
-                           "creating a read condition");
+  impl_->condition =
+      check(dds_create_readcondition(impl_->reader, DDS_ANY_STATE), "creating a read condition");
   check(dds_waitset_attach(impl_->waitset.get(), impl_->condition, 0), "attaching a condition");
 }
 
@@ -142,8 +142,7 @@ void DdsCommandReceiver::threadMain() {
 }
 
 bool DdsCommandReceiver::process(const WrenchCommandSample& sample, std::uint64_t writer,
-                                 double now_mono, double now_real,
-                                 const std::string& writer_name) {
+                                 double now_mono, double now_real, const std::string& writer_name) {
   const auto bad = [this](const char* detail) {
     ++counts_.malformed[static_cast<std::size_t>(stream::DecodeError::BadValue)];
     last_error_ = {stream::DecodeError::BadValue, detail};
@@ -163,8 +162,9 @@ bool DdsCommandReceiver::process(const WrenchCommandSample& sample, std::uint64_
       return bad("header.stamp.nanosec: expected below 1000000000");
     }
     if (sample.sec < 0 || stamp_ns == 0) {
-      return bad("header.stamp: expected the send time (ROS time, positive), got zero or "
-                 "negative");
+      return bad(
+          "header.stamp: expected the send time (ROS time, positive), got zero or "
+          "negative");
     }
     if (!(sample.frame_id.empty() || sample.frame_id == kBaseFrame)) {
       return bad("header.frame_id: expected \"hapticon_base\" or empty");
@@ -225,8 +225,8 @@ bool DdsCommandReceiver::process(const WrenchCommandSample& sample, std::uint64_
 
 stream::CommandReceiverStatus DdsCommandReceiver::status() const {
   stream::CommandReceiverStatus s;
-  s.endpoint = domain_ ? "dds:" + std::to_string(domain_->id()) + "/" + kWrenchCommandTopic
-                       : std::string();
+  s.endpoint =
+      domain_ ? "dds:" + std::to_string(domain_->id()) + "/" + kWrenchCommandTopic : std::string();
   s.running = running_.load();
   const double now = stream::monotonicSeconds();
   std::lock_guard lock(mutex_);

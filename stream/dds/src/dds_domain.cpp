@@ -85,8 +85,8 @@ std::shared_ptr<DdsDomain> DdsDomain::open(const DdsOptions& options) {
     }
     return existing;
   }
-  const dds_entity_t d = dds_create_domain(static_cast<dds_domainid_t>(options.domain),
-                                           config.c_str());
+  const dds_entity_t d =
+      dds_create_domain(static_cast<dds_domainid_t>(options.domain), config.c_str());
   if (d < 0) {
     throw DdsError("dds: creating domain " + std::to_string(options.domain) + " with " + origin +
                    " failed: " + retcodeText(d) +
@@ -98,8 +98,7 @@ std::shared_ptr<DdsDomain> DdsDomain::open(const DdsOptions& options) {
   return out;
 }
 
-DdsDomain::DdsDomain(int id, std::string config, bool loopback, std::string origin,
-                     Entity domain)
+DdsDomain::DdsDomain(int id, std::string config, bool loopback, std::string origin, Entity domain)
     : id_(id),
       config_(std::move(config)),
       loopback_(loopback),
@@ -118,8 +117,7 @@ std::string DdsDomain::describe() const {
 }
 
 Entity DdsDomain::createParticipant() const {
-  const dds_entity_t p =
-      dds_create_participant(static_cast<dds_domainid_t>(id_), nullptr, nullptr);
+  const dds_entity_t p = dds_create_participant(static_cast<dds_domainid_t>(id_), nullptr, nullptr);
   if (p < 0) {
     throw DdsError("dds: creating a participant in domain " + std::to_string(id_) +
                    " failed: " + retcodeText(p));

@@ -28,11 +28,11 @@ namespace hapticon::stream {
 
 struct CommandSourceStatus {
   int id = 0;
-  std::string name;            // "udp json:127.0.0.1:9871", "dds", "scene"
-  std::uint64_t posted = 0;    // commands passed to the engine
-  std::uint64_t refused = 0;   // refused while another source owned the slot
-  double last_post = 0.0;      // CLOCK_MONOTONIC of the last command passed [s] (0: never)
-  bool owner = false;          // holds the slot now
+  std::string name;           // "udp json:127.0.0.1:9871", "dds", "scene"
+  std::uint64_t posted = 0;   // commands passed to the engine
+  std::uint64_t refused = 0;  // refused while another source owned the slot
+  double last_post = 0.0;     // CLOCK_MONOTONIC of the last command passed [s] (0: never)
+  bool owner = false;         // holds the slot now
 };
 
 class CommandArbiter {

@@ -41,7 +41,7 @@ struct DdsPublisherOptions {
 };
 
 struct DdsPublisherStatus {
-  std::string domain;          // DdsDomain::describe()
+  std::string domain;  // DdsDomain::describe()
   double rate_hz = 0.0;
   std::uint64_t published = 0;  // samples written (all five topics)
   std::uint64_t failed = 0;     // samples of which a write failed

@@ -27,10 +27,10 @@
 namespace hapticon::dds {
 
 struct DdsStateSample {
-  stream::StatePacket packet;           // t_mono, seq, ... from rt/hapticon/state
-  std::int32_t stamp_sec = 0;           // header.stamp, the same on the five topics
+  stream::StatePacket packet;  // t_mono, seq, ... from rt/hapticon/state
+  std::int32_t stamp_sec = 0;  // header.stamp, the same on the five topics
   std::uint32_t stamp_nanosec = 0;
-  std::array<double, 7> effort{};       // joint_states.effort: the torque written [N·m]
+  std::array<double, 7> effort{};                // joint_states.effort: the torque written [N·m]
   std::array<double, 3> angular_acceleration{};  // accel.angular [rad/s²]
   std::array<std::string, 5> frame_ids;          // pose, twist, accel, joint_states, state
   std::array<std::string, 7> joint_names;

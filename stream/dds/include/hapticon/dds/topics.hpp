@@ -38,8 +38,7 @@ inline constexpr const char* kBaseFrame = "hapticon_base";
 
 // JointState names of joints 1..7 (docs/device-model.md): the delta's three motors, the wrist's
 // three joints (z, y, x in the chain's order) and the gripper.
-inline constexpr std::array<const char*, 7> kJointNames{"delta_1", "delta_2", "delta_3",
-                                                        "wrist_z", "wrist_y", "wrist_x",
-                                                        "gripper"};
+inline constexpr std::array<const char*, 7> kJointNames{"delta_1", "delta_2", "delta_3", "wrist_z",
+                                                        "wrist_y", "wrist_x", "gripper"};
 
 }  // namespace hapticon::dds
