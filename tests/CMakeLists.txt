@@ -47,6 +47,13 @@ if(HAPTICON_BUILD_UI)
     hapticon_test(hapticon_ui_tests SOURCES ${ui_tests} DEPS hapticon::ui Qt6::Test
                   ENV "QT_QPA_PLATFORM=offscreen")
     target_include_directories(hapticon_ui_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+    # The DDS group's test talks to the console over DDS: it alone sees the DDS headers.
+    if(HAPTICON_WITH_DDS)
+      target_link_libraries(hapticon_ui_tests PRIVATE $<LINK_ONLY:hapticon::dds>)
+      set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/ui/test_dds_box.cpp
+        PROPERTIES COMPILE_DEFINITIONS HAPTICON_WITH_DDS=1
+        INCLUDE_DIRECTORIES "$<TARGET_PROPERTY:hapticon_dds,INTERFACE_INCLUDE_DIRECTORIES>")
+    endif()
     # The Workspace tab's 3D view needs OpenGL: the same test under a virtual X server (Mesa
     # software rendering), where it must find OpenGL and show the point cloud.
     find_program(HAPTICON_XVFB_RUN xvfb-run)

@@ -23,6 +23,7 @@
 #include "hapticon/ui/analysis/springs_panel.hpp"
 #include "hapticon/ui/shell/style.hpp"
 #include "hapticon/ui/streams/command_port_box.hpp"
+#include "hapticon/ui/streams/dds_box.hpp"
 #include "hapticon/ui/streams/streams_panel.hpp"
 #include "hapticon/ui/tuning/tuning_panel.hpp"
 #include "hapticon/ui/analysis/workspace_panel.hpp"
@@ -115,10 +116,14 @@ ParsedOptions parseConsoleOptions(const QStringList& arguments) {
       QStringLiteral("Listen for external wrench commands on the Streams tab's command port, "
                      "e.g. json:127.0.0.1:9880 (loopback only, docs/streams.md)."),
       QStringLiteral("SPEC"));
+  const QCommandLineOption dds_option(
+      QStringLiteral("dds"),
+      QStringLiteral("Publish the device's state on DDS (ROS 2 topics) from the Streams tab's DDS "
+                     "group: domain 0, loopback only, 1000 Hz (docs/streams.md, \"DDS\")."));
   parser.addOptions({help_option, version_option, device_option, shot_option, tab_option,
                      after_option, connect_option, size_option, rate_option, scenario_option,
                      stats_option, stats_from_option, compare_option, can_option,
-                     can_lockstep_option, stream_option, command_option});
+                     can_lockstep_option, stream_option, command_option, dds_option});
 
   auto fail = [&](const QString& message) {
     parsed.action = ParsedOptions::Action::Error;
@@ -155,6 +160,7 @@ ParsedOptions parseConsoleOptions(const QStringList& arguments) {
   if (parser.isSet(command_option) && o.command.isEmpty()) {
     return fail(QStringLiteral("--command: expected FORMAT:HOST:PORT, got an empty string"));
   }
+  o.dds = parser.isSet(dds_option);
   bool ok = false;
   const QString after = parser.value(after_option);
   o.after_ms = after.toInt(&ok);
@@ -305,6 +311,17 @@ int runConsole(QApplication& app, const QStringList& arguments) {
                                              : streams->commandPort()->listenSpec(o.command);
     if (!error.isEmpty()) {
       printLine(stderr, QStringLiteral("hapticon: --command: ") + error);
+      return 2;
+    }
+  }
+  if (o.dds) {
+    auto* streams =
+        qobject_cast<StreamsPanel*>(window.panel(QString::fromLatin1(StreamsPanel::kId)));
+    const QString error = streams == nullptr || streams->dds() == nullptr
+                              ? QStringLiteral("the Streams panel is missing")
+                              : streams->dds()->setPublishing(true);
+    if (!error.isEmpty()) {
+      printLine(stderr, QStringLiteral("hapticon: --dds: ") + error);
       return 2;
     }
   }

@@ -11,6 +11,7 @@
 #include <QLabel>
 #include <QLineEdit>
 #include <QPushButton>
+#include <QScrollArea>
 #include <QSpinBox>
 #include <QTableWidget>
 #include <QVBoxLayout>
@@ -20,6 +21,8 @@
 #include "hapticon/ui/shell/style.hpp"
 #include "hapticon/ui/streams/command_port_box.hpp"
 #include "hapticon/ui/streams/commands_controller.hpp"
+#include "hapticon/ui/streams/dds_box.hpp"
+#include "hapticon/ui/streams/dds_controller.hpp"
 #include "hapticon/ui/streams/streams_controller.hpp"
 
 namespace hapticon::ui {
@@ -41,9 +44,18 @@ QString warningStyle() {
 }  // namespace
 
 StreamsPanel::StreamsPanel(StreamsController& streams, CommandsController& commands,
-                           QWidget* parent)
+                           DdsController* dds, QWidget* parent)
     : QWidget(parent), streams_(streams) {
-  auto* layout = new QVBoxLayout(this);
+  // The tab's content scrolls when the window is too short for the three groups and the table.
+  auto* outer = new QVBoxLayout(this);
+  outer->setContentsMargins(0, 0, 0, 0);
+  auto* scroll = new QScrollArea(this);
+  scroll->setWidgetResizable(true);
+  scroll->setFrameShape(QFrame::NoFrame);
+  auto* content = new QWidget(scroll);
+  scroll->setWidget(content);
+  outer->addWidget(scroll);
+  auto* layout = new QVBoxLayout(content);
 
   // One rule for every endpoint of the tab: the streams and the command port.
   allow_remote_ = new QCheckBox(
@@ -94,6 +106,10 @@ StreamsPanel::StreamsPanel(StreamsController& streams, CommandsController& comma
   command_port_ = new CommandPortBox(commands, allow_remote_, this);
   top->addWidget(command_port_, 1);
   layout->addLayout(top);
+  if (dds != nullptr) {
+    dds_box_ = new DdsBox(*dds, this);
+    layout->addWidget(dds_box_);
+  }
 
   warning_ = new QLabel(this);
   warning_->setWordWrap(true);
@@ -113,6 +129,7 @@ StreamsPanel::StreamsPanel(StreamsController& streams, CommandsController& comma
   table_->horizontalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
   table_->horizontalHeader()->setStretchLastSection(true);
   table_->setFont(monospaceFont());
+  table_->setMinimumHeight(150);
   layout->addWidget(table_, 1);
 
   auto* bottom = new QHBoxLayout;
@@ -263,7 +280,8 @@ void StreamsPanel::refreshTable() {
 
 void addStreamsPanel(MainWindow& window, EngineController& controller) {
   window.addPanel(QString::fromLatin1(StreamsPanel::kId), QStringLiteral("Streams"),
-                  new StreamsPanel(streamsController(controller), commandsController(controller)));
+                  new StreamsPanel(streamsController(controller), commandsController(controller),
+                                   &ddsController(controller)));
 }
 
 }  // namespace hapticon::ui

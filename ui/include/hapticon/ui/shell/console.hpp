@@ -33,6 +33,7 @@ struct ConsoleOptions {
   QSize size{1600, 1000};   // --size WxH [px]
   QStringList streams;      // --stream SPEC (repeatable): Streams tab entries, loopback only
   QString command;          // --command SPEC: the Streams tab's command port, loopback only
+  bool dds = false;         // --dds: the Streams tab's DDS group publishes the state
 };
 
 struct ParsedOptions {

@@ -6,7 +6,9 @@
 // error), and the "Commands in" group (CommandPortBox) runs the console's command port. One
 // "Allow remote" checkbox governs both (an address outside 127.0.0.0/8), and a warning stays
 // visible while a remote stream is in the list, the command port listens on a remote address,
-// or a host typed is not loopback.
+// or a host typed is not loopback. Below them, the "DDS (ROS 2)" group (DdsBox) publishes the
+// state on ROS 2 topics and takes ROS 2 wrench commands. The tab scrolls when the window is
+// short.
 //
 // Threads: GUI thread only; the StreamsController does the work.
 
@@ -25,6 +27,8 @@ namespace hapticon::ui {
 
 class CommandPortBox;
 class CommandsController;
+class DdsBox;
+class DdsController;
 class EngineController;
 class MainWindow;
 class StreamsController;
@@ -35,8 +39,9 @@ class StreamsPanel : public QWidget {
  public:
   static constexpr const char* kId = "streams";
 
+  // dds: the DDS group's controller (nullptr: no DDS group).
   StreamsPanel(StreamsController& streams, CommandsController& commands,
-               QWidget* parent = nullptr);
+               DdsController* dds = nullptr, QWidget* parent = nullptr);
 
   // The form's values as the operator would enter them; add() presses Add.
   void setForm(const QString& format, const QString& host, int port, double rate_hz,
@@ -48,6 +53,7 @@ class StreamsPanel : public QWidget {
   QLabel* warning() const { return warning_; }
   QLabel* message() const { return message_; }
   CommandPortBox* commandPort() const { return command_port_; }
+  DdsBox* dds() const { return dds_box_; }
   QCheckBox* allowRemote() const { return allow_remote_; }
 
  private:
@@ -68,6 +74,7 @@ class StreamsPanel : public QWidget {
   QLabel* status_ = nullptr;
   QTableWidget* table_ = nullptr;
   CommandPortBox* command_port_ = nullptr;
+  DdsBox* dds_box_ = nullptr;
 };
 
 // Registers the Streams tab on `window` for `controller`.
