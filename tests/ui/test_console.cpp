@@ -118,5 +118,13 @@ TEST(ConsoleOptions, CommandTakesASpec) {
   EXPECT_TRUE(p.message.contains(QStringLiteral("--command"))) << p.message.toStdString();
 }
 
+TEST(ConsoleOptions, DdsIsAFlag) {
+  EXPECT_FALSE(parseConsoleOptions(args({})).options.dds);
+  const ParsedOptions p = parseConsoleOptions(args({"--dds"}));
+  ASSERT_EQ(p.action, ParsedOptions::Action::Run) << p.message.toStdString();
+  EXPECT_TRUE(p.options.dds);
+  EXPECT_TRUE(parseConsoleOptions(args({"--help"})).message.contains(QStringLiteral("--dds")));
+}
+
 }  // namespace
 }  // namespace hapticon::ui

@@ -84,7 +84,7 @@ TEST_F(DdsGroup, PublishesTheEnginesStateAndTakesWrenchCommandsThroughTheArbiter
   ASSERT_NE(box->publish(), nullptr);
   EXPECT_TRUE(box->note()->text().contains(QStringLiteral("127.0.0.1")));
   EXPECT_TRUE(box->note()->text().contains(QStringLiteral("multicast off")));
-  EXPECT_TRUE(box->note()->text().contains(QStringLiteral("rt/hapticon/joint_states")));
+  EXPECT_TRUE(box->note()->text().contains(QStringLiteral("rt/hapticon/pose, twist, accel, joint_states, state")));
   EXPECT_EQ(box->rate()->value(), DdsController::kDefaultRateHz);
 
   box->domain()->setValue(kDomain);

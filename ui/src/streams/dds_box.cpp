@@ -92,8 +92,8 @@ DdsBox::DdsBox(DdsController& dds, QWidget* parent)
 
   note_->setText(
       QStringLiteral("Loopback only (127.0.0.1, multicast off): nothing leaves this machine. "
-                     "Publishes %1; reads rt/hapticon/wrench_command. A ROS 2 node needs the same "
-                     "configuration and domain (docs/streams.md, \"DDS\").")
+                     "Publishes %1; reads rt/hapticon/wrench_command. A ROS 2 node needs the "
+                     "same configuration and domain (docs/streams.md, \"DDS\").")
           .arg(DdsController::topicsText()));
   layout->addWidget(note_);
 
@@ -216,11 +216,19 @@ void DdsBox::refresh() {
               bold(count(c.accepted)) + QStringLiteral(" of %1 samples").arg(c.datagrams));
   receiver_->setText(table(rows));
 
+  // Two kinds per line: the group stays as short as the publisher's column.
+  const auto pair = [](const QString& a, std::uint64_t na, const QString& b, std::uint64_t nb) {
+    return QStringLiteral("<tr><td>%1</td><td>&nbsp;&nbsp;</td><td>%2</td><td>&nbsp;&nbsp;&nbsp;&nbsp;"
+                          "</td><td>%3</td><td>&nbsp;&nbsp;</td><td>%4</td></tr>")
+        .arg(a.toHtmlEscaped())
+        .arg(na)
+        .arg(b.toHtmlEscaped())
+        .arg(nb);
+  };
   rows = row(QStringLiteral("Dropped"), bold(count(c.droppedTotal())));
-  rows += row(QStringLiteral("malformed"), count(c.malformedTotal()));
-  rows += row(QStringLiteral("duplicate"), count(c.duplicate));
-  rows += row(QStringLiteral("out of order"), count(c.out_of_order));
-  rows += row(QStringLiteral("stale"), count(c.stale));
+  rows += pair(QStringLiteral("malformed"), c.malformedTotal(), QStringLiteral("duplicate"),
+               c.duplicate);
+  rows += pair(QStringLiteral("out of order"), c.out_of_order, QStringLiteral("stale"), c.stale);
   rows += row(QStringLiteral("other writer"), count(c.other_sender));
   if (r.last_error.error != stream::DecodeError::None) {
     rows += row(QStringLiteral("last malformed"),

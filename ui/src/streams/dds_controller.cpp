@@ -61,10 +61,14 @@ bool DdsController::built() {
 
 QString DdsController::topicsText() {
 #ifdef HAPTICON_WITH_DDS
+  // rt/hapticon/pose, twist, accel, joint_states, state: the prefix once.
+  const auto tail = [](const char* topic) {
+    const QString t = QString::fromLatin1(topic);
+    return t.mid(t.lastIndexOf(QLatin1Char('/')) + 1);
+  };
   return QStringLiteral("%1, %2, %3, %4, %5")
-      .arg(QString::fromLatin1(dds::kPoseTopic), QString::fromLatin1(dds::kTwistTopic),
-           QString::fromLatin1(dds::kAccelTopic), QString::fromLatin1(dds::kJointStatesTopic),
-           QString::fromLatin1(dds::kStateTopic));
+      .arg(QString::fromLatin1(dds::kPoseTopic), tail(dds::kTwistTopic), tail(dds::kAccelTopic),
+           tail(dds::kJointStatesTopic), tail(dds::kStateTopic));
 #else
   return {};
 #endif

@@ -60,7 +60,7 @@ class DdsController : public QObject {
 
   // Whether this build has the DDS transport.
   static bool built();
-  // The topics published and read, one per line of text ("rt/hapticon/pose ...").
+  // The topics published: "rt/hapticon/pose, twist, accel, joint_states, state".
   static QString topicsText();
 
   int domain() const { return domain_; }
