@@ -38,6 +38,14 @@
 namespace hapticon::ui {
 namespace {
 
+class DdsGroup : public ::testing::Test {
+ protected:
+  DdsGroup() : session_(core::DeviceModel{}) { test::qtApp(); }
+  DeviceSession session_;
+};
+
+#ifdef HAPTICON_WITH_DDS
+
 ConnectionSettings stepped() {
   ConnectionSettings s;
   s.backend = "sim";
@@ -61,14 +69,6 @@ bool pollUntil(F done) {
   }
   return done();
 }
-
-class DdsGroup : public ::testing::Test {
- protected:
-  DdsGroup() : session_(core::DeviceModel{}) { test::qtApp(); }
-  DeviceSession session_;
-};
-
-#ifdef HAPTICON_WITH_DDS
 
 // Domains 170.. for the console's tests (the DDS tests use 150.., the CLI's 200..).
 constexpr int kDomain = 171;
