@@ -132,6 +132,12 @@ TEST_F(DdsGroup, PublishesTheEnginesStateAndTakesWrenchCommandsThroughTheArbiter
   dds.refresh();
   EXPECT_GE(dds.publisher().published, static_cast<std::uint64_t>(matched));
   EXPECT_TRUE(box->publisher()->text().contains(QStringLiteral("publishing at every cycle")));
+  // A new rate while publishing restarts the publisher at it.
+  box->rate()->setValue(500.0);
+  EXPECT_TRUE(dds.publisherActive());
+  EXPECT_EQ(dds.rateHz(), 500.0);
+  EXPECT_EQ(dds.publisher().rate_hz, 500.0);
+  EXPECT_TRUE(box->publisher()->text().contains(QStringLiteral("publishing at 500 Hz")));
 
   // Wrench commands: through the arbiter's "dds" source into the stepped engine.
   ASSERT_EQ(controller.enableForce(true), QString());

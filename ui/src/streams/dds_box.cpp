@@ -122,8 +122,11 @@ DdsBox::DdsBox(DdsController& dds, QWidget* parent)
 
   connect(publish_, &QCheckBox::toggled, this, [this](bool on) { setPublishing(on); });
   connect(commands_, &QCheckBox::toggled, this, [this](bool on) { setCommands(on); });
-  connect(rate_, &QDoubleSpinBox::editingFinished, this, [this] {
-    if (dds_.publishing() && rate_->value() != dds_.rateHz()) setPublishing(true);
+  // A new rate while publishing restarts the publisher (its counters from 0): on the arrows, or
+  // once a typed value is committed (no restart per keystroke).
+  rate_->setKeyboardTracking(false);
+  connect(rate_, &QDoubleSpinBox::valueChanged, this, [this](double hz) {
+    if (dds_.publishing() && hz != dds_.rateHz()) setPublishing(true);
   });
   connect(domain_, &QSpinBox::valueChanged, this, [this](int d) {
     showError(dds_.setDomain(d));
