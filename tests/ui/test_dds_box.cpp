@@ -84,7 +84,8 @@ TEST_F(DdsGroup, PublishesTheEnginesStateAndTakesWrenchCommandsThroughTheArbiter
   ASSERT_NE(box->publish(), nullptr);
   EXPECT_TRUE(box->note()->text().contains(QStringLiteral("127.0.0.1")));
   EXPECT_TRUE(box->note()->text().contains(QStringLiteral("multicast off")));
-  EXPECT_TRUE(box->note()->text().contains(QStringLiteral("rt/hapticon/pose, twist, accel, joint_states, state")));
+  EXPECT_TRUE(box->note()->text().contains(
+      QStringLiteral("rt/hapticon/pose, twist, accel, joint_states, state")));
   EXPECT_EQ(box->rate()->value(), DdsController::kDefaultRateHz);
 
   box->domain()->setValue(kDomain);
@@ -164,8 +165,8 @@ TEST_F(DdsGroup, PublishesTheEnginesStateAndTakesWrenchCommandsThroughTheArbiter
   }
   ASSERT_TRUE(accepted) << "stale " << dds.receiver().counts.stale;
   ASSERT_TRUE(dds.receiver().client.present);
-  EXPECT_TRUE(box->receiver()->text().contains(QString::fromStdString(
-      dds.receiver().client.address).toHtmlEscaped()));
+  EXPECT_TRUE(box->receiver()->text().contains(
+      QString::fromStdString(dds.receiver().client.address).toHtmlEscaped()));
   const std::vector<stream::CommandSourceStatus> sources =
       controller.commands().sources(stream::monotonicSeconds());
   ASSERT_EQ(sources.size(), 1u);

@@ -60,8 +60,9 @@ DdsBox::DdsBox(DdsController& dds, QWidget* parent)
 
   auto* form = new QHBoxLayout;
   publish_ = new QCheckBox(QStringLiteral("Publish state"), this);
-  publish_->setToolTip(QStringLiteral("The device's state on five ROS 2 topics while a device "
-                                      "is connected, from a thread of its own"));
+  publish_->setToolTip(
+      QStringLiteral("The device's state on five ROS 2 topics while a device "
+                     "is connected, from a thread of its own"));
   form->addWidget(publish_);
   rate_ = new QDoubleSpinBox(this);
   rate_->setRange(0.0, 4000.0);
@@ -70,15 +71,17 @@ DdsBox::DdsBox(DdsController& dds, QWidget* parent)
   rate_->setSpecialValueText(QStringLiteral("every cycle"));
   rate_->setValue(DdsController::kDefaultRateHz);
   rate_->setMinimumWidth(120);
-  rate_->setToolTip(QStringLiteral("At most this rate (0: every cycle). At 4 kHz the DDS "
-                                   "publisher costs far more than a UDP stream "
-                                   "(docs/streams.md, \"DDS beside UDP\")"));
+  rate_->setToolTip(
+      QStringLiteral("At most this rate (0: every cycle). At 4 kHz the DDS "
+                     "publisher costs far more than a UDP stream "
+                     "(docs/streams.md, \"DDS beside UDP\")"));
   form->addWidget(new QLabel(QStringLiteral("at"), this));
   form->addWidget(rate_);
   form->addSpacing(16);
   commands_ = new QCheckBox(QStringLiteral("Take wrench commands"), this);
-  commands_->setToolTip(QStringLiteral("rt/hapticon/wrench_command (WrenchStamped) through the "
-                                       "console's arbiter into the engine"));
+  commands_->setToolTip(
+      QStringLiteral("rt/hapticon/wrench_command (WrenchStamped) through the "
+                     "console's arbiter into the engine"));
   form->addWidget(commands_);
   form->addSpacing(16);
   domain_ = new QSpinBox(this);
@@ -184,12 +187,11 @@ void DdsBox::refresh() {
     state = QStringLiteral("off");
   }
   rows += row(QStringLiteral("State"), state);
-  rows += row(QStringLiteral("Published"), bold(count(p.published)) +
-                                               QStringLiteral(" samples (5 topics each)"));
-  rows += row(QStringLiteral("Readers"), dds_.publisherActive()
-                                             ? bold(QString::number(p.readers)) +
-                                                   QStringLiteral(" matched")
-                                             : QStringLiteral("—"));
+  rows += row(QStringLiteral("Published"),
+              bold(count(p.published)) + QStringLiteral(" samples (5 topics each)"));
+  rows += row(QStringLiteral("Readers"),
+              dds_.publisherActive() ? bold(QString::number(p.readers)) + QStringLiteral(" matched")
+                                     : QStringLiteral("—"));
   rows += row(QStringLiteral("Skipped, dropped"),
               QStringLiteral("%1 by the rate, %2 lagging").arg(p.skipped).arg(p.dropped));
   rows += row(QStringLiteral("Failed"), count(p.failed));
@@ -221,8 +223,9 @@ void DdsBox::refresh() {
 
   // Two kinds per line: the group stays as short as the publisher's column.
   const auto pair = [](const QString& a, std::uint64_t na, const QString& b, std::uint64_t nb) {
-    return QStringLiteral("<tr><td>%1</td><td>&nbsp;&nbsp;</td><td>%2</td><td>&nbsp;&nbsp;&nbsp;&nbsp;"
-                          "</td><td>%3</td><td>&nbsp;&nbsp;</td><td>%4</td></tr>")
+    return QStringLiteral(
+               "<tr><td>%1</td><td>&nbsp;&nbsp;</td><td>%2</td><td>&nbsp;&nbsp;&nbsp;&nbsp;"
+               "</td><td>%3</td><td>&nbsp;&nbsp;</td><td>%4</td></tr>")
         .arg(a.toHtmlEscaped())
         .arg(na)
         .arg(b.toHtmlEscaped())

@@ -83,8 +83,9 @@ QString DdsController::setDomain(int domain) {
 #endif
   if (domain == domain_) return {};
   if (publish_on_ || takingCommands()) {
-    return QStringLiteral("domain: untick \"Publish state\" and \"Take wrench commands\" "
-                          "before changing the domain");
+    return QStringLiteral(
+        "domain: untick \"Publish state\" and \"Take wrench commands\" "
+        "before changing the domain");
   }
   domain_ = domain;
   emit ddsChanged();

@@ -70,8 +70,8 @@ class DdsController : public QObject {
   // Publishing on/off at rate_hz (0: every cycle). "" or why not (the domain's or the
   // publisher's error, a bad rate); off on failure.
   QString setPublishing(bool on, double rate_hz = kDefaultRateHz);
-  bool publishing() const { return publish_on_; }        // asked for
-  bool publisherActive() const;                          // publishing now (a device connected)
+  bool publishing() const { return publish_on_; }  // asked for
+  bool publisherActive() const;                    // publishing now (a device connected)
   double rateHz() const { return rate_hz_; }
   const DdsPublishView& publisher() const { return publish_view_; }
 
