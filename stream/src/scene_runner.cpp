@@ -1,16 +1,10 @@
 // SPDX-License-Identifier: MIT
 #include "hapticon/stream/scene_runner.hpp"
 
-#include <pthread.h>
-#include <sched.h>
-#include <sys/prctl.h>
-#include <time.h>
-
-#include <cerrno>
 #include <cmath>
-#include <cstring>
 #include <stdexcept>
 
+#include "hapticon/stream/pacing.hpp"
 #include "hapticon/stream/state_packet.hpp"
 
 namespace hapticon::stream {
@@ -155,28 +149,11 @@ void SceneRunner::evaluate(const core::TelemetrySample& s) {
 }
 
 void SceneRunner::threadMain() {
-  ::prctl(PR_SET_TIMERSLACK, 1000UL, 0UL, 0UL, 0UL);
-  if (options_.rt_priority > 0) {
-    sched_param sp{};
-    sp.sched_priority = options_.rt_priority;
-    const int err = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
-    scheduler_ = err == 0
-                     ? "SCHED_FIFO " + std::to_string(options_.rt_priority)
-                     : std::string("SCHED_OTHER (SCHED_FIFO refused: ") + std::strerror(err) + ")";
-  } else {
-    scheduler_ = "SCHED_OTHER (not requested)";
-  }
+  scheduler_ = setForwardingThreadScheduling(options_.rt_priority);
   started_.store(true);
 
-  // Wake-up as StateStreamer's (state_streamer.cpp): at the predicted next publication, polled
-  // every kRetry while it is due, else every poll interval.
-  constexpr double kMargin = 10e-6;
-  constexpr double kRetry = 20e-6;
-  const double poll = options_.poll_interval_s;
-  double period = 0.0;
-  double prev_t = 0.0;
-  bool have_prev = false;
-  double expect = 0.0;
+  // Wake-up as StateStreamer's: at the predicted next publication (pacing.hpp).
+  PublicationWait wait(options_.poll_interval_s);
   for (;;) {
     const bool stopping = stop_.load();
     if (scene_in_.take(scene_)) {
@@ -192,15 +169,9 @@ void SceneRunner::threadMain() {
       st_.peak_force = st_.peak_wall_penetration = st_.peak_sphere_penetration = 0.0;
     }
     if (!st_.placed) st_.scene = scene_;
-    double last_t_mono = 0.0;
-    double last_compute = 0.0;
     const std::size_t n = subscription_->drain([&](const core::TelemetrySample& s) {
       onSample(s);
-      if (have_prev && s.t > prev_t) period = s.t - prev_t;
-      prev_t = s.t;
-      have_prev = true;
-      last_t_mono = s.t_mono;
-      last_compute = s.compute;
+      wait.observe(s);
       last_ = s;
       have_last_ = true;
     });
@@ -211,23 +182,7 @@ void SceneRunner::threadMain() {
       return;
     }
     status_out_.publish(st_);
-    const double now = monotonicSeconds();
-    if (n > 0 && period > 0.0) expect = last_t_mono + period + last_compute + kMargin;
-    double wake = now + poll;
-    if (n == 0 && expect > 0.0 && now >= expect && now < expect + poll) {
-      wake = now + kRetry;
-    } else if (expect > now && expect < wake) {
-      wake = expect;
-    }
-    timespec ts{};
-    ts.tv_sec = static_cast<time_t>(wake);
-    ts.tv_nsec = static_cast<long>((wake - static_cast<double>(ts.tv_sec)) * 1e9);
-    if (ts.tv_nsec >= 1000000000L) {
-      ts.tv_sec += 1;
-      ts.tv_nsec -= 1000000000L;
-    }
-    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-    }
+    wait.sleep(n);
   }
 }
 
