@@ -35,6 +35,6 @@ endif()
 
 install(DIRECTORY ${HAPTICON_RESOURCE_DIR}/devices DESTINATION share/hapticon)
 if(HAPTICON_WITH_DDS)
-  # The loopback DDS configuration, for a ROS 2 node's CYCLONEDDS_URI (docs/streams.md, "DDS").
+  # The loopback DDS configuration, for a ROS 2 node's CYCLONEDDS_URI (docs/dds.md).
   install(DIRECTORY ${HAPTICON_RESOURCE_DIR}/dds DESTINATION share/hapticon)
 endif()

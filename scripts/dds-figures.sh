@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
-# The DDS figures of docs/streams.md ("DDS"), each beside a UDP binary baseline measured in the
+# The DDS figures of docs/dds.md, each beside a UDP binary baseline measured in the
 # same session (the machine is shared: compare the ratios, not the absolute numbers):
 #   1. state: latency from the cycle's device read (t_mono) to the subscriber's receipt, p50/p99/
 #      max, and samples lost, at 1 and 4 kHz: run --stream bin + stream-echo --listen bin, then

@@ -1,7 +1,6 @@
 <!-- Hapticon's default DDS configuration (hapticon::dds::loopbackConfig()): the loopback
      interface only, no multicast, discovery by unicast to 127.0.0.1. A ROS 2 node on the same
-     machine sees Hapticon's topics with it: CYCLONEDDS_URI=file://<this file> (docs/streams.md,
-     "DDS"). A test checks that it says what the built-in configuration says. -->
+     machine sees Hapticon's topics with it: CYCLONEDDS_URI=file://<this file> (docs/dds.md). A test checks that it says what the built-in configuration says. -->
 <CycloneDDS xmlns="https://cdds.io/config">
   <Domain Id="any">
     <General>

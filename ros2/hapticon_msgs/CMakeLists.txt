@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: MIT
 # hapticon_msgs: the message type of Hapticon's rt/hapticon/state topic, for ROS 2 (Humble or
 # Jazzy). Not part of Hapticon's own build: copy or link this folder into a colcon workspace's
-# src/ and `colcon build --packages-select hapticon_msgs` (docs/streams.md, "DDS").
+# src/ and `colcon build --packages-select hapticon_msgs` (docs/dds.md).
 cmake_minimum_required(VERSION 3.8)
 project(hapticon_msgs)
 

@@ -91,7 +91,7 @@ TEST_F(DdsStreamTopics, TheTypeNamesAreExactlyRos2s) {
     return st.current_count == 1;
   }));
   // A reliable reader does not match a best-effort writer (ROS 2 subscribers need the sensor-data
-  // QoS, docs/streams.md): one reader more on the pose topic, the best-effort one.
+  // QoS, docs/dds.md): one reader more on the pose topic, the best-effort one.
   EXPECT_TRUE(test::pollUntil([&] { return pub.matchedReaders() == 2; }));
   dds_subscription_matched_status_t st{};
   dds_get_subscription_matched_status(r, &st);

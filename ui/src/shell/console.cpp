@@ -119,7 +119,7 @@ ParsedOptions parseConsoleOptions(const QStringList& arguments) {
   const QCommandLineOption dds_option(
       QStringLiteral("dds"),
       QStringLiteral("Publish the device's state on DDS (ROS 2 topics) from the Streams tab's DDS "
-                     "group: domain 0, loopback only, 1000 Hz (docs/streams.md, \"DDS\")."));
+                     "group: domain 0, loopback only, 1000 Hz (docs/dds.md)."));
   parser.addOptions({help_option, version_option, device_option, shot_option, tab_option,
                      after_option, connect_option, size_option, rate_option, scenario_option,
                      stats_option, stats_from_option, compare_option, can_option,

@@ -74,7 +74,7 @@ DdsBox::DdsBox(DdsController& dds, QWidget* parent)
   rate_->setToolTip(
       QStringLiteral("At most this rate (0: every cycle). At 4 kHz the DDS "
                      "publisher costs far more than a UDP stream "
-                     "(docs/streams.md, \"DDS beside UDP\")"));
+                     "(docs/dds.md, \"Figures\")"));
   form->addWidget(new QLabel(QStringLiteral("at"), this));
   form->addWidget(rate_);
   form->addSpacing(16);
@@ -96,7 +96,7 @@ DdsBox::DdsBox(DdsController& dds, QWidget* parent)
   note_->setText(
       QStringLiteral("Loopback only (127.0.0.1, multicast off): nothing leaves this machine. "
                      "Publishes %1; reads rt/hapticon/wrench_command. A ROS 2 node needs the "
-                     "same configuration and domain (docs/streams.md, \"DDS\").")
+                     "same configuration and domain (docs/dds.md).")
           .arg(DdsController::topicsText()));
   layout->addWidget(note_);
 

@@ -9,7 +9,7 @@
 //
 // A command is the wrench at the handle point in the base frame (force [N], torque [N·m]);
 // WrenchStamped has no gripper field, so a DDS command never moves the gripper (gripper 0; the
-// gripper torque is the UDP command port's, docs/streams.md says why).
+// gripper torque is the UDP command port's, docs/dds.md says why).
 //
 // Rules, in order, for each sample (the counters and the client are stream::CommandCounts and
 // stream::CommandClient, as for the UDP port):

@@ -11,7 +11,7 @@
 //
 // A ROS 2 node sees the topics when its rmw_cyclonedds_cpp uses the same configuration (its
 // CYCLONEDDS_URI pointing to a file with loopbackConfig()'s text) and the same domain
-// (ROS_DOMAIN_ID); docs/streams.md, "DDS", says how.
+// (ROS_DOMAIN_ID); docs/dds.md says how.
 //
 // One process holds one Cyclone domain per domain id; DdsDomain::open shares it among the
 // publisher, the receivers and the senders of the process (the tests put a publisher and a

@@ -5,7 +5,7 @@
 // geometry_msgs::msg::dds_::PoseStamped_), as rmw_cyclonedds_cpp names them. The types are those
 // of idl/hapticon_ros2.idl (ROS 2 Humble's message definitions, the same in Jazzy).
 //
-// QoS (docs/streams.md, "DDS", says why): the state topics best effort, volatile, keep last 1
+// QoS (docs/dds.md, "QoS", says why): the state topics best effort, volatile, keep last 1
 // (a late sample is worth nothing, a retransmission only delays the next); the command topic's
 // reader best effort, volatile, keep last 16 (every command that arrived while the receiver woke
 // is seen and counted; the engine renders the newest), which matches a reliable writer (ROS 2's

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 #pragma once
-// DdsBox: the Streams tab's "DDS (ROS 2)" group (docs/streams.md, "DDS", "In the console";
+// DdsBox: the Streams tab's "DDS (ROS 2)" group (docs/dds.md, "DDS in the console";
 // docs/console.md, "Streams"). "Publish state" with its rate (0: every cycle; 1000 Hz by
 // default), "Take wrench commands", the domain id, a line saying the configuration (loopback
 // only: 127.0.0.1, multicast off) and the topics, and, refreshed at 5 Hz from the DdsController:

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 #pragma once
-// DdsController: the console's DDS transport (docs/streams.md, "DDS", "In the console"), the
+// DdsController: the console's DDS transport (docs/dds.md, "DDS in the console"), the
 // Streams tab's "DDS (ROS 2)" group. Two switches, each independent of the other:
 //   - publishing: while on and a device is connected, one dds::DdsStatePublisher on one
 //     telemetry subscription of the engine publishes rt/hapticon/pose, twist, accel,
