@@ -137,6 +137,23 @@ class ScenarioBase : public Scenario {
     return Vec6::Zero();
   }
 
+  // The holding controller of `static` (and `push`): gravity compensation at the filtered
+  // positions plus a soft joint-space spring and damper to the set point.
+  static constexpr std::array<double, 7> kHoldStiffness{2.0, 2.0, 2.0, 1.0, 1.0, 1.0, 0.05};
+  static constexpr std::array<double, 7> kHoldDamping{0.05, 0.05, 0.05, 0.03, 0.03, 0.02, 0.001};
+  Vec7 holdingTorque(const DeviceModel& m, double t, const Vec7& q_meas) {
+    filterMeasurement(t, q_meas);
+    const Vec7& q = filter_.position();
+    const Vec7& qd = filter_.velocity();
+    Vec7 tau = Vec7::Zero();
+    tau.head<6>() = gravityCompensation(m, q.head<6>());
+    for (int i = 0; i < kAllJoints; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      tau(i) += kHoldStiffness[k] * (set_point_(i) - q(i)) - kHoldDamping[k] * qd(i);
+    }
+    return tau;
+  }
+
   std::uint64_t seed_;
   double cutoff_hz_;
   double period_ = 1e-3;

@@ -20,9 +20,6 @@ class PushScenario final : public ScenarioBase {
   static constexpr double kStart = 0.3;    // the push starts rising [s]
   static constexpr double kRise = 0.2;     // raised-cosine rise and fall [s]
   static constexpr double kRelease = 1.5;  // the fall starts [s]
-  // The static scenario's holding impedance (its controller, without --enable-force).
-  static constexpr std::array<double, 7> kStiffness{2.0, 2.0, 2.0, 1.0, 1.0, 1.0, 0.05};
-  static constexpr std::array<double, 7> kDamping{0.05, 0.05, 0.05, 0.03, 0.03, 0.02, 0.001};
 
   explicit PushScenario(std::uint64_t seed) : ScenarioBase(seed, kCutoffHz) {}
 
@@ -52,16 +49,7 @@ class PushScenario final : public ScenarioBase {
   }
 
   Vec7 controllerTorque(const DeviceModel& m, double t, const Vec7& q_meas) override {
-    filterMeasurement(t, q_meas);
-    const Vec7& q = filter_.position();
-    const Vec7& qd = filter_.velocity();
-    Vec7 tau = Vec7::Zero();
-    tau.head<6>() = gravityCompensation(m, q.head<6>());
-    for (int i = 0; i < kAllJoints; ++i) {
-      const auto k = static_cast<std::size_t>(i);
-      tau(i) += kStiffness[k] * (set_point_(i) - q(i)) - kDamping[k] * qd(i);
-    }
-    return tau;
+    return holdingTorque(m, t, q_meas);
   }
 
   void configureEncoder(EncoderModel& enc) const override { (void)enc; }

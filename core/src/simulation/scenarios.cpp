@@ -166,8 +166,6 @@ class OperatorScenario final : public ScenarioBase {
 class StaticScenario final : public ScenarioBase {
  public:
   static constexpr double kCutoffHz = 50.0;
-  static constexpr std::array<double, 7> kStiffness{2.0, 2.0, 2.0, 1.0, 1.0, 1.0, 0.05};
-  static constexpr std::array<double, 7> kDamping{0.05, 0.05, 0.05, 0.03, 0.03, 0.02, 0.001};
 
   explicit StaticScenario(std::uint64_t seed) : ScenarioBase(seed, kCutoffHz) {}
 
@@ -185,16 +183,7 @@ class StaticScenario final : public ScenarioBase {
   }
 
   Vec7 controllerTorque(const DeviceModel& m, double t, const Vec7& q_meas) override {
-    filterMeasurement(t, q_meas);
-    const Vec7& q = filter_.position();
-    const Vec7& qd = filter_.velocity();
-    Vec7 tau = Vec7::Zero();
-    tau.head<6>() = gravityCompensation(m, q.head<6>());
-    for (int i = 0; i < kAllJoints; ++i) {
-      const auto k = static_cast<std::size_t>(i);
-      tau(i) += kStiffness[k] * (set_point_(i) - q(i)) - kDamping[k] * qd(i);
-    }
-    return tau;
+    return holdingTorque(m, t, q_meas);
   }
 
   void configureEncoder(EncoderModel& enc) const override {
