@@ -16,6 +16,7 @@
 
 #include "hapticon/ui/shell/style.hpp"
 #include "hapticon/ui/streams/commands_controller.hpp"
+#include "streams/streams_detail.hpp"
 
 namespace hapticon::ui {
 
@@ -23,22 +24,10 @@ namespace {
 
 constexpr int kWrenchColumns = 7;  // fx fy fz nx ny nz gripper
 
-QString row(const QString& name, const QString& value) {
-  return QStringLiteral("<tr><td>%1</td><td>&nbsp;&nbsp;</td><td>%2</td></tr>")
-      .arg(name.toHtmlEscaped(), value);
-}
-
-QString table(const QString& rows) {
-  return QStringLiteral("<table cellspacing='1'>") + rows + QStringLiteral("</table>");
-}
-
-QString bold(const QString& s) {
-  return QStringLiteral("<b>") + s.toHtmlEscaped() + QStringLiteral("</b>");
-}
-
-QString count(std::uint64_t n) {
-  return QString::number(n);
-}
+using status_html::bold;
+using status_html::count;
+using status_html::row;
+using status_html::table;
 
 QString latin1(std::string_view s) {
   return QString::fromLatin1(s.data(), static_cast<qsizetype>(s.size()));

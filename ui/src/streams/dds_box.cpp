@@ -13,27 +13,16 @@
 
 #include "hapticon/ui/shell/style.hpp"
 #include "hapticon/ui/streams/dds_controller.hpp"
+#include "streams/streams_detail.hpp"
 
 namespace hapticon::ui {
 
 namespace {
 
-QString row(const QString& name, const QString& value) {
-  return QStringLiteral("<tr><td>%1</td><td>&nbsp;&nbsp;</td><td>%2</td></tr>")
-      .arg(name.toHtmlEscaped(), value);
-}
-
-QString table(const QString& rows) {
-  return QStringLiteral("<table cellspacing='1'>") + rows + QStringLiteral("</table>");
-}
-
-QString bold(const QString& s) {
-  return QStringLiteral("<b>") + s.toHtmlEscaped() + QStringLiteral("</b>");
-}
-
-QString count(std::uint64_t n) {
-  return QString::number(n);
-}
+using status_html::bold;
+using status_html::count;
+using status_html::row;
+using status_html::table;
 
 QString ageText(double seconds) {
   if (seconds < 10.0) return QStringLiteral("%1 ms ago").arg(seconds * 1e3, 0, 'f', 0);
