@@ -130,8 +130,11 @@ TEST_F(DdsGroup, PublishesTheEnginesStateAndTakesWrenchCommandsThroughTheArbiter
       EXPECT_EQ(got.packet.q[static_cast<std::size_t>(j)], want.q[static_cast<std::size_t>(j)]);
   }
   EXPECT_GE(matched, 10) << "of 20 cycles";
-  dds.refresh();
-  EXPECT_GE(dds.publisher().published, static_cast<std::uint64_t>(matched));
+  // The publisher counts a sample after writing it, so its count may trail the last receipt.
+  EXPECT_TRUE(pollUntil([&] {
+    dds.refresh();
+    return dds.publisher().published >= static_cast<std::uint64_t>(matched);
+  })) << dds.publisher().published << " published, " << matched << " received";
   EXPECT_TRUE(box->publisher()->text().contains(QStringLiteral("publishing at every cycle")));
   // A new rate while publishing restarts the publisher at it.
   box->rate()->setValue(500.0);
