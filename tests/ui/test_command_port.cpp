@@ -29,21 +29,12 @@
 #include "hapticon/ui/streams/streams_controller.hpp"
 #include "hapticon/ui/streams/streams_panel.hpp"
 #include "qt_app.hpp"
+#include "stepped_sim.hpp"
 
 namespace hapticon::ui {
 namespace {
 
-ConnectionSettings stepped() {
-  ConnectionSettings s;
-  s.backend = "sim";
-  s.config.rate_hz = 1000.0;
-  s.config.seed = 3;
-  s.config.options.insert_or_assign("scenario", std::string("static"));
-  s.config.options.insert_or_assign("scenario_controller", std::string("1"));
-  s.mode = EngineMode::Stepped;
-  s.try_realtime = false;
-  return s;
-}
+ConnectionSettings stepped() { return test::steppedStaticSim(); }
 
 // A free port on 127.0.0.1 (bound to port 0 once to find one).
 std::uint16_t freePort() {

@@ -28,6 +28,7 @@
 #include "hapticon/ui/streams/streams_controller.hpp"
 #include "hapticon/ui/streams/streams_panel.hpp"
 #include "qt_app.hpp"
+#include "stepped_sim.hpp"
 
 #ifdef HAPTICON_WITH_DDS
 #include "hapticon/dds/dds_command.hpp"
@@ -46,17 +47,7 @@ class DdsGroup : public ::testing::Test {
 
 #ifdef HAPTICON_WITH_DDS
 
-ConnectionSettings stepped() {
-  ConnectionSettings s;
-  s.backend = "sim";
-  s.config.rate_hz = 1000.0;
-  s.config.seed = 5;
-  s.config.options.insert_or_assign("scenario", std::string("static"));
-  s.config.options.insert_or_assign("scenario_controller", std::string("1"));
-  s.mode = EngineMode::Stepped;
-  s.try_realtime = false;
-  return s;
-}
+ConnectionSettings stepped() { return test::steppedStaticSim(5); }
 
 // Processes events and polls `done` until it holds or about 20 s passed (bounded; no timing
 // asserted).

@@ -19,21 +19,12 @@
 #include "hapticon/ui/session/device_session.hpp"
 #include "hapticon/ui/session/engine_controller.hpp"
 #include "qt_app.hpp"
+#include "stepped_sim.hpp"
 
 namespace hapticon::ui {
 namespace {
 
-ConnectionSettings stepped() {
-  ConnectionSettings s;
-  s.backend = "sim";
-  s.config.rate_hz = 1000.0;
-  s.config.seed = 3;
-  s.config.options.insert_or_assign("scenario", std::string("static"));
-  s.config.options.insert_or_assign("scenario_controller", std::string("1"));
-  s.mode = EngineMode::Stepped;
-  s.try_realtime = false;
-  return s;
-}
+ConnectionSettings stepped() { return test::steppedStaticSim(); }
 
 class HapticsTab : public ::testing::Test {
  protected:
