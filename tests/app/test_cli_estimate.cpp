@@ -242,7 +242,7 @@ TEST(CliEstimate, TakesTheTuningRuleFromTheRecordingsScenario) {
 
   {
     std::ofstream bad(csv + ".meta.json");
-    bad << "{\"format\": \"hapticon-recording-meta\", \"scenario\": 3}";
+    bad << "{\"format\": \"hapticon-recording-meta\", \"version\": 1, \"scenario\": 3}";
   }
   r = run({"estimate", "--input", csv, "--out", out});
   EXPECT_EQ(r.code, 2);

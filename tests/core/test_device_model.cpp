@@ -327,7 +327,10 @@ TEST(DeviceModelErrors, NonFiniteNumber) {
   std::string text = referenceJson().dump();
   const std::string from = "\"forearm\":0.2";
   text.replace(text.find(from), from.size(), "\"forearm\":1e999");
-  EXPECT_THAT(errorOf(text), HasSubstr("reference.json: malformed JSON: number overflow"));
+  // The place is named: the number's first byte.
+  const std::size_t column = text.find("1e999") + 1;
+  EXPECT_THAT(errorOf(text), HasSubstr("reference.json: line 1, column " + std::to_string(column) +
+                                       ": malformed JSON: number overflow"));
 }
 
 TEST(DeviceModelErrors, NegativeOrZeroMass) {
@@ -424,7 +427,9 @@ TEST(DeviceModelErrors, MissingFile) {
     loadDeviceModel(path);
     FAIL() << "no error";
   } catch (const DeviceModelError& e) {
-    EXPECT_EQ(std::string(e.what()), path + ": cannot open file: no such file");
+    EXPECT_EQ(std::string(e.what()), path +
+                                         ": cannot open file: No such file or directory; "
+                                         "expected a device description (JSON)");
     EXPECT_EQ(e.file(), path);
     EXPECT_EQ(e.field(), "");
   }

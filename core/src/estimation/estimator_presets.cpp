@@ -8,6 +8,9 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "hapticon/core/util/input_file.hpp"
+#include "hapticon/core/util/json_input.hpp"
+
 namespace hapticon::core {
 
 namespace {
@@ -102,9 +105,9 @@ std::string presetToJson(const EstimatorPreset& preset) {
 EstimatorPreset presetFromJson(const std::string& text, const std::string& origin) {
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw PresetError(origin + ": malformed JSON: " + e.what());
+    j = parseJsonInput(text);
+  } catch (const JsonInputError& e) {
+    throw PresetError(origin + ": " + e.what());
   }
   auto fail = [&](const std::string& field, const std::string& what) -> PresetError {
     return PresetError(origin + ": " + field + ": " + what);
@@ -149,11 +152,13 @@ void savePreset(const EstimatorPreset& preset, const std::string& path) {
 }
 
 EstimatorPreset loadPreset(const std::string& path) {
-  std::ifstream f(path);
-  if (!f) throw PresetError(path + ": cannot open for reading");
-  std::ostringstream os;
-  os << f.rdbuf();
-  return presetFromJson(os.str(), path);
+  std::string text;
+  try {
+    text = readInputFile(path, kMaxJsonFileBytes, "a preset file (JSON)");
+  } catch (const InputFileError& e) {
+    throw PresetError(e.what());
+  }
+  return presetFromJson(text, path);
 }
 
 std::string tuningForScenario(std::string_view scenario) {

@@ -90,7 +90,8 @@ void validate(const HapticScene& s, const SceneLimits& limits) {
     checkRange(el + ".damping", b, 0.0, limits.max_damping, "N*s/m");
   };
   checkPoint("wall.point", s.wall.point);
-  const double n = s.wall.normal.norm();
+  // stableNorm: (1e308, 1e308, 0) is a direction like any other; norm() would overflow to inf.
+  const double n = s.wall.normal.stableNorm();
   if (!finite(s.wall.normal) || !(n > 1e-9)) {
     throw SceneError("wall.normal",
                      "expected a non-zero finite direction, got " + vec(s.wall.normal));
@@ -115,8 +116,8 @@ Vec6 wrench(const HapticScene& s, const Vec3& p, const Vec3& v, SceneContact* co
   SceneContact c;
   Vec3 f = Vec3::Zero();
   if (s.wall.enabled) {
-    const double nn = s.wall.normal.norm();
-    if (nn > 1e-9) {
+    const double nn = s.wall.normal.stableNorm();  // no overflow for huge components
+    if (nn > 1e-9 && std::isfinite(nn)) {
       const Vec3 n = s.wall.normal / nn;
       const double d = -n.dot(p - s.wall.point);
       if (d > 0.0) {

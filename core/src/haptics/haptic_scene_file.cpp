@@ -1,11 +1,7 @@
 // SPDX-License-Identifier: MIT
 // The haptic scene's JSON file (docs/haptics.md, "Scene file") and its dotted-key parameters
 // (`run --scene-param wall.stiffness=1500`).
-#include <cerrno>
 #include <cmath>
-#include <cstring>
-#include <fstream>
-#include <iterator>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
@@ -13,6 +9,8 @@
 #include <vector>
 
 #include "hapticon/core/haptics/haptic_scene.hpp"
+#include "hapticon/core/util/input_file.hpp"
+#include "hapticon/core/util/json_input.hpp"
 
 namespace hapticon::core {
 
@@ -22,6 +20,8 @@ using Json = nlohmann::json;
 
 constexpr const char* kFormat = "hapticon-haptic-scene";
 constexpr int kVersion = 1;
+// A scene file is a few hundred bytes; anything this large is the wrong file.
+constexpr std::uintmax_t kMaxSceneFileBytes = 1u << 20;
 
 std::string describe(const Json& j) {
   std::string s = j.dump();
@@ -119,11 +119,16 @@ double parseNumber(const std::string& key, const std::string& text) {
 }
 
 Vec3 parseVec3(const std::string& key, const std::string& text) {
+  // Split at every comma, keeping empty items: "0,0,0," has four, the last one empty.
   std::vector<std::string> parts;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ','))
-    parts.push_back(item);
+  std::size_t start = 0;
+  for (;;) {
+    const std::size_t comma = text.find(',', start);
+    parts.push_back(
+        text.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
   if (parts.size() != 3) {
     throw SceneError(key, "expected 3 comma-separated numbers [m], got '" + text + "'");
   }
@@ -145,9 +150,9 @@ HapticScene parseHapticScene(const std::string& json_text, const std::string& or
                              const SceneLimits& limits) {
   Json doc;
   try {
-    doc = Json::parse(json_text);
-  } catch (const Json::parse_error& e) {
-    throw SceneError(origin, std::string("not valid JSON: ") + e.what());
+    doc = parseJsonInput(json_text);
+  } catch (const JsonInputError& e) {
+    throw SceneError(origin + ": " + e.where(), e.message());
   }
   const Reader r(origin);
   r.keys(doc, "", {"format", "version", "relative", "max_force", "wall", "sphere", "spring"});
@@ -197,9 +202,12 @@ HapticScene parseHapticScene(const std::string& json_text, const std::string& or
 }
 
 HapticScene loadHapticScene(const std::string& path, const SceneLimits& limits) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw SceneError(path, std::string("cannot open file: ") + std::strerror(errno));
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::string text;
+  try {
+    text = readInputFile(path, kMaxSceneFileBytes, "a scene file (JSON)");
+  } catch (const InputFileError& e) {
+    throw SceneError(e.path(), e.message());
+  }
   return parseHapticScene(text, path, limits);
 }
 

@@ -4,14 +4,10 @@
 // joint limits are ordered, the inertias are physical).
 
 #include <Eigen/Eigenvalues>
-#include <cerrno>
 #include <cmath>
-#include <cstring>
-#include <filesystem>
-#include <fstream>
-#include <iterator>
 
 #include "hapticon/core/model/device_model.hpp"
+#include "hapticon/core/util/input_file.hpp"
 #include "model/device_model_detail.hpp"
 
 namespace hapticon::core {
@@ -20,7 +16,7 @@ namespace detail {
 namespace {
 
 // Descriptions are a few kilobytes; anything this large is the wrong file.
-constexpr std::uintmax_t kMaxFileBytes = 16u * 1024u * 1024u;
+constexpr std::uintmax_t kMaxFileBytes = kMaxJsonFileBytes;
 // Lengths beyond this are almost certainly millimetres written as metres.
 constexpr double kMaxLength = 10.0;  // [m]
 
@@ -224,8 +220,7 @@ DeviceModel readModel(const Json& doc, const std::string& origin) {
       x.force_cap = toVec(c.numbers<3>("force_cap_n", nonNegative("N", 1000.0)));
     if (c.has("torque_cap_nm"))
       x.torque_cap = toVec(c.numbers<3>("torque_cap_nm", nonNegative("N·m", 100.0)));
-    if (c.has("gripper_cap_n"))
-      x.gripper_cap = c.number("gripper_cap_n", nonNegative("N", 1000.0));
+    if (c.has("gripper_cap_n")) x.gripper_cap = c.number("gripper_cap_n", nonNegative("N", 1000.0));
     if (c.has("gripper_lever_m"))
       x.gripper_lever = c.number("gripper_lever_m", range(0.001, 0.2, "m"));
     if (c.has("force_rate_n_per_s"))
@@ -270,26 +265,11 @@ DeviceModel parseDeviceModel(const std::string& json_text, const std::string& or
 }
 
 DeviceModel loadDeviceModel(const std::string& path) {
-  std::error_code ec;
-  const auto status = std::filesystem::status(path, ec);
-  if (ec || !std::filesystem::exists(status)) {
-    throw DeviceModelError(path, "", "cannot open file: no such file");
-  }
-  if (!std::filesystem::is_regular_file(status)) {
-    throw DeviceModelError(path, "", "cannot open file: not a regular file");
-  }
-  const auto size = std::filesystem::file_size(path, ec);
-  if (!ec && size > detail::kMaxFileBytes) {
-    throw DeviceModelError(
-        path, "", "file too large for a device description (" + std::to_string(size) + " bytes)");
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    throw DeviceModelError(path, "", std::string("cannot open file: ") + std::strerror(errno));
-  }
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) {
-    throw DeviceModelError(path, "", std::string("cannot read file: ") + std::strerror(errno));
+  std::string text;
+  try {
+    text = readInputFile(path, detail::kMaxFileBytes, "a device description (JSON)");
+  } catch (const InputFileError& e) {
+    throw DeviceModelError(path, "", e.message());
   }
   return parseDeviceModel(text, path);
 }

@@ -1,15 +1,16 @@
 // SPDX-License-Identifier: MIT
 // Reading device description files field by field (docs/device-description.md): the JSON
-// pointer bookkeeping, the number checks, and the parse that rejects a key written twice.
+// pointer bookkeeping, the number checks, and the parse (core/util/json_input.hpp: bounded
+// depth, a key written twice refused).
 //
 // Unknown fields are rejected at every level, before the known ones are read, so that a
 // misspelt key is reported as such rather than as a missing one.
 
 #include <algorithm>
 #include <cassert>
-#include <set>
 #include <sstream>
 
+#include "hapticon/core/util/json_input.hpp"
 #include "model/device_model_detail.hpp"
 
 namespace hapticon::core::detail {
@@ -136,99 +137,16 @@ ObjectReader ObjectReader::object(const std::string& key, std::vector<std::strin
   return child;
 }
 
-namespace {
-
-// Records the first key that appears twice in one object (nlohmann keeps the last silently),
-// with its JSON pointer.
-class DuplicateKeyFinder {
- public:
-  bool operator()(int /*depth*/, Json::parse_event_t event, Json& parsed) {
-    using Event = Json::parse_event_t;
-    switch (event) {
-      case Event::object_start:
-      case Event::array_start:
-        beginElement();
-        frames_.push_back(Frame{event == Event::object_start, {}, {}, -1});
-        break;
-      case Event::object_end:
-      case Event::array_end:
-        frames_.pop_back();
-        break;
-      case Event::key: {
-        Frame& top = frames_.back();
-        top.key = parsed.get<std::string>();
-        if (!top.keys.insert(top.key).second && duplicate_.empty()) {
-          duplicate_ = pointer();
-          duplicate_key_ = top.key;
-        }
-        break;
-      }
-      case Event::value:
-        beginElement();
-        break;
-    }
-    return true;
-  }
-
-  const std::string& duplicate() const { return duplicate_; }
-  const std::string& duplicateKey() const { return duplicate_key_; }
-
- private:
-  struct Frame {
-    bool is_object;
-    std::set<std::string> keys;
-    std::string key;
-    long index;
-  };
-
-  void beginElement() {
-    if (!frames_.empty() && !frames_.back().is_object) ++frames_.back().index;
-  }
-
-  std::string pointer() const {
-    std::string p;
-    for (const Frame& f : frames_) {
-      p += "/" + (f.is_object ? escapePointerToken(f.key) : std::to_string(f.index));
-    }
-    return p;
-  }
-
-  std::vector<Frame> frames_;
-  std::string duplicate_;
-  std::string duplicate_key_;
-};
-
-}  // namespace
-
 Json parseJson(const std::string& text, const std::string& origin) {
-  DuplicateKeyFinder duplicates;
-  Json doc;
   try {
-    doc = Json::parse(text, std::ref(duplicates));
-  } catch (const nlohmann::json::parse_error& e) {
-    // nlohmann's text: "[json.exception.parse_error.101] parse error at line L, column C: ...".
-    std::string message = e.what();
-    const auto at = message.find("line ");
-    const auto colon = at == std::string::npos ? std::string::npos : message.find(": ", at);
-    if (colon != std::string::npos) {
-      message = message.substr(at, colon - at) + ": malformed JSON: " + message.substr(colon + 2);
-    } else {
-      message = "malformed JSON: " + message;
+    return parseOrderedJsonInput(text);
+  } catch (const JsonInputError& e) {
+    // A duplicate key has a pointer; every other problem a line and column.
+    if (e.kind() == JsonInputError::Kind::kDuplicateKey) {
+      throw DeviceModelError(origin, e.where(), e.message());
     }
-    throw DeviceModelError(origin, "", message);
-  } catch (const nlohmann::json::exception& e) {
-    // E.g. "number overflow parsing '1e999'": JSON has no infinities.
-    std::string message = e.what();
-    const auto bracket = message.find("] ");
-    if (bracket != std::string::npos) message = message.substr(bracket + 2);
-    throw DeviceModelError(origin, "", "malformed JSON: " + message);
+    throw DeviceModelError(origin, "", e.what());
   }
-  if (!duplicates.duplicate().empty()) {
-    throw DeviceModelError(origin, duplicates.duplicate(),
-                           "field \"" + duplicates.duplicateKey() +
-                               "\" appears twice in the same object; expected it once");
-  }
-  return doc;
 }
 
 }  // namespace hapticon::core::detail

@@ -9,6 +9,8 @@
 #include <sstream>
 #include <system_error>
 
+#include "hapticon/core/util/input_file.hpp"
+
 namespace hapticon::core {
 
 namespace {
@@ -180,19 +182,22 @@ void CsvWriter::close() {
 // Recording
 
 Recording Recording::read(const std::string& path, const std::vector<std::string>& required) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    throw RecordingCsvError(path, 0, 0, std::string("cannot open: ") + std::strerror(errno));
+  std::string text;
+  try {
+    text = readInputFile(path, kMaxRecordingFileBytes, "a recording (CSV)");
+  } catch (const InputFileError& e) {
+    throw RecordingCsvError(path, 0, 0, e.message());
   }
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return parse(ss.str(), path, required);
+  return parse(text, path, required);
 }
 
 Recording Recording::parse(std::string_view text, const std::string& origin,
                            const std::vector<std::string>& required) {
   Recording r;
   r.origin_ = origin;
+  // A UTF-8 byte order mark is not part of the first column's name (scene and description files
+  // accept one too).
+  text = stripUtf8Bom(text);
   std::size_t pos = 0;
   std::size_t line_no = 0;
   auto nextLine = [&](std::string_view& line) {

@@ -24,8 +24,12 @@ class RecordingMetaError : public std::runtime_error {
 // csv_path + ".meta.json".
 std::string recordingMetaPath(const std::string& csv_path);
 // The scenario the sidecar of `csv_path` names; empty when there is no sidecar. Throws
-// RecordingMetaError for a sidecar that cannot be read, is not JSON, is not a
-// hapticon-recording-meta object or has no string "scenario".
+// RecordingMetaError for a sidecar that is not a regular file of at most 1 MiB, is not JSON, is
+// not a hapticon-recording-meta object of version 1, names no known scenario, has a field of the
+// wrong type (seed: a non-negative integer; rate_hz, duration_s: positive numbers) or an unknown
+// field.
 std::string recordingScenario(const std::string& csv_path);
+// The same checks on a sidecar's text; `path` names it in errors.
+std::string parseRecordingScenario(const std::string& text, const std::string& path);
 
 }  // namespace hapticon::core
