@@ -77,11 +77,6 @@ int openChecked(const std::string& path, std::uintmax_t max_bytes, std::string_v
 
 }  // namespace
 
-void checkInputFile(const std::string& path, std::uintmax_t max_bytes, std::string_view kind) {
-  std::uintmax_t size = 0;
-  const Descriptor fd(openChecked(path, max_bytes, kind, size));
-}
-
 std::string readInputFile(const std::string& path, std::uintmax_t max_bytes,
                           std::string_view kind) {
   std::uintmax_t size = 0;

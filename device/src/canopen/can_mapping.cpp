@@ -9,6 +9,7 @@
 #include <set>
 
 #include "hapticon/core/model/types.hpp"
+#include "hapticon/core/util/json_input.hpp"
 
 namespace {
 constexpr double kTwoPi = 6.283185307179586476925286766559;
@@ -252,9 +253,9 @@ CanopenMapping parseCanMapping(const std::string& json_text, const std::string& 
   const Parser p(origin);
   Json doc;
   try {
-    doc = Json::parse(json_text);
-  } catch (const Json::exception& e) {
-    p.fail("", std::string("expected the CAN mapping as a JSON object: ") + e.what());
+    doc = core::parseJsonInput(json_text);
+  } catch (const core::JsonInputError& e) {
+    p.fail("", e.what());
   }
   p.keys(doc, "",
          {"load_limit_percent", "heartbeat_producer_ms", "heartbeat_timeout_ms", "sdo_timeout_ms",

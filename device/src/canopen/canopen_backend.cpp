@@ -1,32 +1,34 @@
 // SPDX-License-Identifier: MIT
 // The "canopen" entry of the core backend registry and the CAN mapping file loader.
 
-#include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <stdexcept>
 
+#include "hapticon/core/util/input_file.hpp"
+#include "hapticon/core/util/json_input.hpp"
 #include "hapticon/device/canopen/canopen_device.hpp"
 
 namespace hapticon::device {
 
 CanopenMapping loadCanMappingFile(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw core::DeviceModelError(path, "", "cannot open the CAN mapping file");
-  std::stringstream ss;
-  ss << in.rdbuf();
+  std::string text;
   nlohmann::json doc;
   try {
-    doc = nlohmann::json::parse(ss.str());
-  } catch (const nlohmann::json::exception& e) {
-    throw core::DeviceModelError(path, "", std::string("malformed JSON: ") + e.what());
+    text =
+        core::readInputFile(path, core::kMaxJsonFileBytes, "a CAN mapping or description (JSON)");
+    doc = core::parseJsonInput(text);
+  } catch (const core::InputFileError& e) {
+    throw core::DeviceModelError(path, "", e.message());
+  } catch (const core::JsonInputError& e) {
+    throw core::DeviceModelError(path, "", e.what());
   }
   if (doc.is_object() && doc.contains("format_version")) {
-    const core::DeviceModel m = core::parseDeviceModel(ss.str(), path);
+    const core::DeviceModel m = core::parseDeviceModel(text, path);
     return canMappingOf(m);
   }
+  // The depth is bounded by the parse above, so the dump cannot run out of stack.
   if (doc.is_object() && doc.contains("can")) return parseCanMapping(doc["can"].dump(), path);
-  return parseCanMapping(ss.str(), path);
+  return parseCanMapping(text, path);
 }
 
 void registerCanopenBackend() {

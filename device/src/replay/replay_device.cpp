@@ -4,9 +4,11 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 
+#include "hapticon/core/engine/engine.hpp"
 #include "hapticon/core/recording/recording_csv.hpp"
 
 namespace hapticon::device {
@@ -38,6 +40,15 @@ ReplayDevice::ReplayDevice(const core::DeviceModel& model, ReplayOptions options
   // Everything is read and checked before anything is kept: a bad file leaves nothing behind.
   const core::Recording rec = core::Recording::read(options_.input, core::recordingInputColumns());
   const double rate = core::recordingRate(rec);
+  // The engine runs at the recording's rate: one it cannot run at is the file's fault.
+  if (!(rate >= core::kMinEngineRate && rate <= core::kMaxEngineRate)) {
+    char text[160];
+    std::snprintf(text, sizeof text,
+                  "the t column's sample rate is %.6g Hz (expected %g to %g Hz, the rates the "
+                  "engine runs at)",
+                  rate, core::kMinEngineRate, core::kMaxEngineRate);
+    throw core::RecordingCsvError(options_.input, 0, 0, text);
+  }
   const bool truth = rec.hasTruth();
   std::vector<std::string> used = core::recordingInputColumns();
   if (truth) {

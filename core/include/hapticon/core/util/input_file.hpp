@@ -29,7 +29,8 @@ class InputFileError : public std::runtime_error {
 };
 
 // Size bounds of the files the product reads [bytes]: each far above any real file of its kind.
-inline constexpr std::uintmax_t kMaxJsonFileBytes = 16u << 20;         // descriptions, scenes
+inline constexpr std::uintmax_t kMaxJsonFileBytes = 16u
+                                                    << 20;  // descriptions, CAN mappings, presets
 inline constexpr std::uintmax_t kMaxSidecarFileBytes = 1u << 20;       // FILE.csv.meta.json
 inline constexpr std::uintmax_t kMaxRecordingFileBytes = 1024u << 20;  // CSV recordings
 inline constexpr std::uintmax_t kMaxCandumpFileBytes = 256u << 20;     // candump logs
@@ -38,10 +39,6 @@ inline constexpr std::uintmax_t kMaxCandumpFileBytes = 256u << 20;     // candum
 // is not a regular file (a directory, a named pipe, a device: refused without blocking), or is
 // larger than `max_bytes`; `kind` names what the file should be ("a scene file") in the message.
 std::string readInputFile(const std::string& path, std::uintmax_t max_bytes, std::string_view kind);
-
-// The same checks without reading, for a reader that streams the file itself: throws as
-// readInputFile does.
-void checkInputFile(const std::string& path, std::uintmax_t max_bytes, std::string_view kind);
 
 // `text` without a leading UTF-8 byte order mark (EF BB BF), which some editors write.
 std::string_view stripUtf8Bom(std::string_view text);
