@@ -24,7 +24,8 @@ using detail::putUint;
 using nlohmann::json;
 
 DecodeResult finiteAll(const CommandPacket& p) {
-  if (!std::isfinite(p.t_send)) return {DecodeError::BadValue, "t_send"};
+  // CLOCK_MONOTONIC seconds (0: unknown) are never negative, and never beyond the bound.
+  if (!(p.t_send >= 0.0 && p.t_send <= kMaxCommandTSend)) return {DecodeError::BadValue, "t_send"};
   for (double w : p.wrench) {
     if (!std::isfinite(w)) return {DecodeError::BadValue, "wrench"};
   }

@@ -29,7 +29,7 @@ std::uint64_t CommandCounts::malformedTotal() const {
 }
 
 std::uint64_t CommandCounts::droppedTotal() const {
-  return malformedTotal() + duplicate + out_of_order + stale + other_sender;
+  return malformedTotal() + duplicate + out_of_order + stale + future + other_sender;
 }
 
 CommandReceiver::CommandReceiver(const Endpoint& at, Sink sink, CommandReceiverOptions options)
@@ -123,10 +123,15 @@ bool CommandReceiver::process(std::span<const std::uint8_t> bytes, const SourceA
     have_seq_ = true;
     client_.last_seq = p.seq;
     client_.last_receipt = now;
-    if (options_.stale_s > 0.0 && p.t_send > 0.0 && isLoopback(from.address) &&
-        now - p.t_send > options_.stale_s) {
-      ++counts_.stale;
-      return false;
+    if (options_.stale_s > 0.0 && p.t_send > 0.0 && isLoopback(from.address)) {
+      if (now - p.t_send > options_.stale_s) {
+        ++counts_.stale;
+        return false;
+      }
+      if (p.t_send - now > options_.stale_s) {
+        ++counts_.future;
+        return false;
+      }
     }
     ++counts_.accepted;
     ++client_.accepted;

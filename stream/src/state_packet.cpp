@@ -91,6 +91,10 @@ std::string_view toString(DecodeError e) {
       return "wrong_length";
     case DecodeError::BadValue:
       return "bad_value";
+    case DecodeError::TrailingData:
+      return "trailing_data";
+    case DecodeError::DuplicateKey:
+      return "duplicate_key";
   }
   return "unknown";
 }

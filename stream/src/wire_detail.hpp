@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <string_view>
 
+#include "hapticon/core/util/json_input.hpp"
 #include "hapticon/stream/state_packet.hpp"
 
 namespace hapticon::stream::detail {
@@ -34,17 +35,34 @@ inline double getDouble(const std::uint8_t* p) {
   return std::bit_cast<double>(getUint<std::uint64_t>(p));
 }
 
-// Parses one JSON datagram into `doc`: Truncated when the text stops early, NotJson when it is
-// not JSON, also for a number beyond a double's range (nlohmann's out_of_range, e.g. 1e999),
-// which must never escape a decoder. Does not check the size or that it is an object.
+// Nesting a packet may have: the state packet's arrays in its object are 2 levels.
+inline constexpr int kMaxDatagramDepth = 4;
+
+// Parses one JSON datagram into `doc` (core::parseJsonInput): Truncated when the text stops
+// before the value does, TrailingData for anything after it (a NUL byte included), DuplicateKey
+// for a key twice in one object, NotJson when it is not JSON, nested deeper than
+// kMaxDatagramDepth or has a number beyond a double's range (1e999). Never throws. Does not
+// check the size or that it is an object.
 inline DecodeResult parseJsonDatagram(std::string_view text, nlohmann::json& doc) {
+  using Kind = core::JsonInputError::Kind;
   try {
-    doc = nlohmann::json::parse(text.begin(), text.end());
-  } catch (const nlohmann::json::parse_error& e) {
-    if (e.byte >= text.size()) return {DecodeError::Truncated, "the JSON text ends early"};
+    doc = core::parseJsonInput(text, kMaxDatagramDepth);
+  } catch (const core::JsonInputError& e) {
+    switch (e.kind()) {
+      case Kind::kTruncated:
+        return {DecodeError::Truncated, "the JSON text ends early"};
+      case Kind::kTrailingData:
+        return {DecodeError::TrailingData, "more after the JSON object"};
+      case Kind::kDuplicateKey:
+        return {DecodeError::DuplicateKey, "a key twice in one object"};
+      case Kind::kOutOfRange:
+        return {DecodeError::NotJson, "not valid JSON (a number out of range)"};
+      case Kind::kTooDeep:
+        return {DecodeError::NotJson, "not valid JSON (nested too deeply)"};
+      case Kind::kMalformed:
+        break;
+    }
     return {DecodeError::NotJson, "not valid JSON"};
-  } catch (const nlohmann::json::exception&) {
-    return {DecodeError::NotJson, "not valid JSON (a number out of range)"};
   }
   return {};
 }

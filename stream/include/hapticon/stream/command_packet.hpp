@@ -9,10 +9,10 @@
 //     wrench, gripper.
 // The wrench is at the handle point in the base frame (f [N]; n [N·m]); gripper is the gripper
 // force at its finger pad [N], positive toward opening (the device renders it on joint 7 through
-// the description's commands.gripper_lever_m); t_send is the sender's CLOCK_MONOTONIC at sending [s] (0: unknown).
-// Every number must be finite. The decoders are strict and never throw: a malformed, truncated,
-// oversized or wrong-version packet gives a DecodeError (state_packet.hpp) and the field at
-// fault.
+// the description's commands.gripper_lever_m); t_send is the sender's CLOCK_MONOTONIC at sending
+// [s] (0: unknown). Every number must be finite. The decoders are strict and never throw: a
+// malformed, truncated, oversized or wrong-version packet gives a DecodeError (state_packet.hpp)
+// and the field at fault.
 //
 // Threads: plain functions, any thread.
 
@@ -29,6 +29,10 @@ namespace hapticon::stream {
 inline constexpr std::uint16_t kCommandPacketVersion = 1;
 inline constexpr std::size_t kCommandBinarySize = 80;
 inline constexpr std::size_t kMaxCommandJsonSize = 1024;
+// The largest t_send a decoder accepts [s]: CLOCK_MONOTONIC counts from boot, and no machine runs
+// 30 years; a larger or negative one is refused (bad_value "t_send"), so it cannot skip the
+// receiver's staleness check.
+inline constexpr double kMaxCommandTSend = 1e9;
 inline constexpr std::array<char, 4> kCommandMagic{'H', 'P', 'T', 'C'};
 
 // Binary layout, version 1 (offsets in bytes).

@@ -14,7 +14,9 @@
 //   - sequence: a seq equal to the owner's last is a duplicate, a smaller one out of order: both
 //     dropped;
 //   - stale: a command whose t_send (sender's CLOCK_MONOTONIC, checked only for a loopback
-//     sender, which shares the clock) is older than `stale_s` on arrival is dropped.
+//     sender, which shares the clock) is older than `stale_s` on arrival is dropped;
+//   - future: one whose t_send is more than `stale_s` ahead of the receiver's clock (a clock that
+//     is not the one it claims, which would skip the stale check) is dropped.
 //
 // Threads: start()/stop() and the destructor on one control thread; status() from any thread
 // (a short mutex the receiving thread takes once per datagram); the sink runs on the receiving
@@ -49,6 +51,7 @@ struct CommandCounts {
   std::uint64_t duplicate = 0;
   std::uint64_t out_of_order = 0;
   std::uint64_t stale = 0;
+  std::uint64_t future = 0;  // loopback t_send ahead of the receiver's clock by more than stale_s
   std::uint64_t other_sender = 0;
   std::uint64_t senders = 0;  // owners so far
   std::uint64_t malformedTotal() const;

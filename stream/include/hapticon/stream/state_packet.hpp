@@ -119,8 +119,10 @@ enum class DecodeError : std::uint8_t {
   WrongType,     // JSON: a value of the wrong type
   WrongLength,   // JSON: an array of the wrong length
   BadValue,      // a value out of its range (state, flags, reserved bits, seq, ...)
+  TrailingData,  // JSON: anything after the complete object (a NUL byte included)
+  DuplicateKey,  // JSON: a key twice in one object
 };
-inline constexpr std::size_t kDecodeErrorCount = 11;
+inline constexpr std::size_t kDecodeErrorCount = 13;
 std::string_view toString(DecodeError e);  // "truncated", "oversized", "bad_magic", ...
 
 struct DecodeResult {
