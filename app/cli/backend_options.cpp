@@ -7,6 +7,7 @@
 #include "cli_app.hpp"
 #include "hapticon/core/recording/recording_csv.hpp"
 #include "hapticon/device/backends.hpp"
+#include "option_checks.hpp"
 
 namespace hapticon::cli {
 
@@ -26,13 +27,14 @@ void addBackendOptions(CLI::App* sub, BackendOptions& o) {
                 "--lockstep: immune to the emulator's scheduling)");
   sub->add_option("--tpdo-wait-ms", o.tpdo_wait_ms,
                   "canopen: wait for the drives' TPDOs after each SYNC [ms] (default 0.6 period; "
-                  "lock-step 300)");
+                  "lock-step 300)")
+      ->check(positiveUpTo(1000.0));
   sub->add_option("--max-missed", o.max_missed,
                   "canopen: consecutive SYNCs a drive may miss (late samples: the engine runs on "
                   "its prediction and ramps the torque toward zero) before the fault 'TPDO "
                   "missing' (default: the count within 2 ms, 2 at 1 kHz, 4 at 2 kHz; 0: fault at "
                   "the first)")
-      ->check(CLI::Range(0, 1000));
+      ->check(integerIn(0, 1000));
 }
 
 void addReplayOptions(CLI::App* sub, BackendOptions& o) {
@@ -41,7 +43,8 @@ void addReplayOptions(CLI::App* sub, BackendOptions& o) {
                   "its rate replaces --rate)");
   sub->add_option("--speed", o.speed,
                   "replay: wall-clock pace, 0.1 to 10 (1: the recording's own timing; free run "
-                  "ignores it)");
+                  "ignores it)")
+      ->check(finiteIn(0.1, 10.0));
   sub->add_flag("--loop", o.loop,
                 "replay: start over at the end (the estimators restart); needs --duration");
 }

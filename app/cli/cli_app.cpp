@@ -9,8 +9,11 @@
 #include <iostream>
 #include <sstream>
 
+#include "hapticon/core/haptics/haptic_scene.hpp"
 #include "hapticon/core/recording/recording_csv.hpp"
 #include "hapticon/core/recording/recording_meta.hpp"
+#include "hapticon/core/util/input_file.hpp"
+#include "hapticon/core/util/json_input.hpp"
 #include "hapticon/version.hpp"
 
 namespace hapticon::cli {
@@ -137,9 +140,7 @@ std::vector<double> parseNumberList(const std::string& text, std::size_t min_cou
   return values;
 }
 
-int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
-  CliContext ctx(out, err);
-  CLI::App app{"hapticon-cli: headless Hapticon (JSON on stdout, SI units)", "hapticon-cli"};
+void configureCli(CLI::App& app, CliContext& ctx) {
   app.option_defaults()->always_capture_default();
   app.add_option("--device", ctx.device_path,
                  "Device description file (JSON; default: the reference device). May be given "
@@ -169,6 +170,12 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
   registerCanCommands(app, ctx);
   registerStreamCommands(app, ctx);
   registerSendWrenchCommands(app, ctx);
+}
+
+int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
+  CliContext ctx(out, err);
+  CLI::App app{"hapticon-cli: headless Hapticon (JSON on stdout, SI units)", "hapticon-cli"};
+  configureCli(app, ctx);
 
   try {
     app.parse(argc, argv);
@@ -218,6 +225,25 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
   } catch (const core::DeviceModelError& e) {
     err << "hapticon-cli: " << (ctx.device_path.empty() ? "" : "--device: ") << oneLine(e.what())
         << '\n';
+    return 2;
+  } catch (const core::InputFileError& e) {
+    // Every reader's error is bad input: the file, the place and what was expected.
+    err << "hapticon-cli: " << oneLine(e.what()) << '\n';
+    return 2;
+  } catch (const core::JsonInputError& e) {
+    err << "hapticon-cli: " << oneLine(e.what()) << '\n';
+    return 2;
+  } catch (const core::RecordingCsvError& e) {
+    err << "hapticon-cli: " << oneLine(e.what()) << '\n';
+    return 2;
+  } catch (const core::RecordingMetaError& e) {
+    err << "hapticon-cli: " << oneLine(e.what()) << '\n';
+    return 2;
+  } catch (const core::SceneError& e) {
+    err << "hapticon-cli: " << oneLine(e.what()) << '\n';
+    return 2;
+  } catch (const core::PresetError& e) {
+    err << "hapticon-cli: " << oneLine(e.what()) << '\n';
     return 2;
   } catch (const std::exception& e) {
     err << "hapticon-cli: error: " << oneLine(e.what()) << '\n';

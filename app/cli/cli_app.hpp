@@ -133,6 +133,9 @@ void registerCanCommands(CLI::App& app, CliContext& ctx);         // busload, ca
 void registerStreamCommands(CLI::App& app, CliContext& ctx);      // stream-echo
 void registerSendWrenchCommands(CLI::App& app, CliContext& ctx);  // send-wrench
 
+// Adds the global options and every subcommand to `app` (what runCli parses; the tests walk
+// its options).
+void configureCli(CLI::App& app, CliContext& ctx);
 // Runs the command line; returns the exit status.
 int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& err);
 

@@ -16,6 +16,7 @@
 
 #include "cli_app.hpp"
 #include "hapticon/core/analysis/analysis.hpp"
+#include "option_checks.hpp"
 
 namespace hapticon::cli {
 namespace {
@@ -199,28 +200,35 @@ void addWorkspace(CLI::App& app, CliContext& ctx) {
       "Workspace Monte Carlo: reachable platform and handle positions, volume (voxels), coverage "
       "of the required workspace, reachable wrist rotation per position");
   sub->add_option("--samples", o->s.samples, "Joint-space draws (joint mode)")
-      ->check(CLI::Range(std::uint64_t(1), std::uint64_t(1) << 40));
-  sub->add_option("--seed", o->s.seed, "Random seed");
+      ->check(unsignedIn(1, std::uint64_t(1) << 40));
+  sub->add_option("--seed", o->s.seed, "Random seed")->check(seedValue());
   sub->add_option("--threads", o->s.threads, "Worker threads (0 = all cores)")
-      ->check(CLI::Range(0U, 1024U));
+      ->check(unsignedIn(0, 1024));
   sub->add_option("--mode", o->mode,
                   "joint: q uniform over the joint-limit box; grid: platform points at the voxel "
                   "centres, inverse kinematics, kept within the joint limits")
       ->check(CLI::IsMember({"joint", "grid"}));
   sub->add_option("--cond-max", o->s.cond_max,
-                  "Keep configurations whose J_d condition number is at most this");
-  sub->add_option("--voxel-mm", o->voxel_mm, "Voxel edge for the volume and coverage [mm]");
+                  "Keep configurations whose J_d condition number is at most this")
+      ->check(finiteIn(1.0, 1e12));
+  sub->add_option("--voxel-mm", o->voxel_mm, "Voxel edge for the volume and coverage [mm]")
+      ->check(positiveUpTo(1000.0));
   sub->add_option("--orientation-cell-mm", o->orientation_cell_mm,
-                  "Cell edge of the orientation-range map [mm]");
-  sub->add_option("--keep", o->s.keep, "Valid samples kept for --out (evenly strided)");
+                  "Cell edge of the orientation-range map [mm]")
+      ->check(positiveUpTo(1000.0));
+  sub->add_option("--keep", o->s.keep, "Valid samples kept for --out (evenly strided)")
+      ->check(unsignedIn(0, 1u << 30));
   sub->add_option("--region", o->region,
                   "Required workspace: sector (cone + cap) or cap (spherical segment)")
       ->check(CLI::IsMember({"sector", "cap"}));
-  sub->add_option("--region-radius-mm", o->radius_mm, "Required workspace: ball radius [mm]");
-  sub->add_option("--region-height-mm", o->height_mm, "Required workspace: cap height [mm]");
+  sub->add_option("--region-radius-mm", o->radius_mm, "Required workspace: ball radius [mm]")
+      ->check(positiveUpTo(10000.0));
+  sub->add_option("--region-height-mm", o->height_mm, "Required workspace: cap height [mm]")
+      ->check(positiveUpTo(20000.0));
   sub->add_option("--apex-z-mm", o->apex_z_mm,
                   "Required workspace apex (ball centre) on the z axis [mm]; default: placed "
-                  "where the coverage is greatest");
+                  "where the coverage is greatest")
+      ->check(finiteIn(-10000.0, 10000.0));
   sub->add_option("--out", o->out, "Write the kept samples as CSV (q [rad], p, h [m], cond)");
   sub->add_flag("--detail", o->detail,
                 "Add the condition-number histogram and the orientation map");
@@ -358,24 +366,27 @@ void addAccuracy(CLI::App& app, CliContext& ctx) {
       "accuracy",
       "Accuracy Monte Carlo: encoder errors propagated through the full forward kinematics "
       "(the paper's Table 1, error maps and distributions)");
-  sub->add_option("--samples", o->s.samples, "Poses")
-      ->check(CLI::Range(std::uint64_t(1), std::uint64_t(1) << 40));
+  sub->add_option("--samples", o->s.samples, "Poses")->check(unsignedIn(1, std::uint64_t(1) << 40));
   sub->add_option("--encoder-arcsec", o->encoder_arcsec,
-                  "Encoder error bound per joint [arcsec] (default: the device's accuracy)");
-  sub->add_option("--seed", o->s.seed, "Random seed");
+                  "Encoder error bound per joint [arcsec] (default: the device's accuracy)")
+      ->check(positiveUpTo(36000.0));
+  sub->add_option("--seed", o->s.seed, "Random seed")->check(seedValue());
   sub->add_option("--threads", o->s.threads, "Worker threads (0 = all cores)")
-      ->check(CLI::Range(0U, 1024U));
+      ->check(unsignedIn(0, 1024));
   sub->add_option("--mode", o->mode,
                   "uniform: errors uniform in [-e, e] per joint; corners: the worst of the 64 "
                   "combinations of +-e")
       ->check(CLI::IsMember({"uniform", "corners"}));
   sub->add_option("--perturbations", o->s.perturbations, "Uniform mode: error draws per pose")
-      ->check(CLI::Range(std::uint64_t(1), std::uint64_t(1) << 20));
+      ->check(unsignedIn(1, std::uint64_t(1) << 20));
   sub->add_option("--cond-max", o->s.cond_max,
-                  "Keep poses whose J_d condition number is at most this");
-  sub->add_option("--map-cell-mm", o->map_cell_mm, "Error-map bin edge [mm]");
-  sub->add_option("--bins", o->s.histogram_bins, "Histogram bins");
-  sub->add_option("--keep", o->s.keep, "Poses kept for --out (evenly strided)");
+                  "Keep poses whose J_d condition number is at most this")
+      ->check(finiteIn(1.0, 1e12));
+  sub->add_option("--map-cell-mm", o->map_cell_mm, "Error-map bin edge [mm]")
+      ->check(positiveUpTo(1000.0));
+  sub->add_option("--bins", o->s.histogram_bins, "Histogram bins")->check(unsignedIn(1, 100000));
+  sub->add_option("--keep", o->s.keep, "Poses kept for --out (evenly strided)")
+      ->check(unsignedIn(0, 1u << 30));
   sub->add_option("--out", o->out, "Write the kept poses and their errors as CSV (SI units)");
   sub->add_flag("--detail", o->detail, "Add the error maps (figure 4) and histograms (figure 5)");
   sub->callback([&ctx, o] { ctx.action = [&ctx, o] { runAccuracyCommand(ctx, *o); }; });
@@ -485,16 +496,18 @@ void addSprings(CLI::App& app, CliContext& ctx) {
                   "Set position theta*_1..3 [rad], comma-separated (default: home 0,0,0)");
   sub->add_option("--set-wrist", o->set_wrist, "Wrist q4..q6 at the set position [rad]");
   sub->add_option("--samples", o->s.samples, "Workspace samples")
-      ->check(CLI::Range(std::uint64_t(1), std::uint64_t(1) << 36));
-  sub->add_option("--seed", o->s.seed, "Random seed");
+      ->check(unsignedIn(1, std::uint64_t(1) << 36));
+  sub->add_option("--seed", o->s.seed, "Random seed")->check(seedValue());
   sub->add_option("--threads", o->s.threads, "Worker threads (0 = all cores)")
-      ->check(CLI::Range(0U, 1024U));
+      ->check(unsignedIn(0, 1024));
   sub->add_option("--cond-max", o->s.cond_max,
-                  "Keep samples whose J_d condition number is at most this");
+                  "Keep samples whose J_d condition number is at most this")
+      ->check(finiteIn(1.0, 1e12));
   sub->add_option("--max-windup", o->s.max_windup,
                   "Largest spring wind-up |theta* - theta_0| [rad] (bounds the softest spring; the "
-                  "rest angle also stays within +-pi)");
-  sub->add_option("--keep", o->s.keep, "Samples kept for --out");
+                  "rest angle also stays within +-pi)")
+      ->check(positiveUpTo(100.0));
+  sub->add_option("--keep", o->s.keep, "Samples kept for --out")->check(unsignedIn(0, 1u << 30));
   sub->add_option("--out", o->out, "Write the kept samples (q, p, G, residual) as CSV");
   sub->add_option("--write-device", o->write_device,
                   "Write the device description with the fitted springs (enabled) to this file");

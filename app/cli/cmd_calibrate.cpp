@@ -19,6 +19,7 @@
 #include "hapticon/core/model/dynamics.hpp"
 #include "hapticon/core/model/kinematics.hpp"
 #include <random>
+#include "option_checks.hpp"
 
 namespace hapticon::cli {
 namespace {
@@ -371,8 +372,10 @@ void calibrationError(CliContext& ctx, const ErrorOptions& o) {
 void addCommon(CLI::App* sub, CalibrateOptions& o) {
   sub->add_option("--backend", o.dev.backend, "Device backend: sim, canopen");
   addBackendOptions(sub, o.dev);
-  sub->add_option("--seed", o.seed, "Seed of the poses (and of the simulated unit's encoders)");
-  sub->add_option("--rate", o.rate_hz, "Control rate [Hz], 100 to 4000");
+  sub->add_option("--seed", o.seed, "Seed of the poses (and of the simulated unit's encoders)")
+      ->check(seedValue());
+  sub->add_option("--rate", o.rate_hz, "Control rate [Hz], 100 to 4000")
+      ->check(finiteIn(core::kMinEngineRate, core::kMaxEngineRate));
   sub->add_flag("--realtime", o.realtime,
                 "sim: run the engine in real time (default: stepped, as fast as possible)");
   sub->add_flag("--confirm-hands-off", o.confirm_hands_off,
@@ -394,7 +397,8 @@ void registerCalibrateCommands(CLI::App& app, CliContext& ctx) {
       "exit status 1 when nothing was written.");
   addCommon(sub, *o);
   sub->add_option("--steps", o->steps, "Comma-separated: homing,gravity,friction,check");
-  sub->add_option("--gravity-poses", o->gravity_poses, "Static poses of the gravity step, 20-60");
+  sub->add_option("--gravity-poses", o->gravity_poses, "Static poses of the gravity step, 20-60")
+      ->check(integerIn(20, 60));
   sub->add_option("--out", o->out, "The calibrated description to write")->required();
   sub->callback([&ctx, o] { ctx.action = [&ctx, o] { calibrate(ctx, *o); }; });
 
@@ -417,9 +421,10 @@ void registerCalibrateCommands(CLI::App& app, CliContext& ctx) {
       "the figures of docs/calibration.md.");
   er->add_option("--truth", e->truth, "The unit's true description")->required();
   er->add_option("--nominal", e->nominal, "The nominal description, for the ratio");
-  er->add_option("--poses", e->poses, "Random poses");
-  er->add_option("--seed", e->seed, "Seed of the poses");
-  er->add_option("--drift-seconds", e->drift_s, "Length of the drift run [s]");
+  er->add_option("--poses", e->poses, "Random poses")->check(integerIn(1, 1000000));
+  er->add_option("--seed", e->seed, "Seed of the poses")->check(seedValue());
+  er->add_option("--drift-seconds", e->drift_s, "Length of the drift run [s]")
+      ->check(positiveUpTo(3600.0));
   er->callback([&ctx, e] { ctx.action = [&ctx, e] { calibrationError(ctx, *e); }; });
 
   auto a = std::make_shared<AsBuiltOptions>();
@@ -429,11 +434,15 @@ void registerCalibrateCommands(CLI::App& app, CliContext& ctx) {
       "masses scaled by up to +-mass, wrist centres of mass moved by up to --com-mm, gravity tilted "
       "by up to --tilt-deg, friction on every joint; deterministic for a --seed. For tests and "
       "figures of the calibration (with --plant-device).");
-  ab->add_option("--seed", a->seed, "Seed of the unit");
-  ab->add_option("--offset-deg", a->spread.offset_deg, "Largest encoder zero offset [deg]");
-  ab->add_option("--mass", a->spread.mass, "Largest relative mass error (0.3: +-30 %)");
-  ab->add_option("--com-mm", a->spread.com_mm, "Largest wrist centre-of-mass shift per axis [mm]");
-  ab->add_option("--tilt-deg", a->spread.tilt_deg, "Largest mounting tilt [deg]");
+  ab->add_option("--seed", a->seed, "Seed of the unit")->check(seedValue());
+  ab->add_option("--offset-deg", a->spread.offset_deg, "Largest encoder zero offset [deg]")
+      ->check(finiteIn(0.0, 30.0));
+  ab->add_option("--mass", a->spread.mass, "Largest relative mass error (0.3: +-30 %)")
+      ->check(finiteIn(0.0, 0.89));
+  ab->add_option("--com-mm", a->spread.com_mm, "Largest wrist centre-of-mass shift per axis [mm]")
+      ->check(finiteIn(0.0, 50.0));
+  ab->add_option("--tilt-deg", a->spread.tilt_deg, "Largest mounting tilt [deg]")
+      ->check(finiteIn(0.0, 30.0));
   ab->add_flag("--no-friction", a->no_friction, "No joint friction");
   ab->add_option("--out", a->out, "The unit's description to write")->required();
   ab->callback([&ctx, a] { ctx.action = [&ctx, a] { asBuilt(ctx, *a); }; });

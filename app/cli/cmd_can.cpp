@@ -12,6 +12,7 @@
 #include "hapticon/device/can/can_channel.hpp"
 #include "hapticon/device/canopen/can_mapping.hpp"
 #include "hapticon/device/canopen/canopen_device.hpp"
+#include "option_checks.hpp"
 
 namespace hapticon::cli {
 
@@ -103,12 +104,14 @@ void registerCanCommands(CLI::App& app, CliContext& ctx) {
       "busload",
       "CAN bus load of the mapping per bus at the loop rate (unstuffed 47+8n bits and worst-case "
       "55+10n bits per classic frame, CAN FD formula on FD buses), as JSON");
-  sub->add_option("--rate", o->rate, "Loop (SYNC) rate [Hz]")->capture_default_str();
+  sub->add_option("--rate", o->rate, "Loop (SYNC) rate [Hz]")
+      ->capture_default_str()
+      ->check(finiteIn(core::kMinEngineRate, core::kMaxEngineRate));
   sub->add_option("--can-mapping", o->mapping_file,
                   "A description with a \"can\" section, or the \"can\" object alone (default: "
                   "the description's own)");
-  sub->add_option("--limit", o->limit_percent,
-                  "Worst-case load limit [%] (default: the mapping's)");
+  sub->add_option("--limit", o->limit_percent, "Worst-case load limit [%] (default: the mapping's)")
+      ->check(positiveUpTo(100.0));
   sub->callback([&ctx, o] { ctx.action = [&ctx, o] { runBusload(ctx, *o); }; });
 
   CLI::App* ifs =

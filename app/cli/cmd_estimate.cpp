@@ -30,6 +30,7 @@
 #include "hapticon/core/recording/recording_csv.hpp"
 #include "hapticon/core/simulation/plant_simulator.hpp"
 #include "hapticon/core/simulation/simulation.hpp"
+#include "option_checks.hpp"
 
 namespace hapticon::cli {
 namespace {
@@ -349,9 +350,9 @@ void registerBenchmark(CLI::App& app, CliContext& ctx) {
   for (const std::string& n : core::scenarioNames())
     scenarios += (scenarios.empty() ? "" : ", ") + n;
   sub->add_option("--scenario", a->scenario, "Scenario (" + scenarios + ")");
-  sub->add_option("--duration", a->duration, "Simulated time [s]");
-  sub->add_option("--seed", a->seed, "Scenario and encoder seed");
-  sub->add_option("--rate", a->rate, "Control and sample rate [Hz]");
+  sub->add_option("--duration", a->duration, "Simulated time [s]")->check(positiveUpTo(1e6));
+  sub->add_option("--seed", a->seed, "Scenario and encoder seed")->check(seedValue());
+  sub->add_option("--rate", a->rate, "Control and sample rate [Hz]")->check(positiveUpTo(100000.0));
   sub->add_option("--estimators", a->estimators, "Comma-separated estimator names (default all)");
   sub->add_option("--preset", a->preset,
                   "Built-in preset, preset file or none, applied to each (default: the tuning "
@@ -509,7 +510,8 @@ void registerAutotune(CLI::App& app, CliContext& ctx) {
       "has ground truth, \"scores\" of the chosen and the initial values over the whole "
       "recording (truth used for the report only).");
   sub->add_option("--input", a->input, "Recording CSV (simulate format)")->required();
-  sub->add_option("--seconds", a->seconds, "Use the last N seconds of the recording [s]");
+  sub->add_option("--seconds", a->seconds, "Use the last N seconds of the recording [s]")
+      ->check(positiveUpTo(1e6));
   sub->add_option("--estimator", a->estimator, "Estimator: " + knownEstimators());
   sub->add_option("--preset", a->preset, "Start from a built-in preset or preset file");
   sub->add_option("--set", a->sets, "Start value KEY=VALUE (repeatable; after --preset)");
@@ -616,9 +618,12 @@ void registerTruthTune(CLI::App& app, CliContext& ctx) {
   sub->add_option("--keys", a->keys, "Parameters to search, comma-separated (default as autotune)");
   sub->add_option("--preset", a->preset, "Start from a built-in preset or preset file");
   sub->add_option("--set", a->sets, "Start value KEY=VALUE (repeatable; after --preset)");
-  sub->add_option("--grid-points", a->grid_points, "Grid points per parameter (default 9)");
-  sub->add_option("--decades", a->decades, "Grid half-span in decades (default 2)");
-  sub->add_option("--refine", a->refine, "Nelder-Mead runs after the grid (default 40)");
+  sub->add_option("--grid-points", a->grid_points, "Grid points per parameter (default 9)")
+      ->check(integerIn(1, 50));
+  sub->add_option("--decades", a->decades, "Grid half-span in decades (default 2)")
+      ->check(finiteIn(0.0, 20.0));
+  sub->add_option("--refine", a->refine, "Nelder-Mead runs after the grid (default 40)")
+      ->check(integerIn(0, 100000));
   sub->add_flag("--trace", a->trace, "Also print every evaluated point");
   sub->callback([&ctx, a] {
     ctx.action = [&ctx, a] {
@@ -697,9 +702,10 @@ void registerSoak(CLI::App& app, CliContext& ctx) {
       "\"covariance\": {\"checks\", \"min_eigenvalue\", \"min_correlation_eigenvalue\", "
       "\"max_asymmetry\"} or null, \"ns_per_step\" (thread CPU time), \"wall_s\"}.");
   sub->add_option("--estimator", a->estimator, "Estimator: " + knownEstimators());
-  sub->add_option("--steps", a->steps, "Steps to run (default 1e6)");
-  sub->add_option("--seed", a->seed, "Seed of the input generator");
-  sub->add_option("--rate", a->rate, "Sample rate [Hz]");
+  sub->add_option("--steps", a->steps, "Steps to run (default 1e6)")
+      ->check(unsignedIn(1, std::uint64_t(1) << 40));
+  sub->add_option("--seed", a->seed, "Seed of the input generator")->check(seedValue());
+  sub->add_option("--rate", a->rate, "Sample rate [Hz]")->check(positiveUpTo(100000.0));
   sub->add_option("--preset", a->preset, "Built-in preset, preset file or none (default none)");
   sub->callback([&ctx, a] {
     ctx.action = [&ctx, a] {

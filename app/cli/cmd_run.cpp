@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "backend_options.hpp"
@@ -25,6 +26,7 @@
 #include "hapticon/device/backends.hpp"
 #include "hapticon/device/canopen/canopen_device.hpp"
 #include "hapticon/device/replay/replay_device.hpp"
+#include "option_checks.hpp"
 #include "scene_options.hpp"
 #include "stream_options.hpp"
 
@@ -152,6 +154,16 @@ void runEngine(CliContext& ctx, const RunOptions& given) {
     throw CliError("--rate: " + std::to_string(o.rate_hz) + " Hz is out of range (expected " +
                    std::to_string(int(core::kMinEngineRate)) + " to " +
                    std::to_string(int(core::kMaxEngineRate)) + " Hz)");
+  }
+  // A helper thread never preempts the engine it serves, whatever --priority says.
+  for (const auto& [option, priority] :
+       {std::pair<const char*, int>{"--stream-priority", o.streams.priority},
+        std::pair<const char*, int>{"--scene-priority", o.scene.priority}}) {
+    if (priority > 0 && priority >= o.priority) {
+      throw CliError(std::string(option) + ": " + std::to_string(priority) +
+                     " is not below the engine's --priority " + std::to_string(o.priority) +
+                     " (expected at most " + std::to_string(o.priority - 1) + ")");
+    }
   }
   const auto cycles = static_cast<std::uint64_t>(std::llround(o.duration_s * o.rate_hz));
   if (cycles < 1) throw CliError("--duration: shorter than one period at --rate");
@@ -444,11 +456,14 @@ void registerRunCommands(CLI::App& app, CliContext& ctx) {
   for (const std::string& n : core::scenarioNames())
     scenarios += (scenarios.empty() ? "" : ", ") + n;
   sub->add_option("--scenario", o->scenario, "Simulated world: " + scenarios);
-  sub->add_option("--seed", o->seed, "Seed of the simulated device (scenario, encoder noise)");
-  sub->add_option("--rate", o->rate_hz, "Control rate [Hz], 100 to 4000");
+  sub->add_option("--seed", o->seed, "Seed of the simulated device (scenario, encoder noise)")
+      ->check(seedValue());
+  sub->add_option("--rate", o->rate_hz, "Control rate [Hz], 100 to 4000")
+      ->check(finiteIn(core::kMinEngineRate, core::kMaxEngineRate));
   sub->add_option("--duration", o->duration_s,
                   "Run length [s] (rate x duration cycles; replay: at most the recording's "
-                  "length unless --loop, default all of it)");
+                  "length unless --loop, default all of it)")
+      ->check(positiveUpTo(1e6));
   sub->add_option("--record", o->record, "Record the telemetry to this CSV file");
   sub->add_option("--estimator", o->estimator, "Primary estimator (default: the factory's first)");
   sub->add_option("--compare", o->compare, "Comparison estimators, comma-separated (at most 8)");
@@ -470,10 +485,12 @@ void registerRunCommands(CLI::App& app, CliContext& ctx) {
                 "at their values while it is, since the control law's damping uses the "
                 "estimates)");
   sub->add_flag("--no-realtime", o->no_realtime, "Do not request SCHED_FIFO or mlockall");
-  sub->add_option("--priority", o->priority, "SCHED_FIFO priority, 1 to 99");
+  sub->add_option("--priority", o->priority, "SCHED_FIFO priority, 1 to 99")
+      ->check(integerIn(1, 99));
   sub->add_option("--spin-us", o->spin_us,
                   "Sleep until this many µs before each deadline, then spin to it (0: sleep "
-                  "only; at most half a period)");
+                  "only; at most half a period)")
+      ->check(finiteIn(0.0, 5000.0));
   addBackendOptions(sub, o->dev);
   addReplayOptions(sub, o->dev);
   addStreamOptions(sub, o->streams);

@@ -12,6 +12,7 @@
 #include "hapticon/core/estimation/self_tune_evaluation.hpp"
 #include "hapticon/core/simulation/plant_simulator.hpp"
 #include "hapticon/core/simulation/simulation.hpp"
+#include "option_checks.hpp"
 
 namespace hapticon::cli {
 namespace {
@@ -60,10 +61,11 @@ void registerSelfTuneCommands(CLI::App& app, CliContext& ctx) {
       "\"search_ns_per_step\", \"invalid\", \"restarts\", \"optimum_invalid\", \"optimum_restarts\", \"optimum_parameters\"}}}}; --markdown a table.");
   sub->add_option("--scenarios", a->scenarios, "Comma-separated scenarios");
   sub->add_option("--estimators", a->estimators, "Comma-separated estimators");
-  sub->add_option("--duration", a->duration, "Simulated time [s]");
-  sub->add_option("--rate", a->rate, "Sample rate [Hz]");
-  sub->add_option("--seed", a->seed, "Scenario and encoder seed");
-  sub->add_option("--warmup", a->warmup, "Scores count from here on [s]");
+  sub->add_option("--duration", a->duration, "Simulated time [s]")->check(positiveUpTo(1e6));
+  sub->add_option("--rate", a->rate, "Sample rate [Hz]")->check(positiveUpTo(100000.0));
+  sub->add_option("--seed", a->seed, "Scenario and encoder seed")->check(seedValue());
+  sub->add_option("--warmup", a->warmup, "Scores count from here on [s]")
+      ->check(finiteIn(0.0, 1e6));
   sub->add_option("--criterion", a->criterion,
                   "Self-tuning search: prediction (adapt=1, the default) or likelihood (adapt=2)");
   sub->add_flag("--markdown", a->markdown, "Print a Markdown table instead of JSON");

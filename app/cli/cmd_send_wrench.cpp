@@ -17,6 +17,7 @@
 #include "hapticon/stream/command_packet.hpp"
 #include "hapticon/stream/endpoint.hpp"
 #include "hapticon/stream/udp_socket.hpp"
+#include "option_checks.hpp"
 
 #ifdef HAPTICON_WITH_DDS
 #include "hapticon/dds/dds_command.hpp"
@@ -24,6 +25,10 @@
 
 namespace hapticon::cli {
 namespace {
+
+// The largest first --seq: 2^53, the integers a double holds exactly, so a client's JSON reader
+// (JavaScript, Python's json with floats) sees the same seq.
+constexpr std::uint64_t kMaxFirstSeq = std::uint64_t(1) << 53;
 
 struct SendOptions {
   std::string to;
@@ -196,13 +201,21 @@ void registerSendWrenchCommands(CLI::App& app, CliContext& ctx) {
       ->type_name("SPEC");
   sub->add_flag("--allow-remote", o->allow_remote,
                 "Allow sending to an address outside 127.0.0.0/8");
-  sub->add_option("--force", o->force, "fx,fy,fz [N], base frame")->delimiter(',');
-  sub->add_option("--torque", o->torque, "nx,ny,nz [N·m], base frame")->delimiter(',');
+  sub->add_option("--force", o->force, "fx,fy,fz [N], base frame")
+      ->delimiter(',')
+      ->check(finiteIn(-1e6, 1e6));
+  sub->add_option("--torque", o->torque, "nx,ny,nz [N·m], base frame")
+      ->delimiter(',')
+      ->check(finiteIn(-1e6, 1e6));
   sub->add_option("--gripper", o->gripper,
-                  "Gripper force at the finger pad [N], positive toward opening");
-  sub->add_option("--rate", o->rate_hz, "Send at this rate [Hz] (0: one command)");
-  sub->add_option("--duration", o->duration_s, "With --rate: send for this long [s]");
-  sub->add_option("--seq", o->first_seq, "The first command's sequence number (UDP)");
+                  "Gripper force at the finger pad [N], positive toward opening")
+      ->check(finiteIn(-1e6, 1e6));
+  sub->add_option("--rate", o->rate_hz, "Send at this rate [Hz] (0: one command)")
+      ->check(finiteIn(0.0, 10000.0));
+  sub->add_option("--duration", o->duration_s, "With --rate: send for this long [s]")
+      ->check(positiveUpTo(1e6));
+  sub->add_option("--seq", o->first_seq, "The first command's sequence number (UDP)")
+      ->check(unsignedIn(0, kMaxFirstSeq));
   sub->add_flag("--reliable", o->reliable,
                 "dds: a reliable writer (ROS 2's default QoS) instead of best effort");
   addDdsOptions(sub, o->dds);

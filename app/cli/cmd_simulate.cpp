@@ -22,6 +22,7 @@
 #include "hapticon/core/simulation/plant_simulator.hpp"
 #include "hapticon/core/recording/recording_csv.hpp"
 #include "hapticon/core/simulation/simulation.hpp"
+#include "option_checks.hpp"
 
 namespace hapticon::cli {
 
@@ -225,13 +226,16 @@ void registerSimulateCommands(CLI::App& app, CliContext& ctx) {
       "step: t,qm1..qm7,tau1..tau7,q1..q7,qd1..qd7,qdd1..qdd7,text1..text6)");
   cmd->add_option("--scenario", opts->scenario, "Scenario: " + knownScenarios());
   cmd->add_option("--duration", opts->duration, "Simulated time [s]; rows = duration*rate")
-      ->required();
-  cmd->add_option("--seed", opts->seed, "Seed of the scenario and the encoders");
-  cmd->add_option("--rate", opts->rate, "Control rate [Hz]");
-  CLI::Option* substeps = cmd->add_option(
-      "--substeps", opts->substeps,
-      "RK4 sub-steps per control step (default: RK4 at 10 kHz, ceil(10000/rate): 10 at 1 kHz, 3 "
-      "at 4 kHz)");
+      ->required()
+      ->check(positiveUpTo(1e6));
+  cmd->add_option("--seed", opts->seed, "Seed of the scenario and the encoders")
+      ->check(seedValue());
+  cmd->add_option("--rate", opts->rate, "Control rate [Hz]")->check(positiveUpTo(100000.0));
+  CLI::Option* substeps = cmd->add_option("--substeps", opts->substeps,
+                                          "RK4 sub-steps per control step (default: RK4 at 10 kHz, "
+                                          "ceil(10000/rate): 10 at 1 kHz, 3 "
+                                          "at 4 kHz)")
+                              ->check(integerIn(1, 1000));
   cmd->add_option("--plant-device", opts->plant_device,
                   "The unit the plant and its encoders follow (an as-built description: offsets, "
                   "masses, gravity, springs, friction); the scenario's controller knows only "

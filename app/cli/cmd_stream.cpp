@@ -17,6 +17,7 @@
 #include "dds_options.hpp"
 #include "hapticon/stream/endpoint.hpp"
 #include "hapticon/stream/stream_receiver.hpp"
+#include "option_checks.hpp"
 
 #ifdef HAPTICON_WITH_DDS
 #include "hapticon/dds/dds_state_receiver.hpp"
@@ -236,8 +237,10 @@ void registerStreamCommands(CLI::App& app, CliContext& ctx) {
   sub->add_flag("--allow-remote", o->allow_remote,
                 "Allow listening on an address outside 127.0.0.0/8");
   sub->add_option("--out", o->out, "Write the received packets to this CSV file");
-  sub->add_option("--duration", o->duration_s, "Listen at most this long [s]");
-  sub->add_option("--count", o->count, "Stop after this many packets (0: no limit)");
+  sub->add_option("--duration", o->duration_s, "Listen at most this long [s]")
+      ->check(positiveUpTo(1e6));
+  sub->add_option("--count", o->count, "Stop after this many packets (0: no limit)")
+      ->check(unsignedIn(0, std::numeric_limits<std::uint64_t>::max()));
   addDdsOptions(sub, o->dds);
   sub->callback([&ctx, o] { ctx.action = [&ctx, o] { streamEcho(ctx, *o); }; });
 }

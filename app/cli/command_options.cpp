@@ -38,6 +38,7 @@ nlohmann::json receiverJson(const stream::CommandReceiverStatus& st) {
                     {"duplicate", c.duplicate},
                     {"out_of_order", c.out_of_order},
                     {"stale", c.stale},
+                    {"future", c.future},
                     {"other_sender", c.other_sender},
                     {"malformed_by_reason", malformed}};
   doc["senders"] = c.senders;

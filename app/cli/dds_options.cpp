@@ -2,6 +2,7 @@
 #include "dds_options.hpp"
 
 #include "cli_app.hpp"
+#include "option_checks.hpp"
 
 #ifdef HAPTICON_WITH_DDS
 #include "hapticon/dds/dds_domain.hpp"
@@ -14,7 +15,8 @@ namespace hapticon::cli {
 void addDdsOptions(CLI::App* sub, DdsCliOptions& o) {
   sub->add_option("--dds-domain", o.domain,
                   "DDS domain id of the dds streams and commands, 0 to 232 (a ROS 2 node's "
-                  "ROS_DOMAIN_ID)");
+                  "ROS_DOMAIN_ID)")
+      ->check(integerIn(0, 232, "a domain id from 0 to 232"));
   sub->add_option("--dds-config", o.config,
                   "Cyclone DDS XML configuration file for DDS (default: loopback only, multicast "
                   "off, peer 127.0.0.1; the environment's CYCLONEDDS_URI is never read)")

@@ -6,6 +6,7 @@
 
 #include "cli_app.hpp"
 #include "hapticon/stream/state_packet.hpp"
+#include "option_checks.hpp"
 
 namespace hapticon::cli {
 
@@ -15,15 +16,23 @@ void addSceneOptions(CLI::App* sub, SceneOptions& o) {
                   "scene file (FILE.json), or elements with their defaults, comma-separated: "
                   "wall, sphere, spring (placed at the handle's first position). Felt only with "
                   "--enable-force")
-      ->type_name("FILE|ELEMENTS");
+      ->type_name("FILE|ELEMENTS")
+      ->check(CLI::Validator(
+          [](std::string& text) -> std::string {
+            return text.empty() ? "expected a scene file or elements (wall, sphere, spring), got "
+                                  "an empty value"
+                                : std::string();
+          },
+          ""));
   sub->add_option("--scene-param", o.params,
                   "Set one scene parameter, KEY=VALUE (repeatable): wall.stiffness=1500, "
                   "wall.point=0,0,0.002, sphere.radius=0.03, spring.damping=1, max_force=5, "
                   "relative=false, ... [SI units]")
       ->type_name("KEY=VALUE");
   sub->add_option("--scene-priority", o.priority,
-                  "Run the scene's thread at SCHED_FIFO priority N, below the engine's 80 (0, the "
-                  "default: normal scheduling)");
+                  "Run the scene's thread at SCHED_FIFO priority N, 1 to 79: below the engine's "
+                  "80 (0, the default: normal scheduling)")
+      ->check(helperPriority());
 }
 
 std::optional<core::HapticScene> parseSceneOptions(const SceneOptions& o, double rate_hz) {
@@ -35,7 +44,8 @@ std::optional<core::HapticScene> parseSceneOptions(const SceneOptions& o, double
   core::HapticScene scene;
   std::error_code ec;
   const bool is_file = o.spec.size() > 5 && o.spec.substr(o.spec.size() - 5) == ".json";
-  if (is_file || std::filesystem::is_regular_file(o.spec, ec)) {
+  // Anything by that name is read as a file, so a directory or a pipe is refused as such.
+  if (is_file || std::filesystem::exists(std::filesystem::symlink_status(o.spec, ec))) {
     try {
       scene = core::loadHapticScene(o.spec, limits);
     } catch (const core::SceneError& e) {

@@ -5,6 +5,8 @@
 
 #include "cli_app.hpp"
 #include "dds_options.hpp"
+#include "hapticon/core/engine/engine.hpp"
+#include "option_checks.hpp"
 
 namespace hapticon::cli {
 
@@ -18,13 +20,16 @@ void addStreamOptions(CLI::App* sub, StreamOptions& o) {
       ->type_name("SPEC");
   sub->add_option("--stream-rate", o.rate_hz,
                   "Send at most this many datagrams per second per stream, decimating by device "
-                  "time [Hz] (0: every cycle)");
+                  "time [Hz] (0: every cycle)")
+      ->check(finiteIn(0.0, core::kMaxEngineRate,
+                       "0 (every cycle) or a positive rate in Hz up to 4000"));
   sub->add_flag("--allow-remote", o.allow_remote,
                 "Allow stream and --command addresses outside 127.0.0.0/8 (the state then leaves "
                 "this machine, and commands may come from another)");
   sub->add_option("--stream-priority", o.priority,
-                  "SCHED_FIFO priority of the streams' thread, below the engine's (0: normal "
-                  "scheduling; refused without the permission, then normal)");
+                  "SCHED_FIFO priority of the streams' thread, 1 to 79: below the engine's 80 "
+                  "(0: normal scheduling; refused without the permission, then normal)")
+      ->check(helperPriority());
 }
 
 std::vector<stream::Endpoint> parseStreamOptions(const StreamOptions& o) {
@@ -32,8 +37,9 @@ std::vector<stream::Endpoint> parseStreamOptions(const StreamOptions& o) {
     throw CliError("--stream-rate: expected 0 (every cycle) or a positive rate in Hz, got " +
                    std::to_string(o.rate_hz));
   }
-  if (o.priority < 0 || o.priority > 99) {
-    throw CliError("--stream-priority: expected 0 (normal scheduling) or 1 to 99, got " +
+  if (o.priority < 0 || o.priority > kMaxHelperPriority) {
+    throw CliError("--stream-priority: expected 0 (normal scheduling) or 1 to " +
+                   std::to_string(kMaxHelperPriority) + ", below the engine's 80, got " +
                    std::to_string(o.priority));
   }
   std::vector<stream::Endpoint> out;

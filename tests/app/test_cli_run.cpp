@@ -148,8 +148,9 @@ TEST(CliRun, BadInputIsExitTwoWithOneLine) {
     std::string expect;
   };
   for (const Case& c : std::vector<Case>{
-           {{"run", "--rate", "5000", "--duration", "1"}, "--rate: 5000"},
-           {{"run", "--rate", "50", "--duration", "1"}, "expected 100 to 4000 Hz"},
+           {{"run", "--rate", "5000", "--duration", "1"},
+            "--rate: expected a finite number in [100, 4000], got 5000"},
+           {{"run", "--rate", "50", "--duration", "1"}, "in [100, 4000], got 50"},
            {{"run", "--duration", "0", "--free-run"}, "--duration"},
            {{"run", "--duration", "0.01", "--estimator", "magic"}, "--estimator"},
            {{"run", "--duration", "0.01", "--compare", "nmkf,,ti-kf"}, "--compare: empty"},

@@ -155,7 +155,8 @@ TEST(CliStream, BadEndpointsAndRatesAreRefused) {
           "--stream-rate: expected 0 (every cycle) or a positive rate");
   refused({"run", "--free-run", "--duration", "0.01", "--stream", "json:127.0.0.1:9870",
            "--stream-priority", "100"},
-          "--stream-priority: expected 0 (normal scheduling) or 1 to 99, got 100");
+          "--stream-priority: expected 0 (normal scheduling) or a SCHED_FIFO priority from 1 to "
+          "79, below the engine's 80, got 100");
   refused({"stream-echo", "--listen", "bin:10.1.2.3:9870"}, "--listen: stream endpoint");
   refused({"stream-echo", "--listen", "bin:127.0.0.1:0"}, "port '0'");
   refused({"stream-echo"}, "--listen");
