@@ -20,6 +20,7 @@
 #include <QVBoxLayout>
 #include <string>
 
+#include "hapticon/core/util/input_file.hpp"
 #include "hapticon/ui/can/can_link.hpp"
 #include "hapticon/ui/can/can_settings_form.hpp"
 #include "hapticon/ui/device/device_panel.hpp"
@@ -314,15 +315,16 @@ QString CanMonitorPanel::exportTo(const QString& path) {
 }
 
 QString CanMonitorPanel::importFrom(const QString& path) {
-  QFile file(path);
-  if (!file.open(QIODevice::ReadOnly)) {
-    const QString error = QStringLiteral("%1: cannot open: %2").arg(path, file.errorString());
+  // core::readInputFile refuses a pipe, a directory or an oversized file without blocking.
+  std::string bytes;
+  try {
+    bytes = core::readInputFile(path.toStdString(), core::kMaxCandumpFileBytes, "a candump log");
+  } catch (const core::InputFileError& e) {
+    const QString error = QString::fromStdString(e.what());
     showError(error);
     return error;
   }
-  const QByteArray bytes = file.readAll();
-  const QString error =
-      model_.importCandump(std::string(bytes.constData(), std::size_t(bytes.size())));
+  const QString error = model_.importCandump(bytes);
   if (!error.isEmpty()) {
     const QString full = QStringLiteral("%1: %2").arg(QFileInfo(path).fileName(), error);
     showError(full);

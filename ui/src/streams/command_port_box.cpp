@@ -270,6 +270,7 @@ void CommandPortBox::refresh() {
   rows += row(QStringLiteral("duplicate"), count(c.duplicate));
   rows += row(QStringLiteral("out of order"), count(c.out_of_order));
   rows += row(QStringLiteral("stale"), count(c.stale));
+  rows += row(QStringLiteral("from the future"), count(c.future));
   rows += row(QStringLiteral("other sender"), count(c.other_sender));
   if (r.last_error.error != stream::DecodeError::None) {
     rows +=
