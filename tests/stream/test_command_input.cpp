@@ -37,7 +37,7 @@ Bytes jsonCommand(std::uint64_t seq, double t_send) {
 
 TEST(CommandInput, AnythingAfterACompleteCommandIsTrailingDataNotTruncation) {
   ASSERT_TRUE(decodeJson(kValid).ok());
-  for (const std::string tail :
+  for (const std::string& tail :
        {std::string("\0", 1), std::string("\0{\"x\":1}", 8), std::string("x"), std::string(","),
         std::string("]"), std::string(" {}")}) {
     SCOPED_TRACE(tail);
