@@ -41,8 +41,7 @@ bool parseInteger(const std::string& text, T& value) {
 
 CLI::Validator finiteIn(double lo, double hi, const std::string& expectation) {
   const std::string range = "[" + formatBound(lo) + ", " + formatBound(hi) + "]";
-  const std::string expected =
-      expectation.empty() ? "a finite number in " + range : expectation;
+  const std::string expected = expectation.empty() ? "a finite number in " + range : expectation;
   return CLI::Validator(
       [lo, hi, expected](std::string& text) -> std::string {
         double v = 0.0;

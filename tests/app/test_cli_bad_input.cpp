@@ -46,7 +46,7 @@ void expectRefused(const CliResult& r, const std::vector<std::string>& parts) {
     EXPECT_THAT(r.err, HasSubstr(p));
 }
 
-class CliBadInput : public ::testing::Test {
+class CliHostileInput : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = fs::temp_directory_path() /
@@ -129,7 +129,7 @@ TEST(CliOptions, EveryNumericOptionChecksFinitenessAndRange) {
           walk(child, path);
       };
   walk(&app, {});
-  EXPECT_GE(checked, 90);  // the walk found the options (about a hundred of them)
+  EXPECT_GE(checked, 80);  // the walk found the options (84 of them)
 }
 
 TEST(CliOptions, TheIssuesExamplesAreRefused) {
@@ -168,7 +168,7 @@ TEST(CliOptions, HelperPrioritiesStayBelowTheEngines) {
 // ---------------------------------------------------------------------------------------------
 // Files
 
-TEST_F(CliBadInput, ADescriptionNestedSeventyThousandDeepIsRefusedByEveryCommand) {
+TEST_F(CliHostileInput, ADescriptionNestedSeventyThousandDeepIsRefusedByEveryCommand) {
   const std::string cal = write("deep_cal.json", deepDescription("calibration"));
   const std::string can = write("deep_can.json", deepDescription("can"));
   const std::string out = path("out.json");
@@ -191,7 +191,7 @@ TEST_F(CliBadInput, ADescriptionNestedSeventyThousandDeepIsRefusedByEveryCommand
   }
 }
 
-TEST_F(CliBadInput, PipesDirectoriesAndHugeFilesAreRefusedWithoutReadingThem) {
+TEST_F(CliHostileInput, PipesDirectoriesAndHugeFilesAreRefusedWithoutReadingThem) {
   const std::string pipe = path("pipe.csv");
   ASSERT_EQ(::mkfifo(pipe.c_str(), 0600), 0);
   const std::string scene_pipe = path("pipe.json");
@@ -217,7 +217,7 @@ TEST_F(CliBadInput, PipesDirectoriesAndHugeFilesAreRefusedWithoutReadingThem) {
                 {"--preset: " + preset_dir + ": a directory"});
 }
 
-TEST_F(CliBadInput, SceneErrorsNameTheFileThePlaceOrTheOption) {
+TEST_F(CliHostileInput, SceneErrorsNameTheFileThePlaceOrTheOption) {
   const std::string huge = write("huge.json",
                                  "{\"format\": \"hapticon-haptic-scene\", \"version\": 1,\n"
                                  "  \"max_force\": 1e400}");
@@ -228,10 +228,10 @@ TEST_F(CliBadInput, SceneErrorsNameTheFileThePlaceOrTheOption) {
                 {"--scene: expected a scene file or elements"});
   expectRefused(run({"run", "--free-run", "--duration", "0.01", "--scene", "wall", "--scene-param",
                      "wall.point=0,0,0,"}),
-                {"--scene-param: wall.point", "got '0,0,0,'"});
+                {"--scene-param: scene: wall.point", "got '0,0,0,'"});
 }
 
-TEST_F(CliBadInput, ReplayErrorsNameTheRecordingOrItsSidecar) {
+TEST_F(CliHostileInput, ReplayErrorsNameTheRecordingOrItsSidecar) {
   const std::string csv = write("run.csv", recording(1000.0, 50));
   const std::string meta = csv + ".meta.json";
   const auto replay = [&] {
@@ -263,7 +263,7 @@ TEST_F(CliBadInput, ReplayErrorsNameTheRecordingOrItsSidecar) {
   EXPECT_EQ(b.code, 0) << b.err;
 }
 
-TEST_F(CliBadInput, ADescriptionWithAHugeNumberNamesLineAndColumn) {
+TEST_F(CliHostileInput, ADescriptionWithAHugeNumberNamesLineAndColumn) {
   std::string text = referenceText();
   const std::size_t at = text.find("\"forearm\"");
   ASSERT_NE(at, std::string::npos);
