@@ -5,9 +5,11 @@
 // tests/CMakeLists.txt, with HAPTICON_EXPECT_OPENGL=1).
 #include <gtest/gtest.h>
 
+#include <QAction>
 #include <QComboBox>
 #include <QDoubleSpinBox>
 #include <QFile>
+#include <QFileDialog>
 #include <QFontMetrics>
 #include <QImage>
 #include <QLabel>
@@ -19,6 +21,7 @@
 #include <QTemporaryDir>
 #include <QTest>
 #include <QTextStream>
+#include <QToolButton>
 #include <cmath>
 
 #include "hapticon/core/analysis/analysis.hpp"
@@ -33,6 +36,11 @@
 #include "hapticon/ui/analysis/springs_view_model.hpp"
 #include "hapticon/ui/analysis/workspace_panel.hpp"
 #include "hapticon/ui/analysis/workspace_view_model.hpp"
+#include "hapticon/ui/session/device_session.hpp"
+#include "hapticon/ui/shell/console.hpp"
+#include "hapticon/ui/shell/emergency_stop.hpp"
+#include "hapticon/ui/shell/panel_busy.hpp"
+#include "modal_probe.hpp"
 #include "qt_app.hpp"
 
 namespace hapticon::ui {
@@ -533,6 +541,27 @@ TEST(SpringsPanel, WriteAndReloadPutsTheSpringsIntoTheSession) {
   EXPECT_TRUE(session.model().springs.enabled);
   EXPECT_NEAR(session.model().springs.stiffness[0], panel.viewModel().result()->stiffness[0], 1e-9);
   EXPECT_EQ(session.model().source, path.toStdString());
+
+  // Its dialogs (the file dialog, then "Not written" for a folder that does not exist): F12
+  // inside each triggers the e-stop, and each has the red button (docs/console.md).
+  QAction estop;
+  QSignalSpy stops(&estop, &QAction::triggered);
+  EmergencyStopGuard stop_guard(estop, nullptr);
+  int buttons = 0;
+  test::ModalProbe probe([&](QWidget& dialog, int visits) {
+    if (visits > 0) return;
+    buttons +=
+        dialog.findChild<QToolButton*>(QStringLiteral("dialogEmergencyStopButton")) != nullptr;
+    QTest::keyClick(dialog.focusWidget() ? dialog.focusWidget() : &dialog, Qt::Key_F12);
+    if (auto* files = qobject_cast<QFileDialog*>(&dialog))
+      files->selectFile(dir.filePath(QStringLiteral("no-such-folder/x.json")));
+    QMetaObject::invokeMethod(&dialog, "accept", Qt::QueuedConnection);
+  });
+  panel.writeButton()->click();
+  EXPECT_EQ(probe.seen(), (QStringList{QStringLiteral("Write springs into device description"),
+                                       QStringLiteral("Not written")}));
+  EXPECT_EQ(stops.count(), 2);
+  EXPECT_EQ(buttons, 2);
 }
 
 // `hapticon --tab ID --screenshot FILE` waits for the tab's quick first run and writes a PNG.

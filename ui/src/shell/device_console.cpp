@@ -16,8 +16,9 @@
 #include "hapticon/ui/device/device_panel.hpp"
 #include "hapticon/ui/device/replay_settings_form.hpp"
 #include "hapticon/ui/haptics/haptics_panel.hpp"
-#include "hapticon/ui/session/engine_controller.hpp"
 #include "hapticon/ui/plots/live_plots_panel.hpp"
+#include "hapticon/ui/session/engine_controller.hpp"
+#include "hapticon/ui/shell/emergency_stop.hpp"
 #include "hapticon/ui/shell/main_window.hpp"
 
 namespace hapticon::ui {
@@ -82,10 +83,13 @@ EngineController& addDeviceConsole(MainWindow& window, DeviceSession& session) {
   force_action->setToolTip(QStringLiteral("Enable or disable force output to the motors"));
   estop->setShortcuts({QKeySequence(Qt::Key_Escape), QKeySequence(Qt::Key_F12)});
   estop->setShortcutContext(Qt::ApplicationShortcut);
-  estop->setText(QStringLiteral("EMERGENCY STOP  (Esc / F12)"));
+  estop->setText(QStringLiteral("EMERGENCY STOP  (F12)"));
   estop->setToolTip(QStringLiteral(
-      "Emergency stop: torques to zero in the next cycle, device to fault (keys: Esc or F12)"));
+      "Emergency stop: torques to zero in the next cycle, device to fault (F12 from anywhere, "
+      "dialogs included; Esc in the main window)"));
   estop->setEnabled(true);
+  // F12 and a red button in every dialog: Qt's shortcuts stop at a modal dialog.
+  new EmergencyStopGuard(*estop, &window);
   QObject::connect(connect_action, &QAction::triggered, device,
                    [device] { device->connectSelected(); });
   QObject::connect(disconnect_action, &QAction::triggered, device, &DevicePanel::disconnectDevice);
@@ -132,8 +136,8 @@ EngineController& addDeviceConsole(MainWindow& window, DeviceSession& session) {
     disconnect_action->setEnabled(connected);
     const bool can_force = connected && controller->backend() != nullptr &&
                            controller->backend()->forceRefusal() == nullptr;  // not a replay
-    force_action->setEnabled(connected && (s.force_enabled || (can_force && s.state ==
-                                                                   core::DeviceState::Enabled)));
+    force_action->setEnabled(
+        connected && (s.force_enabled || (can_force && s.state == core::DeviceState::Enabled)));
     force_action->setChecked(s.force_enabled);
     force_action->setText(s.force_enabled ? QStringLiteral("Disable force")
                                           : QStringLiteral("Enable force"));

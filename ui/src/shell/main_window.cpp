@@ -17,6 +17,7 @@
 #include <QVBoxLayout>
 
 #include "hapticon/ui/session/device_session.hpp"
+#include "hapticon/ui/shell/emergency_stop.hpp"
 
 namespace hapticon::ui {
 
@@ -101,14 +102,7 @@ void MainWindow::buildMenus() {
   estop_button_ = new QToolButton;
   estop_button_->setObjectName(QStringLiteral("emergencyStopButton"));
   estop_button_->setDefaultAction(estop_action_);
-  estop_button_->setToolButtonStyle(Qt::ToolButtonTextOnly);
-  estop_button_->setSizePolicy(QSizePolicy::Fixed, QSizePolicy::Fixed);
-  estop_button_->setMinimumHeight(40);
-  estop_button_->setStyleSheet(QStringLiteral(
-      "QToolButton { background: #c0171d; color: white; font-weight: bold; font-size: 13pt;"
-      " border: 2px solid #7a0e12; border-radius: 4px; padding: 4px 14px; }"
-      "QToolButton:pressed { background: #8a1015; }"
-      "QToolButton:disabled { background: #d8a3a5; color: #f6e8e8; border-color: #b98486; }"));
+  styleEmergencyStopButton(*estop_button_);
 }
 
 void MainWindow::buildCommandStrip() {
