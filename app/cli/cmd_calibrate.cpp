@@ -67,6 +67,9 @@ std::unique_ptr<core::CalibrationProgram> runOnEngine(const core::DeviceModel& m
     throw CliError(command + ": " + e.what());
   }
   Backend backend = makeBackendOrFail(model, o.rate_hz, o.seed, o.dev, false, command);
+  if (const char* why = backend.device->calibrationRefusal()) {
+    throw CliError(command + ": " + why + " (--scenario " + o.dev.scenario + ")");
+  }
   const bool stepped = backend.device->simulated() && !o.realtime;
   // Fixed tuning: the calibration's speed checks read the estimate while the program moves the
   // device, and the description is the one being identified (not one to self-tune on).
@@ -371,6 +374,9 @@ void calibrationError(CliContext& ctx, const ErrorOptions& o) {
 void addCommon(CLI::App* sub, CalibrateOptions& o) {
   sub->add_option("--backend", o.dev.backend, "Device backend: sim, canopen");
   addBackendOptions(sub, o.dev);
+  sub->add_option("--scenario", o.dev.scenario,
+                  "sim: the simulated world (default static; one that moves the handle, such as "
+                  "operator, is refused)");
   sub->add_option("--seed", o.seed, "Seed of the poses (and of the simulated unit's encoders)");
   sub->add_option("--rate", o.rate_hz, "Control rate [Hz], 100 to 4000");
   sub->add_flag("--realtime", o.realtime,

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -146,6 +147,24 @@ TEST(CliCalibrate, BadInputIsNamed) {
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("--plant-device"), std::string::npos);
   EXPECT_TRUE(r.out.empty());
+}
+
+TEST(CliCalibrate, RefusesAScenarioThatMovesTheHandle) {
+  // A simulated hand on the handle: no calibration on it can be valid, so none starts.
+  for (const char* steps : {"homing", "check"}) {
+    const std::string out = temp("hand.json");
+    const auto r =
+        runCliInProcess({"calibrate", "--scenario", "operator", "--steps", steps, "--out", out});
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find("moves the handle"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("--scenario operator"), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_TRUE(r.out.empty());
+    EXPECT_FALSE(std::filesystem::exists(out));
+  }
+  const auto c = runCliInProcess({"calibration-check", "--scenario", "push"});
+  EXPECT_EQ(c.code, 2) << c.err;
+  EXPECT_NE(c.err.find("moves the handle"), std::string::npos) << c.err;
 }
 
 }  // namespace

@@ -53,13 +53,17 @@ struct EngineProgram : ::testing::Test {
   std::unique_ptr<Engine> engine;
   std::unique_ptr<core::TelemetrySubscription> sub;
 
-  void make(std::shared_ptr<const core::DeviceModel> plant = nullptr) {
+  SimDevice* sim = nullptr;
+
+  void make(std::shared_ptr<const core::DeviceModel> plant = nullptr, bool holder = false) {
     SimDeviceOptions so;
     so.seed = 5;
     so.plant_model = std::move(plant);
+    so.scenario_controller = holder;
     auto d = std::make_unique<SimDevice>(model, so);
-    engine = std::make_unique<Engine>(model, std::move(d),
-                                      core::makeEstimator("nmkf", model, 1000.0));
+    sim = d.get();
+    engine =
+        std::make_unique<Engine>(model, std::move(d), core::makeEstimator("nmkf", model, 1000.0));
     engine->connect();
     sub = engine->subscribe();
   }
@@ -215,6 +219,50 @@ TEST_F(EngineProgram, TheCalibrationRunsInTheCycleWithoutAllocating) {
   EXPECT_GT(raw->poseSampleCount(), 40);
   EXPECT_GT(raw->stopSampleCount(), 100);
   EXPECT_EQ(allocations, 0);
+}
+
+TEST_F(EngineProgram, TheScenarioControllerPausesWhileAProgramDrives) {
+  // The static scenario's holder (gravity compensation and a soft spring, a second controller at
+  // the plant): acting before and after the program, not while it runs, so the plant gets the
+  // program's torque alone.
+  make(nullptr, /*holder=*/true);
+  engine->runCycles(20);
+  EXPECT_GT(sim->appliedTorque().head<6>().cwiseAbs().maxCoeff(), 1e-3) << "the holder acts";
+  ASSERT_TRUE(ack(engine->enableForce(true)));
+  auto p = std::make_unique<ConstantProgram>(kTau, 50);
+  ASSERT_TRUE(ack(engine->startProgram(std::move(p))));
+  for (int k = 0; k < 40; ++k) {
+    engine->runCycles(1);
+    ASSERT_EQ(sim->appliedTorque(), kTau) << "cycle " << k;
+  }
+  engine->runCycles(20);
+  ASSERT_NE(engine->takeFinishedProgram(), nullptr);
+  ASSERT_TRUE(ack(engine->enableForce(false)));
+  engine->runCycles(5);
+  EXPECT_GT(sim->appliedTorque().head<6>().cwiseAbs().maxCoeff(), 1e-3) << "the holder is back";
+}
+
+TEST_F(EngineProgram, HomingFromTheStaticScenarioWithItsControllerTicked) {
+  // The console's default connection (static, "Scenario controller acts too"): the homing ran
+  // into "a joint moved faster than twice the calibration's speed cap" within a second when the
+  // holder's gravity compensation came on top of the program's.
+  make(nullptr, /*holder=*/true);
+  ASSERT_TRUE(ack(engine->enableForce(true)));
+  core::SafetyLimits wide;
+  wide.joint_limit_margin = core::degToRad(7.0);
+  ASSERT_TRUE(ack(engine->setSafetyLimits(wide)));
+  core::CalibrationSettings settings;
+  settings.steps = core::CalibrationSteps{true, false, false, false};
+  auto program = std::make_unique<core::CalibrationProgram>(model, settings, 1000.0);
+  const core::CalibrationProgram* raw = program.get();
+  ASSERT_TRUE(ack(engine->startProgram(std::move(program))));
+  std::unique_ptr<core::TorqueProgram> back;
+  for (int k = 0; k < 120 && !back; ++k) {  // at most 120 s of device time
+    engine->runCycles(1000);
+    back = engine->takeFinishedProgram();
+  }
+  ASSERT_EQ(back.get(), raw);
+  EXPECT_EQ(raw->state(), ProgramState::Done) << raw->abortReason();
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 // and the Device panel shows the calibration status.
 #include <gtest/gtest.h>
 
+#include <QAction>
 #include <QCheckBox>
 #include <QFile>
 #include <QLabel>
@@ -15,6 +16,7 @@
 #include <QTableWidget>
 #include <QTemporaryDir>
 #include <QTest>
+#include <QToolButton>
 #include <cmath>
 #include <fstream>
 #include <string>
@@ -29,6 +31,8 @@
 #include "hapticon/ui/device/device_panel.hpp"
 #include "hapticon/ui/session/device_session.hpp"
 #include "hapticon/ui/session/engine_controller.hpp"
+#include "hapticon/ui/shell/emergency_stop.hpp"
+#include "modal_probe.hpp"
 #include "qt_app.hpp"
 
 namespace hapticon::ui {
@@ -108,6 +112,35 @@ TEST_F(CalibrationPanelTest, StartNeedsAConnectionAndTheHandsOffConfirmation) {
   EXPECT_TRUE(guard.warnings().isEmpty()) << guard.warnings().join('\n').toStdString();
 }
 
+TEST_F(CalibrationPanelTest, StartIsOffWithTheReasonWhileASimulatedHandMovesTheHandle) {
+  // The operator scenario: a hand moves the handle, so no calibration on it can be valid. Start
+  // stays off (not just a warning beside it), says why, and a start by other means is refused.
+  CalibrationPanel panel(session_, controller_);
+  ConnectionSettings s;
+  s.backend = "sim";
+  s.config.rate_hz = 1000.0;
+  s.config.options = {{"scenario", "operator"}, {"scenario_controller", "0"}};
+  s.mode = EngineMode::Stepped;
+  s.try_realtime = false;
+  ASSERT_EQ(controller_.connectDevice(s), QString());
+  controller_.runCycles(10);
+  panel.handsOffBox()->setChecked(true);
+  homingOnly(panel);
+  EXPECT_FALSE(panel.startButton()->isEnabled());
+  EXPECT_TRUE(panel.startButton()->toolTip().contains(QStringLiteral("static")))
+      << panel.startButton()->toolTip().toStdString();
+  bool reason_shown = false;
+  for (const QLabel* l : panel.findChildren<QLabel*>())
+    reason_shown |=
+        l->isVisibleTo(&panel) && l->text().contains(QStringLiteral("moves the handle"));
+  EXPECT_TRUE(reason_shown);
+  EXPECT_TRUE(panel.start().contains(QStringLiteral("moves the handle")))
+      << panel.message().toStdString();
+  EXPECT_EQ(panel.runner().state(), CalibrationRunner::State::Idle);
+  EXPECT_TRUE(panel.runner().start(panel.settings()).contains(QStringLiteral("moves the handle")));
+  EXPECT_FALSE(controller_.status().force_enabled);
+}
+
 TEST_F(CalibrationPanelTest, PlannedTimesComeFromTheProgram) {
   CalibrationPanel panel(session_, controller_);
   const auto steps = calibrationSteps(session_.model(), panel.settings(), 1000.0);
@@ -154,11 +187,39 @@ TEST_F(CalibrationPanelTest, HomingRunFindsTheEncoderZerosOfAnAsBuiltUnit) {
   ASSERT_TRUE(loaded.ok()) << loaded.error;
   EXPECT_NE(loaded.model->calibration.json.find("time_utc"), std::string::npos);
   // The file holds degrees: the round trip rad -> deg -> rad is exact to rounding only.
-  EXPECT_LT((loaded.model->encoders.zero_offset -
-             panel.runner().result().calibrated.encoders.zero_offset)
-                .cwiseAbs()
-                .maxCoeff(),
-            1e-12);
+  EXPECT_LT(
+      (loaded.model->encoders.zero_offset - panel.runner().result().calibrated.encoders.zero_offset)
+          .cwiseAbs()
+          .maxCoeff(),
+      1e-12);
+
+  // The Save as… dialog (the calibration's one): with force on, F12 inside it stops the device
+  // in the next cycle with zero torque, and it has the red button (docs/console.md).
+  {
+    QAction estop;
+    QObject::connect(&estop, &QAction::triggered, &controller_,
+                     [this] { controller_.emergencyStop(); });
+    EmergencyStopGuard stop_guard(estop, nullptr);
+    ASSERT_EQ(controller_.enableForce(true), QString());
+    controller_.runCycles(3);
+    ASSERT_TRUE(controller_.status().force_enabled);
+    bool stopped = false, has_button = false;
+    test::ModalProbe probe([&](QWidget& dialog, int) {
+      has_button = dialog.findChild<QToolButton*>(QStringLiteral("dialogEmergencyStopButton"));
+      QTest::keyClick(dialog.focusWidget() ? dialog.focusWidget() : &dialog, Qt::Key_F12);
+      controller_.runCycles(1);
+      stopped = controller_.status().state == core::DeviceState::Fault &&
+                controller_.status().last_fault.code == core::FaultCode::EStop &&
+                controller_.latest().tau.isZero();
+      QMetaObject::invokeMethod(&dialog, "reject", Qt::QueuedConnection);
+    });
+    panel.saveButton()->click();
+    EXPECT_EQ(probe.seen(), QStringList{QStringLiteral("Save the calibrated description")});
+    EXPECT_TRUE(has_button);
+    EXPECT_TRUE(stopped);
+    ASSERT_EQ(controller_.resetFault(), QString());
+    controller_.runCycles(2);
+  }
 
   // Apply reconnects with the calibrated description; Revert puts the nominal back.
   EXPECT_FALSE(calibrationStatus(session_.model()).calibrated);

@@ -239,6 +239,7 @@ void Engine::applyCommand(Command& cmd) {
         return;
       }
       program_ = incoming;
+      device_.backend().programDrives(true);
       ack(cmd, true, "ok");
       return;
     }
@@ -282,6 +283,7 @@ void Engine::endProgram(const char* abort_reason) {
   if (abort_reason != nullptr) program_->abort(abort_reason);
   if (!programs_done_.tryPush(program_)) std::terminate();  // control side never lets it fill
   program_ = nullptr;
+  device_.backend().programDrives(false);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -189,6 +189,8 @@ class StaticScenario final : public ScenarioBase {
   void configureEncoder(EncoderModel& enc) const override {
     (void)enc;  // the description's own figures
   }
+
+  bool handsOff() const override { return true; }
 };
 
 }  // namespace

@@ -98,7 +98,11 @@ IoResult SimDevice::read(core::DeviceSample& sample) {
   }
   const core::PlantState& st = plant_->state();
   const Vec7 q_meas = encoder_->measure(st.q);
-  if (options_.scenario_controller) holder_ = scenario_->controllerTorque(*model_, st.t, q_meas);
+  if (options_.scenario_controller) {
+    // Evaluated every cycle (its filter keeps up) but not applied while a program drives.
+    const Vec7 hold = scenario_->controllerTorque(*model_, st.t, q_meas);
+    holder_ = program_drives_ ? Vec7::Zero() : hold;
+  }
 
   SimFault fault = SimFault::None;
   int joint = 0;
@@ -154,6 +158,12 @@ void SimDevice::completeTruth(const Vec7& tau, core::PlantTruth& truth) {
   truth.tau_ext += holder_.head<core::kModelJoints>();
 }
 
+const char* SimDevice::calibrationRefusal() const {
+  if (scenario_->handsOff()) return nullptr;
+  return "the simulated scenario moves the handle (a hand or a push), which spoils a "
+         "calibration: connect the 'static' scenario";
+}
+
 void SimDevice::inject(SimFault fault, int joint, double magnitude, int cycles) {
   inject_kind_.store(fault, std::memory_order_relaxed);
   inject_joint_.store(joint, std::memory_order_relaxed);
@@ -198,8 +208,9 @@ void registerSimBackend() {
             }
             o.scenario_controller = value == "1";
           } else {
-            throw std::invalid_argument("sim device: unknown option '" + key +
-                                        "' (known: plant_device, scenario, scenario_controller, substeps)");
+            throw std::invalid_argument(
+                "sim device: unknown option '" + key +
+                "' (known: plant_device, scenario, scenario_controller, substeps)");
           }
         }
         return std::make_unique<SimDevice>(model, o);

@@ -105,7 +105,7 @@ CalibrationPanel::CalibrationPanel(DeviceSession& session, EngineController& con
   hands_off_->setStyleSheet(QStringLiteral("QCheckBox { font-weight: bold; }"));
   auto* hands_off_text = new QLabel(
       QStringLiteral("The device moves by itself, into its stops and over the workspace. Nobody "
-                     "holds it, and the e-stop (Esc) is at hand."));
+                     "holds it, and the e-stop (F12) is at hand."));
   hands_off_text->setWordWrap(true);
   hands_off_text->setStyleSheet(QStringLiteral("color: #555; margin-left: 18px;"));
   start_button_ = new QPushButton(QStringLiteral("Start"));
@@ -268,8 +268,12 @@ void CalibrationPanel::refreshControls() {
   const core::CalibrationSettings s = settings();
   const bool mixed = s.steps.check && (s.steps.homing || s.steps.gravity || s.steps.friction);
   const bool any = s.steps.homing || s.steps.gravity || s.steps.friction || s.steps.check;
-  start_button_->setEnabled(connected && !busy && hands_off_->isChecked() && any && !mixed);
+  // A calibration that cannot be valid does not start (a simulated hand moving the handle).
+  const char* refusal = calibrationRefusal(controller_);
+  start_button_->setEnabled(connected && !busy && hands_off_->isChecked() && any && !mixed &&
+                            refusal == nullptr);
   start_button_->setToolTip(!connected                 ? QStringLiteral("Connect the device first")
+                            : refusal != nullptr       ? QString::fromUtf8(refusal)
                             : !hands_off_->isChecked() ? QStringLiteral("Confirm hands off first")
                             : mixed ? QStringLiteral("Run the check alone, after Apply")
                                     : QString());
@@ -278,19 +282,10 @@ void CalibrationPanel::refreshControls() {
     b->setEnabled(!busy);
   poses_->setEnabled(!busy);
   seed_->setEnabled(!busy);
-  // A simulated operator's hand on the handle spoils the calibration.
-  QString warning;
-  if (connected && controller_.settings().backend == "sim") {
-    const auto& o = controller_.settings().config.options;
-    const auto sc = o.find("scenario");
-    const auto ctl = o.find("scenario_controller");
-    if (sc != o.end() && sc->second != "static" && (ctl == o.end() || ctl->second != "0")) {
-      warning = QStringLiteral(
-                    "The simulator's scenario \"%1\" acts on the handle: connect with "
-                    "the \"static\" scenario for a calibration.")
-                    .arg(QString::fromStdString(sc->second));
-    }
-  }
+  // Why Start is off, beside it: the device's own reason.
+  const QString warning = refusal != nullptr
+                              ? QStringLiteral("Start is off: ") + QString::fromUtf8(refusal) + "."
+                              : QString();
   scenario_warning_->setText(warning);
   scenario_warning_->setVisible(!warning.isEmpty());
   const bool finished = runner_->state() == CalibrationRunner::State::Finished;

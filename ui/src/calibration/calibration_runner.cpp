@@ -43,10 +43,16 @@ void CalibrationRunner::setState(State s) {
   emit stateChanged();
 }
 
+const char* calibrationRefusal(const EngineController& controller) {
+  const core::DeviceIo* device = controller.backend();
+  return device != nullptr ? device->calibrationRefusal() : nullptr;
+}
+
 QString CalibrationRunner::start(const core::CalibrationSettings& settings) {
   core::Engine* engine = controller_.engine();
   if (engine == nullptr) return QStringLiteral("not connected: connect the device first");
   if (busy()) return QStringLiteral("a calibration is already running");
+  if (const char* why = calibrationRefusal(controller_)) return QString::fromUtf8(why);
   const core::CalibrationSteps& st = settings.steps;
   if (!st.homing && !st.gravity && !st.friction && !st.check)
     return QStringLiteral("choose at least one step");

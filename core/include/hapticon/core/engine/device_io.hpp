@@ -130,6 +130,14 @@ class DeviceIo {
   // (one count for both). < 0: no count of its own (SafetyLimits::watchdog_cycles decides).
   // Read once, by the engine's constructor (control thread).
   virtual int missTolerance() const { return -1; }
+  // Why a calibration (a program that identifies the device from its own motion) cannot be
+  // valid on this device (a static string), or nullptr when it can (default): e.g. a
+  // simulated hand moving the handle. The calibration refuses to start with this reason.
+  virtual const char* calibrationRefusal() const { return nullptr; }
+  // Called by the engine's worker when a torque program starts (true) and ends (false): while
+  // one drives the device, nothing else may add torque (a simulator's scenario controller
+  // pauses). Real-time safe. Default: nothing to do.
+  virtual void programDrives(bool on) { (void)on; }
   // Simulated backends: completes the ground truth of the last sample (acceleration, external
   // torque and wrench) for the torque tau [N·m] just written. Default: nothing to add.
   virtual void completeTruth(const Vec7& tau, PlantTruth& truth) {

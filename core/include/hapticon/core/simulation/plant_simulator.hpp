@@ -114,6 +114,9 @@ class Scenario {
   }
   // Control period [s] of the calls to controllerTorque (called once before the first one).
   virtual void setControlPeriod(double seconds) { (void)seconds; }
+  // True when nothing outside the device acts on it (no hand, no push: externalWrench and
+  // gripperExternalTorque are always zero), as a calibration needs. Default false.
+  virtual bool handsOff() const { return false; }
 };
 
 // "paper", "operator", "static", "smooth", "impacts", "release", "noisy"

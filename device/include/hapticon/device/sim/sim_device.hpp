@@ -38,7 +38,8 @@ struct SimDeviceOptions {
   // Adds the scenario's own controller torque (its holding impedance, the operator scenario's
   // rendered floor) to the engine's torque at the plant, as a second controller sharing the
   // drives would. The ground truth's tau_ext then includes it (joints 1-6), so the recorded
-  // truth still satisfies B q_ddot + C q_dot + G = tau + tau_ext.
+  // truth still satisfies B q_ddot + C q_dot + G = tau + tau_ext. It pauses while a torque
+  // program (the calibration) drives the device, as a second controller must.
   bool scenario_controller = false;
   // The unit the plant and its encoders follow (an "as-built" description: its offsets, masses,
   // gravity, springs, friction); unset: the engine's description. The engine, the estimators and
@@ -65,6 +66,11 @@ class SimDevice final : public core::DeviceIo {
   core::IoResult write(const core::Vec7& tau) override;
   core::IoResult shutdown() override;
   void completeTruth(const core::Vec7& tau, core::PlantTruth& truth) override;
+  // A scenario that is not hands-off (a hand, a push) spoils a calibration.
+  const char* calibrationRefusal() const override;
+  // The scenario controller's torque is not applied while a program drives the device (it
+  // would add a second holding torque on top of the program's).
+  void programDrives(bool on) override { program_drives_ = on; }
 
   // Makes the next `cycles` reads faulty. joint: 0-based (ignored for Missing/Stale);
   // magnitude: the jump offset [rad] for Jump.
@@ -79,7 +85,7 @@ class SimDevice final : public core::DeviceIo {
  private:
   core::PlantOptions plantOptions(const core::Scenario& scenario) const;
 
-  const core::DeviceModel* model_;        // the description the engine runs
+  const core::DeviceModel* model_;  // the description the engine runs
   SimDeviceOptions options_;
   const core::DeviceModel* plant_model_;  // the unit simulated (options_.plant_model or model_)
   double dt_;
@@ -89,6 +95,7 @@ class SimDevice final : public core::DeviceIo {
   bool configured_ = false;
   bool active_ = false;
   bool first_read_ = true;
+  bool program_drives_ = false;  // worker thread (programDrives)
   core::Vec7 written_ = core::Vec7::Zero();
   core::Vec7 applied_ = core::Vec7::Zero();
   core::Vec7 holder_ = core::Vec7::Zero();  // scenario controller torque of the current step

@@ -29,6 +29,11 @@ namespace hapticon::ui {
 
 class EngineController;
 
+// Why a calibration cannot be valid on the controller's device (core::DeviceIo::
+// calibrationRefusal: e.g. a simulated hand moving the handle), or nullptr (also when not
+// connected). start() refuses with it, and the panel's Start is off with it.
+const char* calibrationRefusal(const EngineController& controller);
+
 class CalibrationRunner : public QObject {
   Q_OBJECT
 
