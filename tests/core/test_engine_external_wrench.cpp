@@ -95,6 +95,7 @@ struct ExternalFixture : ::testing::Test {
 };
 
 TEST_F(ExternalFixture, RendersTheTransposedJacobianTimesTheWrenchOnTopOfGravity) {
+  model.inertia.gripper_inertia = 1e-3;  // heavier: its derived cap (below) is over 3 N
   make();
   enableForce();
   const Vec6 w = (Vec6() << 2.0, -1.0, 1.5, 0.05, -0.02, 0.03).finished();
@@ -134,6 +135,7 @@ TEST_F(ExternalFixture, CapsEveryAxis) {
   model.commands.force_rate = 1e6;
   model.commands.torque_rate = 1e6;
   model.commands.gripper_lever = 0.05;
+  model.inertia.gripper_inertia = 1e-3;  // heavier: its derived cap (below) is over 3 N
   make();
   enableForce();
   post(1, (Vec6() << 50.0, -50.0, 3.0, 1.0, -1.0, 0.1).finished(), -10.0);
@@ -153,6 +155,7 @@ TEST_F(ExternalFixture, CapsEveryAxis) {
 }
 
 TEST_F(ExternalFixture, LimitsTheRateOfChangePerAxis) {
+  model.inertia.gripper_inertia = 1e-3;  // heavier: its derived cap (below) is over 3 N
   make();
   enableForce();
   post(1, (Vec6() << 9.0, -3.0, 0.0, 0.2, 0.0, 0.0).finished(), 2.5);
@@ -364,6 +367,67 @@ TEST(ExternalWrenchShaper, AFreshCommandDuringAFadeTakesOverFromTheFadedValue) {
   s.step(true, w, g);
   EXPECT_EQ(w, Vec6::Zero());
   EXPECT_FALSE(s.state().active);
+}
+
+}  // namespace
+}  // namespace hapticon::core
+
+namespace hapticon::core {
+namespace {
+
+TEST(GripperCap, TheEngineRendersNoMoreThanTheGrippersDerivedCap) {
+  // The reference gripper (2e-5 kg·m², 30 deg, 0.03 m, 30 rad/s): 3 N asked, 0.29 N rendered.
+  DeviceModel m;
+  const double cap = safeGripperForce(m, 30.0);
+  EXPECT_NEAR(cap, 2e-5 * 900.0 / (4.0 * 0.03 * degToRad(30.0)), 1e-12);
+  ScriptedDevice::Script script;
+  script.q = kHome;
+  Engine engine(m, std::make_unique<ScriptedDevice>(1000.0, &script),
+                std::make_unique<DifferenceEstimator>(1000.0), EngineOptions{});
+  auto sub = engine.subscribe();
+  engine.connect();
+  ASSERT_TRUE(engine.enableForce(true).posted());
+  engine.runCycles(3);
+  ExternalWrenchCommand c;
+  c.sender = 1;
+  c.seq = 1;
+  c.gripper_force = 3.0;
+  engine.postExternalWrench(c);
+  engine.runCycles(5);
+  TelemetrySample s, last;
+  while (sub->pop(s))
+    last = s;
+  EXPECT_TRUE(last.external.capped);
+  EXPECT_NEAR(last.external.gripper_applied, cap, 1e-12);
+}
+
+TEST(SpeedGovernor, ScalesOnlyWhatPushesAlongTheMotionAndOnlyAboveAThirdOfItsSpeed) {
+  const Vec7 limit = Vec7::Constant(30.0);  // governed from 1 rad/s, nothing left at 3 rad/s
+  const Mat6 J = Mat6::Identity();          // tau = w, joint by joint
+  auto govern = [&](const Vec7& qd, const Vec6& w0, double g0) {
+    Vec6 w = w0;
+    double g = g0;
+    governExternalCommand(J, qd, limit, w, g);
+    return std::make_pair(w, g);
+  };
+  const Vec6 w = (Vec6() << 1.0, -2.0, 0.5, 0.1, -0.1, 0.2).finished();
+  // At rest and below 1 rad/s: whole.
+  EXPECT_EQ(govern(Vec7::Zero(), w, 0.05).first, w);
+  EXPECT_EQ(govern(Vec7::Constant(0.9), w, 0.05).second, 0.05);
+  // Joint 2 at -2 rad/s, pushed along (-2 N·m): (3 - 2) / (3 - 1) = 1/2 for the whole wrench.
+  Vec7 qd = Vec7::Zero();
+  qd(1) = -2.0;
+  EXPECT_TRUE(govern(qd, w, 0.0).first.isApprox(0.5 * w, 1e-15));
+  // The same speed against the push: whole.
+  qd(1) = 2.0;
+  EXPECT_EQ(govern(qd, w, 0.0).first, w);
+  // At 3 rad/s and beyond along the push: nothing; the gripper by its own rate.
+  qd(1) = -3.5;
+  EXPECT_TRUE(govern(qd, w, 0.0).first.isZero());
+  Vec7 g = Vec7::Zero();
+  g(6) = 2.5;
+  EXPECT_NEAR(govern(g, Vec6::Zero(), 0.04).second, 0.04 * 0.25, 1e-15);
+  EXPECT_EQ(govern(g, Vec6::Zero(), -0.04).second, -0.04);
 }
 
 }  // namespace

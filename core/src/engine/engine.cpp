@@ -73,7 +73,9 @@ Engine::Engine(const DeviceModel& model, std::unique_ptr<DeviceIo> device,
   }
   period_ = 1.0 / options_.rate_hz;
   wall_period_ = period_;
-  external_ = ExternalWrenchShaper(model_.commands, period_);
+  // The gripper's cap is no more than its inertia and speed limit allow (external_wrench.hpp).
+  external_ = ExternalWrenchShaper(
+      withSafeGripperCap(model_.commands, model_, options_.safety.velocity_limit(6)), period_);
   const double dev_rate = device_.backend().rateHz();
   if (std::abs(dev_rate - options_.rate_hz) > 1e-9 * options_.rate_hz) {
     throw std::invalid_argument("device '" + std::string(device_.backend().name()) + "' runs at " +

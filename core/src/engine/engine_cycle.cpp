@@ -187,6 +187,8 @@ void Engine::cycle(double period, double wake_latency, double wake_time) {
   const bool render_external = state == DeviceState::Enabled && force_enabled_ && have_q_ &&
                                handle_.valid && program_ == nullptr && !estop_pending_;
   external_.step(render_external, cin.external_wrench, cin.external_gripper);
+  governExternalCommand(handle_.J, qd, safety_.limits().velocity_limit, cin.external_wrench,
+                        cin.external_gripper);
   control_law_.compute(cin, control_params_, control_out_);
 
   Vec7 tau = Vec7::Zero();

@@ -65,6 +65,41 @@ bool ExternalWrenchShaper::accept(const ExternalWrenchCommand& cmd, double delay
   return true;
 }
 
+double safeGripperForce(const DeviceModel& m, double speed_limit) {
+  const double range = m.limits.upper(6) - m.limits.lower(6);
+  const double lever = m.commands.gripper_lever;
+  const double inertia = m.inertia.gripper_inertia;
+  if (!(range > 0.0 && lever > 0.0 && inertia > 0.0 && speed_limit > 0.0)) return 0.0;
+  return inertia * speed_limit * speed_limit / (4.0 * lever * range);
+}
+
+ExternalCommandLimits withSafeGripperCap(ExternalCommandLimits limits, const DeviceModel& m,
+                                         double speed_limit) {
+  limits.gripper_cap = std::min(limits.gripper_cap, safeGripperForce(m, speed_limit));
+  return limits;
+}
+
+namespace {
+
+// The governor's factor for a joint torque tau at rate v [rad/s], governed up to v_stop.
+double governorScale(double tau, double v, double v_stop) {
+  if (!(tau * v > 0.0)) return 1.0;  // at rest, or against the motion
+  const double v_free = v_stop / 3.0;
+  return std::clamp((v_stop - std::abs(v)) / (v_stop - v_free), 0.0, 1.0);
+}
+
+}  // namespace
+
+void governExternalCommand(const Mat6& J, const Vec7& qd, const Vec7& speed_limit, Vec6& wrench,
+                           double& gripper_torque) {
+  const Vec6 tau = J.transpose() * wrench;
+  double s = 1.0;
+  for (int i = 0; i < 6; ++i)
+    s = std::min(s, governorScale(tau(i), qd(i), kGovernorFraction * speed_limit(i)));
+  wrench *= s;
+  gripper_torque *= governorScale(gripper_torque, qd(6), kGovernorFraction * speed_limit(6));
+}
+
 void ExternalWrenchShaper::drop() {
   state_.active = false;
   state_.fading = false;

@@ -62,6 +62,29 @@ struct ExternalWrenchTelemetry {
   double t_written = 0.0;
 };
 
+// The gripper force [N] no command may exceed, so that none can fault the gripper from rest
+// (docs/streams.md, "The gripper's cap"). From rest, a force F held across the gripper's whole
+// range Δ (joint 7's limits) [rad] gives it the kinetic energy F·ℓ·Δ (ℓ the lever [m], no
+// friction counted); asking that twice that (a stop that gives all of it back, then a second
+// push across the range) stays below ½·I·v² at the speed limit v [rad/s], I the gripper's
+// inertia [kg·m²], gives F ≤ I·v² / (4·ℓ·Δ): the gripper stays below v/√2 on a first push.
+double safeGripperForce(const DeviceModel& m, double speed_limit);
+// `limits` with the gripper's cap lowered to safeGripperForce(m, speed_limit) where above it (the
+// engine renders these).
+ExternalCommandLimits withSafeGripperCap(ExternalCommandLimits limits, const DeviceModel& m,
+                                         double speed_limit);
+
+// The speed governor (docs/streams.md, "Caps that cannot fault the device"): an external
+// command may drive a joint faster only while it is slow. Per joint, with tau = J^T w (joint 7:
+// the gripper torque), where tau_i pushes along the joint's estimated rate qd_i, the command is
+// scaled by s_i = clamp((v_i - |qd_i|) / (v_i - v_i/3), 0, 1): whole below v_i/3, none from v_i
+// on, v_i = kGovernorFraction times the speed limit. The wrench takes the smallest s_i of joints
+// 1-6, the gripper its own. Forces against the motion (a wall, a brake) pass whole. So from rest
+// no command reaches a stop faster than about v_i, whatever its size within the caps.
+inline constexpr double kGovernorFraction = 0.1;
+void governExternalCommand(const Mat6& J, const Vec7& qd, const Vec7& speed_limit, Vec6& wrench,
+                           double& gripper_torque);
+
 class ExternalWrenchShaper {
  public:
   // period: the engine's cycle [s].
