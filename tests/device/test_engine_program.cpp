@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <memory>
+#include <string>
 
 #include "alloc_guard.hpp"
 #include "hapticon/core/calibration/calibration_program.hpp"
@@ -263,6 +265,77 @@ TEST_F(EngineProgram, HomingFromTheStaticScenarioWithItsControllerTicked) {
   }
   ASSERT_EQ(back.get(), raw);
   EXPECT_EQ(raw->state(), ProgramState::Done) << raw->abortReason();
+}
+
+// The simulator as it was before DeviceIo::programDrives: its scenario controller keeps acting
+// while a program drives (everything forwarded but that notice).
+class HolderAlwaysOn final : public core::DeviceIo {
+ public:
+  explicit HolderAlwaysOn(std::unique_ptr<SimDevice> d) : d_(std::move(d)) {}
+  std::string_view name() const override { return d_->name(); }
+  double rateHz() const override { return d_->rateHz(); }
+  bool simulated() const override { return true; }
+  core::IoResult configure() override { return d_->configure(); }
+  core::IoResult activate() override { return d_->activate(); }
+  core::IoResult deactivate() override { return d_->deactivate(); }
+  core::IoResult read(core::DeviceSample& s) override { return d_->read(s); }
+  core::IoResult write(const Vec7& tau) override { return d_->write(tau); }
+  core::IoResult shutdown() override { return d_->shutdown(); }
+  void completeTruth(const Vec7& tau, core::PlantTruth& t) override { d_->completeTruth(tau, t); }
+
+ private:
+  std::unique_ptr<SimDevice> d_;
+};
+
+// The Check step alone on the static scenario with its controller on, as after Apply in the
+// console; returns the program handed back.
+const core::CalibrationProgram* runCheck(Engine& engine, std::unique_ptr<core::TorqueProgram>& back,
+                                         std::uint64_t seed) {
+  engine.connect();
+  engine.runCycles(500);
+  core::SafetyLimits wide;
+  wide.joint_limit_margin = core::degToRad(7.0);
+  engine.setSafetyLimits(wide);
+  engine.enableForce(true);
+  engine.runCycles(5);
+  core::CalibrationSettings settings;
+  settings.steps = core::CalibrationSteps{false, false, false, true};
+  settings.seed = seed;
+  auto program = std::make_unique<core::CalibrationProgram>(engine.model(), settings, 1000.0);
+  const core::CalibrationProgram* raw = program.get();
+  EXPECT_TRUE(engine.startProgram(std::move(program)).posted());
+  for (int k = 0; k < 200 && !back; ++k) {  // at most 100 s of device time
+    engine.runCycles(500);
+    back = engine.takeFinishedProgram();
+  }
+  EXPECT_EQ(back.get(), raw);
+  return raw;
+}
+
+TEST_F(EngineProgram, TheCheckAbortedAtFourPercentWhileTheHolderActedAndNowPasses) {
+  // docs/calibration.md, "The Check aborted at 4 %": with the holder acting under the program,
+  // the check's seek of the lower stops (segment 2 of 23: 1/23 = 4 %) ran a joint past twice the
+  // speed cap, 32 of 32 runs over seeds, settling and force-on delays; with the holder paused,
+  // none did.
+  SimDeviceOptions so;
+  so.seed = 5;
+  so.scenario_controller = true;
+  for (std::uint64_t seed : {1u, 2u}) {
+    Engine now(model, std::make_unique<SimDevice>(model, so),
+               core::makeEstimator("nmkf", model, 1000.0));
+    std::unique_ptr<core::TorqueProgram> back;
+    const core::CalibrationProgram* raw = runCheck(now, back, seed);
+    EXPECT_EQ(raw->state(), ProgramState::Done) << "seed " << seed << ": " << raw->abortReason();
+  }
+  Engine before(model, std::make_unique<HolderAlwaysOn>(std::make_unique<SimDevice>(model, so)),
+                core::makeEstimator("nmkf", model, 1000.0));
+  std::unique_ptr<core::TorqueProgram> back;
+  const core::CalibrationProgram* raw = runCheck(before, back, 1);
+  EXPECT_EQ(raw->state(), ProgramState::Aborted);
+  EXPECT_NE(std::string(raw->abortReason()).find("twice the calibration's speed cap"),
+            std::string::npos)
+      << raw->abortReason();
+  EXPECT_EQ(std::lround(100.0 * raw->progress()), 4);
 }
 
 }  // namespace
