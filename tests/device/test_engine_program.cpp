@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <memory>
+#include <string>
 
 #include "alloc_guard.hpp"
 #include "hapticon/core/calibration/calibration_program.hpp"
@@ -53,13 +55,17 @@ struct EngineProgram : ::testing::Test {
   std::unique_ptr<Engine> engine;
   std::unique_ptr<core::TelemetrySubscription> sub;
 
-  void make(std::shared_ptr<const core::DeviceModel> plant = nullptr) {
+  SimDevice* sim = nullptr;
+
+  void make(std::shared_ptr<const core::DeviceModel> plant = nullptr, bool holder = false) {
     SimDeviceOptions so;
     so.seed = 5;
     so.plant_model = std::move(plant);
+    so.scenario_controller = holder;
     auto d = std::make_unique<SimDevice>(model, so);
-    engine = std::make_unique<Engine>(model, std::move(d),
-                                      core::makeEstimator("nmkf", model, 1000.0));
+    sim = d.get();
+    engine =
+        std::make_unique<Engine>(model, std::move(d), core::makeEstimator("nmkf", model, 1000.0));
     engine->connect();
     sub = engine->subscribe();
   }
@@ -215,6 +221,121 @@ TEST_F(EngineProgram, TheCalibrationRunsInTheCycleWithoutAllocating) {
   EXPECT_GT(raw->poseSampleCount(), 40);
   EXPECT_GT(raw->stopSampleCount(), 100);
   EXPECT_EQ(allocations, 0);
+}
+
+TEST_F(EngineProgram, TheScenarioControllerPausesWhileAProgramDrives) {
+  // The static scenario's holder (gravity compensation and a soft spring, a second controller at
+  // the plant): acting before and after the program, not while it runs, so the plant gets the
+  // program's torque alone.
+  make(nullptr, /*holder=*/true);
+  engine->runCycles(20);
+  EXPECT_GT(sim->appliedTorque().head<6>().cwiseAbs().maxCoeff(), 1e-3) << "the holder acts";
+  ASSERT_TRUE(ack(engine->enableForce(true)));
+  auto p = std::make_unique<ConstantProgram>(kTau, 50);
+  ASSERT_TRUE(ack(engine->startProgram(std::move(p))));
+  for (int k = 0; k < 40; ++k) {
+    engine->runCycles(1);
+    ASSERT_EQ(sim->appliedTorque(), kTau) << "cycle " << k;
+  }
+  engine->runCycles(20);
+  ASSERT_NE(engine->takeFinishedProgram(), nullptr);
+  ASSERT_TRUE(ack(engine->enableForce(false)));
+  engine->runCycles(5);
+  EXPECT_GT(sim->appliedTorque().head<6>().cwiseAbs().maxCoeff(), 1e-3) << "the holder is back";
+}
+
+TEST_F(EngineProgram, HomingFromTheStaticScenarioWithItsControllerTicked) {
+  // The console's default connection (static, "Scenario controller acts too"): the homing ran
+  // into "a joint moved faster than twice the calibration's speed cap" within a second when the
+  // holder's gravity compensation came on top of the program's.
+  make(nullptr, /*holder=*/true);
+  ASSERT_TRUE(ack(engine->enableForce(true)));
+  core::SafetyLimits wide;
+  wide.joint_limit_margin = core::degToRad(7.0);
+  ASSERT_TRUE(ack(engine->setSafetyLimits(wide)));
+  core::CalibrationSettings settings;
+  settings.steps = core::CalibrationSteps{true, false, false, false};
+  auto program = std::make_unique<core::CalibrationProgram>(model, settings, 1000.0);
+  const core::CalibrationProgram* raw = program.get();
+  ASSERT_TRUE(ack(engine->startProgram(std::move(program))));
+  std::unique_ptr<core::TorqueProgram> back;
+  for (int k = 0; k < 120 && !back; ++k) {  // at most 120 s of device time
+    engine->runCycles(1000);
+    back = engine->takeFinishedProgram();
+  }
+  ASSERT_EQ(back.get(), raw);
+  EXPECT_EQ(raw->state(), ProgramState::Done) << raw->abortReason();
+}
+
+// The simulator as it was before DeviceIo::programDrives: its scenario controller keeps acting
+// while a program drives (everything forwarded but that notice).
+class HolderAlwaysOn final : public core::DeviceIo {
+ public:
+  explicit HolderAlwaysOn(std::unique_ptr<SimDevice> d) : d_(std::move(d)) {}
+  std::string_view name() const override { return d_->name(); }
+  double rateHz() const override { return d_->rateHz(); }
+  bool simulated() const override { return true; }
+  core::IoResult configure() override { return d_->configure(); }
+  core::IoResult activate() override { return d_->activate(); }
+  core::IoResult deactivate() override { return d_->deactivate(); }
+  core::IoResult read(core::DeviceSample& s) override { return d_->read(s); }
+  core::IoResult write(const Vec7& tau) override { return d_->write(tau); }
+  core::IoResult shutdown() override { return d_->shutdown(); }
+  void completeTruth(const Vec7& tau, core::PlantTruth& t) override { d_->completeTruth(tau, t); }
+
+ private:
+  std::unique_ptr<SimDevice> d_;
+};
+
+// The Check step alone on the static scenario with its controller on, as after Apply in the
+// console; returns the program handed back.
+const core::CalibrationProgram* runCheck(Engine& engine, std::unique_ptr<core::TorqueProgram>& back,
+                                         std::uint64_t seed) {
+  engine.connect();
+  engine.runCycles(500);
+  core::SafetyLimits wide;
+  wide.joint_limit_margin = core::degToRad(7.0);
+  engine.setSafetyLimits(wide);
+  engine.enableForce(true);
+  engine.runCycles(5);
+  core::CalibrationSettings settings;
+  settings.steps = core::CalibrationSteps{false, false, false, true};
+  settings.seed = seed;
+  auto program = std::make_unique<core::CalibrationProgram>(engine.model(), settings, 1000.0);
+  const core::CalibrationProgram* raw = program.get();
+  EXPECT_TRUE(engine.startProgram(std::move(program)).posted());
+  for (int k = 0; k < 200 && !back; ++k) {  // at most 100 s of device time
+    engine.runCycles(500);
+    back = engine.takeFinishedProgram();
+  }
+  EXPECT_EQ(back.get(), raw);
+  return raw;
+}
+
+TEST_F(EngineProgram, TheCheckAbortedAtFourPercentWhileTheHolderActedAndNowPasses) {
+  // docs/calibration.md, "The Check aborted at 4 %": with the holder acting under the program,
+  // the check's seek of the lower stops (segment 2 of 23: 1/23 = 4 %) ran a joint past twice the
+  // speed cap, 32 of 32 runs over seeds, settling and force-on delays; with the holder paused,
+  // none did.
+  SimDeviceOptions so;
+  so.seed = 5;
+  so.scenario_controller = true;
+  for (std::uint64_t seed : {1u, 2u}) {
+    Engine now(model, std::make_unique<SimDevice>(model, so),
+               core::makeEstimator("nmkf", model, 1000.0));
+    std::unique_ptr<core::TorqueProgram> back;
+    const core::CalibrationProgram* raw = runCheck(now, back, seed);
+    EXPECT_EQ(raw->state(), ProgramState::Done) << "seed " << seed << ": " << raw->abortReason();
+  }
+  Engine before(model, std::make_unique<HolderAlwaysOn>(std::make_unique<SimDevice>(model, so)),
+                core::makeEstimator("nmkf", model, 1000.0));
+  std::unique_ptr<core::TorqueProgram> back;
+  const core::CalibrationProgram* raw = runCheck(before, back, 1);
+  EXPECT_EQ(raw->state(), ProgramState::Aborted);
+  EXPECT_NE(std::string(raw->abortReason()).find("twice the calibration's speed cap"),
+            std::string::npos)
+      << raw->abortReason();
+  EXPECT_EQ(std::lround(100.0 * raw->progress()), 4);
 }
 
 }  // namespace
