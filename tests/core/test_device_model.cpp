@@ -292,6 +292,22 @@ TEST(DeviceModelErrors, MistypedField) {
               HasSubstr("reference.json: expected a JSON object at the top level, got an array"));
 }
 
+TEST(DeviceModelErrors, CalibrationStopReadingsAreCheckedWhenLoaded) {
+  // The calibration's check reads these again: a wrong type must be refused here, by pointer.
+  const Json seven = Json::array({-40.0, -40.0, -40.0, -90.0, -90.0, -90.0, 0.0});
+  EXPECT_NO_THROW(parseDeviceModel(
+      withValue("/calibration", Json{{"stops", {{"lower_deg", seven}}}}).dump(), "c.json"));
+  EXPECT_THAT(errorOf(withValue("/calibration", Json{{"stops", {{"lower_deg", "low"}}}})),
+              HasSubstr("/calibration/stops/lower_deg: expected an array of 7 numbers [deg], "
+                        "got \"low\""));
+  Json bad = seven;
+  bad[3] = "x";
+  EXPECT_THAT(errorOf(withValue("/calibration", Json{{"stops", {{"lower_deg", bad}}}})),
+              HasSubstr("/calibration/stops/lower_deg/3: expected a number in [-180, 180] [deg]"));
+  EXPECT_THAT(errorOf(withValue("/calibration", Json{{"stops", 3}})),
+              HasSubstr("/calibration/stops: expected an object (the stop readings), got 3"));
+}
+
 TEST(DeviceModelErrors, OutOfRange) {
   EXPECT_THAT(errorOf(withValue("/encoders/bits_per_turn", 40)),
               HasSubstr("reference.json: /encoders/bits_per_turn: expected an integer in [8, 32], "

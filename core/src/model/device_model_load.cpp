@@ -71,6 +71,21 @@ const std::vector<std::string> kTopKeys{"format_version", "name",    "descriptio
                                         "encoders",       "motors",  "springs",     "friction",
                                         "force_sensor",   "can",     "calibration", "commands"};
 
+// The calibration's provenance is kept as JSON, but its stop readings are used again by the
+// calibration's check: they must be what the calibration writes (7 angles), or the check would
+// read a wrong type later.
+void checkCalibrationStops(const Reader& reader, const Json& cal) {
+  if (!cal.contains("stops")) return;
+  const Json& stops = cal["stops"];
+  if (!stops.is_object()) {
+    reader.failExpected("/calibration/stops", "an object (the stop readings)", describe(stops));
+  }
+  if (stops.contains("lower_deg")) {
+    (void)reader.numbers<7>(stops["lower_deg"], "/calibration/stops/lower_deg",
+                            range(-180.0, 180.0, "deg"));
+  }
+}
+
 DeviceModel readModel(const Json& doc, const std::string& origin) {
   const Reader reader(origin);
   const ObjectReader top(reader, doc, "", kTopKeys);
@@ -242,6 +257,7 @@ DeviceModel readModel(const Json& doc, const std::string& origin) {
   if (top.has("calibration")) {
     const Json& cal = top.raw("calibration");
     if (cal.is_object()) {
+      checkCalibrationStops(reader, cal);
       m.calibration.json = cal.dump();
     } else if (!cal.is_null()) {
       reader.failExpected("/calibration", "an object (the calibration's provenance) or null",
