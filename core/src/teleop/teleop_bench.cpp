@@ -1,0 +1,261 @@
+// SPDX-License-Identifier: MIT
+#include "hapticon/core/teleop/teleop_bench.hpp"
+
+#include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "hapticon/core/engine/external_wrench.hpp"
+#include "hapticon/core/model/dynamics.hpp"
+#include "hapticon/core/model/kinematics.hpp"
+
+namespace hapticon::core::teleop {
+
+namespace {
+
+constexpr int kMasterSubsteps = 4;
+constexpr double kSettle = 1.0;        // stability is judged from 1 s after contact [s]
+constexpr double kSteadyWindow = 0.5;  // the steady force: the last 0.5 s of a hold [s]
+
+// The handle point held by the hand, pushed by the network's force.
+struct MasterPlant {
+  Mat3 inverse_mass;
+  double damping = 0.0;
+  double hand_k = 0.0, hand_b = 0.0;
+  Vec3 x = Vec3::Zero(), v = Vec3::Zero();
+
+  void integrate(const Vec3& network_force, const HandTarget& hand, double period) {
+    const double h = period / kMasterSubsteps;
+    for (int i = 0; i < kMasterSubsteps; ++i) {
+      const Vec3 grasp = hand_k * (hand.position - x) + hand_b * (hand.velocity - v);
+      const Vec3 f = network_force + grasp - damping * v;
+      v += h * (inverse_mass * f);
+      x += h * v;
+    }
+  }
+};
+
+// Range of a vector signal over a window, per axis.
+struct Range {
+  Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity());
+  Vec3 hi = -Vec3::Constant(std::numeric_limits<double>::infinity());
+  void add(const Vec3& x) {
+    lo = lo.cwiseMin(x);
+    hi = hi.cwiseMax(x);
+  }
+  double peakToPeak() const { return std::isfinite(lo(0)) ? (hi - lo).maxCoeff() : 0.0; }
+};
+
+// The contact holds (wall or soft) of the script: each from the approach to the end of its hold.
+struct HoldTracker {
+  struct Hold {
+    bool in_hold = false;
+    double contact_since = -1.0;  // time of the first contact in the approach or hold [s]
+    Range range;                  // the handle from 1 s after that contact
+    double hand_sum = 0.0, remote_sum = 0.0;
+    int steady_n = 0;
+  };
+  Hold now;
+  std::vector<std::pair<double, double>> steady;  // mean (hand, remote) force per hold [N]
+  double worst_pp = 0.0;
+  int holds_with_contact = 0;
+
+  // One cycle; time_left: until the hold ends [s].
+  void update(bool approach_or_hold, bool hold, bool contact, double t, double time_left,
+              const Vec3& handle, double hand_force, double remote_force) {
+    if (!approach_or_hold) {
+      finish();
+      return;
+    }
+    if (contact && now.contact_since < 0.0) now.contact_since = t;
+    if (!hold || now.contact_since < 0.0) return;
+    now.in_hold = true;
+    if (t >= now.contact_since + kSettle) now.range.add(handle);
+    if (time_left <= kSteadyWindow) {
+      now.hand_sum += hand_force;
+      now.remote_sum += remote_force;
+      ++now.steady_n;
+    }
+  }
+  void finish() {
+    if (now.in_hold) {
+      ++holds_with_contact;
+      worst_pp = std::max(worst_pp, now.range.peakToPeak());
+      if (now.steady_n > 0)
+        steady.emplace_back(now.hand_sum / now.steady_n, now.remote_sum / now.steady_n);
+    }
+    now = Hold{};
+  }
+};
+
+// The engine's external wrench path for the master: the newest command that arrived, through
+// the shaper, then the passivity half.
+struct MasterSide {
+  ExternalWrenchShaper shaper;
+  MasterPort port;
+  std::uint64_t last_seq = 0;
+  Vec3 held = Vec3::Zero();  // the force over the current cycle [N]
+
+  MasterSide(const MasterParams& p, double period) : shaper(p.limits, period) {
+    port.params() = p.port;
+  }
+};
+
+void checkOptions(const BenchOptions& o) {
+  validate(o.forward, "forward link");
+  validate(o.backward, "backward link");
+  const MasterParams& m = o.master;
+  if (!(m.rate_hz >= 100.0 && m.rate_hz <= 10000.0))
+    throw std::invalid_argument("master.rate_hz: expected 100 to 10000 [Hz]");
+  if (std::abs(1.0 / m.rate_hz - o.robot.period) > 1e-12)
+    throw std::invalid_argument("robot.period: expected the master's period 1/rate_hz");
+  if (!m.mass.allFinite() || m.mass.determinant() <= 0.0)
+    throw std::invalid_argument("master.mass: expected a positive definite inertia [kg]");
+  if (!(m.force_scale >= 0.1 && m.force_scale <= 10.0))
+    throw std::invalid_argument("master.force_scale: expected 0.1 to 10");
+  if (!(o.script.cycles >= 1 && o.script.cycles <= 100))
+    throw std::invalid_argument("script.cycles: expected 1 to 100");
+}
+
+}  // namespace
+
+Mat3 reflectedMass(const DeviceModel& model, const Vec7& q) {
+  const Vec6 q6 = q.head<6>();
+  DynamicsWorkspace ws;
+  if (computeInertia(model, q6, ws) != KinStatus::Ok)
+    throw std::invalid_argument("reflectedMass: the inertia cannot be computed at this pose");
+  Mat6 J;
+  handleJacobian(model, ws, J);
+  const Eigen::Matrix<double, 3, 6> Jv = J.topRows<3>();
+  const Mat3 inv = Jv * ws.terms.B.inverse() * Jv.transpose();
+  return inv.inverse();
+}
+
+BenchResult runTeleopBench(const BenchOptions& o) {
+  checkOptions(o);
+  const double T = 1.0 / o.master.rate_hz;
+  RobotParams rp = o.robot;
+  rp.passivity = o.layer;
+  rp.drift_compensation = o.layer && o.robot.drift_compensation;
+  rp.force_scale = o.master.force_scale;
+  RemoteRobot robot(rp, o.environment);
+  MasterParams mp = o.master;
+  mp.port.enabled = o.layer && o.master.port.enabled;
+  MasterSide master(mp, T);
+  MasterPlant plant{o.master.mass.inverse(), o.master.damping, o.master.hand_stiffness,
+                    o.master.hand_damping};
+  DelayLine<MasterSample> forward(o.forward, o.seed * 2 + 1);
+  DelayLine<RobotCommand> backward(o.backward, o.seed * 2 + 2);
+  const TeleopScript script(o.script);
+  const auto cycles = static_cast<std::uint64_t>(std::llround(script.duration() / T));
+
+  BenchResult r;
+  HoldTracker wall_holds, soft_holds;
+  double force_sq = 0.0, track_sq = 0.0;
+  std::uint64_t force_n = 0, track_n = 0;
+  Vec3 x_prev = plant.x;
+  Vec3 dx_prev = Vec3::Zero();
+  for (std::uint64_t k = 0; k < cycles; ++k) {
+    const double t = static_cast<double>(k) * T;
+    // The master's cycle: sample, observe the last period, take the newest command, render.
+    const Vec3 x = plant.x;
+    const Vec3 dx = x - x_prev;
+    x_prev = x;
+    master.port.observe(master.held, dx, T);
+    RobotCommand cmd;
+    bool fresh = false;
+    ExternalWrenchCommand ext;
+    while (backward.pop(t, cmd)) {
+      if (cmd.seq <= master.last_seq) continue;  // the receiver's order rule
+      master.last_seq = cmd.seq;
+      ext.sender = 1;
+      ext.seq = cmd.seq;
+      ext.wrench.head<3>() = o.master.force_scale * cmd.force;
+      fresh = true;
+      if (o.two_port) master.port.remoteInput(cmd.energy_in);
+    }
+    if (fresh) master.shaper.accept(ext, 0.0);
+    Vec6 w;
+    double gripper_torque = 0.0;
+    master.shaper.step(true, w, gripper_torque);
+    const Vec3 shaped = w.head<3>();
+    // The velocity at the sample: the last period's mean (the backward difference) carried half a
+    // period on by the last change.
+    const Vec3 v = (1.5 * dx - 0.5 * dx_prev) / T;
+    dx_prev = dx;
+    master.held = master.port.limit(shaped, v, T);
+    forward.push(t, MasterSample{k + 1, t, x, master.held, 0});
+    // The robot's period at the same time.
+    MasterSample s;
+    while (forward.pop(t, s))
+      robot.receive(s);
+    const RobotCommand out = robot.step();
+    backward.push(t + T, out);
+    // The hand and the handle over the period.
+    ScriptPhase phase = ScriptPhase::Free;
+    const HandTarget hand = script.at(t, &phase);
+    plant.integrate(master.held, hand, T);
+
+    const RobotStatus& rs = robot.status();
+    const double hand_force = master.held.norm();
+    const double remote_force = o.master.force_scale * rs.contact_force.norm();
+    const double tau = std::fmod(t, 10.0);
+    const bool wall_phase = phase == ScriptPhase::WallApproach || phase == ScriptPhase::WallHold;
+    const bool soft_phase = phase == ScriptPhase::SoftApproach || phase == ScriptPhase::SoftHold;
+    wall_holds.update(wall_phase, phase == ScriptPhase::WallHold, rs.wall_contact, t,
+                      kWallHoldEnd - tau, x, hand_force, remote_force);
+    soft_holds.update(soft_phase, phase == ScriptPhase::SoftHold, rs.soft_contact, t,
+                      kSoftHoldEnd - tau, x, hand_force, remote_force);
+    if (phase == ScriptPhase::WallHold && rs.wall_contact) {
+      force_sq += (master.held - o.master.force_scale * rs.contact_force).squaredNorm();
+      ++force_n;
+    }
+    if (phase == ScriptPhase::Free && !rs.wall_contact && !rs.soft_contact) {
+      track_sq += (rs.position - o.robot.motion_scale * x).squaredNorm();
+      ++track_n;
+    }
+    r.drift_max = std::max(r.drift_max, rs.drift());
+    r.peak_hand_force = std::max(r.peak_hand_force, hand_force);
+    r.peak_remote_force = std::max(r.peak_remote_force, remote_force);
+    r.peak_handle_speed = std::max(r.peak_handle_speed, (dx / T).norm());
+    r.command_timeouts = master.shaper.state().timeouts;
+  }
+  wall_holds.finish();
+  soft_holds.finish();
+
+  r.duration = static_cast<double>(cycles) * T;
+  r.cycles = cycles;
+  r.wall_oscillation_pp = wall_holds.worst_pp;
+  r.soft_oscillation_pp = soft_holds.worst_pp;
+  r.wall_holds = wall_holds.holds_with_contact;
+  r.observer_min = master.port.minEnergy();
+  r.observer_end = master.port.energy();
+  r.dissipated_master = master.port.dissipated();
+  r.dissipated_robot = robot.status().passivity.dissipated;
+  for (const auto& [hand, remote] : wall_holds.steady) {
+    const double err = remote > 0.0 ? std::abs(hand - remote) / remote : 1.0;
+    if (err >= r.force_error) {
+      r.force_error = err;
+      r.hand_force = hand;
+      r.remote_force = remote;
+    }
+  }
+  if (wall_holds.steady.empty()) r.force_error = 1.0;
+  const RobotStatus& rs = robot.status();
+  r.drift_end = (rs.target - rs.position).norm();
+  r.contact_force_rms_error = force_n > 0 ? std::sqrt(force_sq / force_n) : 0.0;
+  r.free_tracking_rms = track_n > 0 ? std::sqrt(track_sq / track_n) : 0.0;
+  r.forward_sent = forward.link().sent();
+  r.forward_lost = forward.link().lost();
+  r.backward_sent = backward.link().sent();
+  r.backward_lost = backward.link().lost();
+  r.robot_holds = rs.registrations > 0 ? rs.registrations - 1 : 0;
+  r.master_active_cycles = master.port.activeCycles();
+  r.robot_active_steps = rs.passivity.active_steps;
+  r.stable = r.wall_holds > 0 && r.wall_oscillation_pp <= 0.5e-3 && r.observer_min >= -1e-3;
+  return r;
+}
+
+}  // namespace hapticon::core::teleop
