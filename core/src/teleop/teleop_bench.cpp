@@ -18,6 +18,7 @@ namespace {
 constexpr int kMasterSubsteps = 4;
 constexpr double kSettle = 1.0;        // stability is judged from 1 s after contact [s]
 constexpr double kSteadyWindow = 0.5;  // the steady force: the last 0.5 s of a hold [s]
+constexpr double kLateWindow = 1.0;    // the sustained oscillation: the last 1 s of a hold [s]
 
 // The handle point held by the hand, pushed by the network's force.
 struct MasterPlant {
@@ -54,12 +55,14 @@ struct HoldTracker {
     bool in_hold = false;
     double contact_since = -1.0;  // time of the first contact in the approach or hold [s]
     Range range;                  // the handle from 1 s after that contact
+    Range late;                   // the handle over the hold's last second
     double hand_sum = 0.0, remote_sum = 0.0;
     int steady_n = 0;
   };
   Hold now;
   std::vector<std::pair<double, double>> steady;  // mean (hand, remote) force per hold [N]
   double worst_pp = 0.0;
+  double worst_late_pp = 0.0;
   int holds_with_contact = 0;
 
   // One cycle; time_left: until the hold ends [s].
@@ -73,6 +76,7 @@ struct HoldTracker {
     if (!hold || now.contact_since < 0.0) return;
     now.in_hold = true;
     if (t >= now.contact_since + kSettle) now.range.add(handle);
+    if (time_left <= kLateWindow) now.late.add(handle);
     if (time_left <= kSteadyWindow) {
       now.hand_sum += hand_force;
       now.remote_sum += remote_force;
@@ -83,6 +87,7 @@ struct HoldTracker {
     if (now.in_hold) {
       ++holds_with_contact;
       worst_pp = std::max(worst_pp, now.range.peakToPeak());
+      worst_late_pp = std::max(worst_late_pp, now.late.peakToPeak());
       if (now.steady_n > 0)
         steady.emplace_back(now.hand_sum / now.steady_n, now.remote_sum / now.steady_n);
     }
@@ -228,6 +233,7 @@ BenchResult runTeleopBench(const BenchOptions& o) {
   r.duration = static_cast<double>(cycles) * T;
   r.cycles = cycles;
   r.wall_oscillation_pp = wall_holds.worst_pp;
+  r.wall_oscillation_late_pp = wall_holds.worst_late_pp;
   r.soft_oscillation_pp = soft_holds.worst_pp;
   r.wall_holds = wall_holds.holds_with_contact;
   r.observer_min = master.port.minEnergy();

@@ -72,7 +72,7 @@ struct RobotParams {
   // The reference moves at most this fast [m/s]: a jump of the target (a burst of losses, a
   // master that jumps) becomes drift for the compensator, and the passivity half sees the contact
   // force build up instead of a step through a wall.
-  double max_speed = 0.5;
+  double max_speed = 2.0;
   // The robot's half of the passivity layer and the drift compensator.
   bool passivity = true;
   bool drift_compensation = true;

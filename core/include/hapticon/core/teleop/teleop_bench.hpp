@@ -91,6 +91,7 @@ struct BenchResult {
   // Stability: the handle's peak to peak along any axis from 1 s after the robot touched the
   // wall to the end of each wall hold; the largest over the holds [m]; and for the soft object.
   double wall_oscillation_pp = 0.0;
+  double wall_oscillation_late_pp = 0.0;  // the same over each wall hold's last second [m]
   double soft_oscillation_pp = 0.0;
   double observer_min = 0.0;       // the master port's lowest W [J]
   double observer_end = 0.0;       // W at the end [J]
