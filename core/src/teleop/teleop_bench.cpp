@@ -138,130 +138,198 @@ Mat3 reflectedMass(const DeviceModel& model, const Vec7& q) {
   return inv.inverse();
 }
 
-BenchResult runTeleopBench(const BenchOptions& o) {
-  checkOptions(o);
-  const double T = 1.0 / o.master.rate_hz;
-  RobotParams rp = o.robot;
-  rp.passivity = o.layer;
-  rp.drift_compensation = o.layer && o.robot.drift_compensation;
-  rp.force_scale = o.master.force_scale;
-  RemoteRobot robot(rp, o.environment);
-  MasterParams mp = o.master;
-  mp.port.enabled = o.layer && o.master.port.enabled;
-  MasterSide master(mp, T);
-  MasterPlant plant{o.master.mass.inverse(), o.master.damping, o.master.hand_stiffness,
-                    o.master.hand_damping};
-  DelayLine<MasterSample> forward(o.forward, o.seed * 2 + 1);
-  DelayLine<RobotCommand> backward(o.backward, o.seed * 2 + 2);
-  const TeleopScript script(o.script);
-  const auto cycles = static_cast<std::uint64_t>(std::llround(script.duration() / T));
+namespace {
 
-  BenchResult r;
-  HoldTracker wall_holds, soft_holds;
+// Figures gathered over a run, per cycle.
+struct Metrics {
+  HoldTracker wall, soft;
   double force_sq = 0.0, track_sq = 0.0;
   std::uint64_t force_n = 0, track_n = 0;
-  Vec3 x_prev = plant.x;
-  Vec3 dx_prev = Vec3::Zero();
-  for (std::uint64_t k = 0; k < cycles; ++k) {
-    const double t = static_cast<double>(k) * T;
-    // The master's cycle: sample, observe the last period, take the newest command, render.
-    const Vec3 x = plant.x;
-    const Vec3 dx = x - x_prev;
-    x_prev = x;
-    master.port.observe(master.held, dx, T);
-    RobotCommand cmd;
-    bool fresh = false;
-    ExternalWrenchCommand ext;
-    while (backward.pop(t, cmd)) {
-      if (cmd.seq <= master.last_seq) continue;  // the receiver's order rule
-      master.last_seq = cmd.seq;
-      ext.sender = 1;
-      ext.seq = cmd.seq;
-      ext.wrench.head<3>() = o.master.force_scale * cmd.force;
-      fresh = true;
-      if (o.two_port) master.port.remoteInput(cmd.energy_in);
-    }
-    if (fresh) master.shaper.accept(ext, 0.0);
-    Vec6 w;
-    double gripper_torque = 0.0;
-    master.shaper.step(true, w, gripper_torque);
-    const Vec3 shaped = w.head<3>();
-    // The velocity at the sample: the last period's mean (the backward difference) carried half a
-    // period on by the last change.
-    const Vec3 v = (1.5 * dx - 0.5 * dx_prev) / T;
-    dx_prev = dx;
-    master.held = master.port.limit(shaped, v, T);
-    forward.push(t, MasterSample{k + 1, t, x, master.held, 0});
-    // The robot's period at the same time.
-    MasterSample s;
-    while (forward.pop(t, s))
-      robot.receive(s);
-    const RobotCommand out = robot.step();
-    backward.push(t + T, out);
-    // The hand and the handle over the period.
-    ScriptPhase phase = ScriptPhase::Free;
-    const HandTarget hand = script.at(t, &phase);
-    plant.integrate(master.held, hand, T);
+  double drift_max = 0.0, peak_hand = 0.0, peak_remote = 0.0, peak_speed = 0.0;
 
-    const RobotStatus& rs = robot.status();
-    const double hand_force = master.held.norm();
-    const double remote_force = o.master.force_scale * rs.contact_force.norm();
+  void record(double t, ScriptPhase phase, const Vec3& handle, const Vec3& velocity,
+              const Vec3& hand_force, const RobotStatus& rs, double force_scale,
+              double motion_scale) {
+    const double hand = hand_force.norm();
+    const double remote = force_scale * rs.contact_force.norm();
     const double tau = std::fmod(t, 10.0);
     const bool wall_phase = phase == ScriptPhase::WallApproach || phase == ScriptPhase::WallHold;
     const bool soft_phase = phase == ScriptPhase::SoftApproach || phase == ScriptPhase::SoftHold;
-    wall_holds.update(wall_phase, phase == ScriptPhase::WallHold, rs.wall_contact, t,
-                      kWallHoldEnd - tau, x, hand_force, remote_force);
-    soft_holds.update(soft_phase, phase == ScriptPhase::SoftHold, rs.soft_contact, t,
-                      kSoftHoldEnd - tau, x, hand_force, remote_force);
+    wall.update(wall_phase, phase == ScriptPhase::WallHold, rs.wall_contact, t, kWallHoldEnd - tau,
+                handle, hand, remote);
+    soft.update(soft_phase, phase == ScriptPhase::SoftHold, rs.soft_contact, t, kSoftHoldEnd - tau,
+                handle, hand, remote);
     if (phase == ScriptPhase::WallHold && rs.wall_contact) {
-      force_sq += (master.held - o.master.force_scale * rs.contact_force).squaredNorm();
+      force_sq += (hand_force - force_scale * rs.contact_force).squaredNorm();
       ++force_n;
     }
     if (phase == ScriptPhase::Free && !rs.wall_contact && !rs.soft_contact) {
-      track_sq += (rs.position - o.robot.motion_scale * x).squaredNorm();
+      track_sq += (rs.position - motion_scale * handle).squaredNorm();
       ++track_n;
     }
-    r.drift_max = std::max(r.drift_max, rs.drift());
-    r.peak_hand_force = std::max(r.peak_hand_force, hand_force);
-    r.peak_remote_force = std::max(r.peak_remote_force, remote_force);
-    r.peak_handle_speed = std::max(r.peak_handle_speed, (dx / T).norm());
-    r.command_timeouts = master.shaper.state().timeouts;
+    drift_max = std::max(drift_max, rs.drift());
+    peak_hand = std::max(peak_hand, hand);
+    peak_remote = std::max(peak_remote, remote);
+    peak_speed = std::max(peak_speed, velocity.norm());
   }
-  wall_holds.finish();
-  soft_holds.finish();
 
-  r.duration = static_cast<double>(cycles) * T;
-  r.cycles = cycles;
-  r.wall_oscillation_pp = wall_holds.worst_pp;
-  r.wall_oscillation_late_pp = wall_holds.worst_late_pp;
-  r.soft_oscillation_pp = soft_holds.worst_pp;
-  r.wall_holds = wall_holds.holds_with_contact;
-  r.observer_min = master.port.minEnergy();
-  r.observer_end = master.port.energy();
-  r.dissipated_master = master.port.dissipated();
-  r.dissipated_robot = robot.status().passivity.dissipated;
-  for (const auto& [hand, remote] : wall_holds.steady) {
-    const double err = remote > 0.0 ? std::abs(hand - remote) / remote : 1.0;
-    if (err >= r.force_error) {
-      r.force_error = err;
-      r.hand_force = hand;
-      r.remote_force = remote;
+  void finish(BenchResult& r) {
+    wall.finish();
+    soft.finish();
+    r.wall_oscillation_pp = wall.worst_pp;
+    r.wall_oscillation_late_pp = wall.worst_late_pp;
+    r.soft_oscillation_pp = soft.worst_pp;
+    r.wall_holds = wall.holds_with_contact;
+    r.force_error = wall.steady.empty() ? 1.0 : 0.0;
+    for (const auto& [hand, remote] : wall.steady) {
+      const double err = remote > 0.0 ? std::abs(hand - remote) / remote : 1.0;
+      if (err >= r.force_error) {
+        r.force_error = err;
+        r.hand_force = hand;
+        r.remote_force = remote;
+      }
     }
+    r.contact_force_rms_error = force_n > 0 ? std::sqrt(force_sq / force_n) : 0.0;
+    r.free_tracking_rms = track_n > 0 ? std::sqrt(track_sq / track_n) : 0.0;
+    r.drift_max = drift_max;
+    r.peak_hand_force = peak_hand;
+    r.peak_remote_force = peak_remote;
+    r.peak_handle_speed = peak_speed;
   }
-  if (wall_holds.steady.empty()) r.force_error = 1.0;
-  const RobotStatus& rs = robot.status();
-  r.drift_end = (rs.target - rs.position).norm();
-  r.contact_force_rms_error = force_n > 0 ? std::sqrt(force_sq / force_n) : 0.0;
-  r.free_tracking_rms = track_n > 0 ? std::sqrt(track_sq / track_n) : 0.0;
-  r.forward_sent = forward.link().sent();
-  r.forward_lost = forward.link().lost();
-  r.backward_sent = backward.link().sent();
-  r.backward_lost = backward.link().lost();
-  r.robot_holds = rs.registrations > 0 ? rs.registrations - 1 : 0;
-  r.master_active_cycles = master.port.activeCycles();
-  r.robot_active_steps = rs.passivity.active_steps;
-  r.stable = r.wall_holds > 0 && r.wall_oscillation_pp <= 0.5e-3 && r.observer_min >= -1e-3;
-  return r;
+};
+
+// One run: the master's cycle, the robot's period and the hand's motion in one time base.
+class Bench {
+ public:
+  explicit Bench(const BenchOptions& o)
+      : o_(o),
+        T_(1.0 / o.master.rate_hz),
+        robot_(robotParams(o), o.environment),
+        master_(masterParams(o), T_),
+        plant_{o.master.mass.inverse(), o.master.damping, o.master.hand_stiffness,
+               o.master.hand_damping},
+        forward_(o.forward, o.seed * 2 + 1),
+        backward_(o.backward, o.seed * 2 + 2),
+        script_(o.script) {}
+
+  BenchResult run() {
+    const auto cycles = static_cast<std::uint64_t>(std::llround(script_.duration() / T_));
+    Metrics m;
+    for (std::uint64_t k = 0; k < cycles; ++k) {
+      const double t = static_cast<double>(k) * T_;
+      const Vec3 x = plant_.x;
+      const Vec3 dx = masterCycle(k, t);
+      robotPeriod(t);
+      ScriptPhase phase = ScriptPhase::Free;
+      const HandTarget hand = script_.at(t, &phase);
+      plant_.integrate(master_.held, hand, T_);
+      m.record(t, phase, x, dx / T_, master_.held, robot_.status(), o_.master.force_scale,
+               o_.robot.motion_scale);
+    }
+    BenchResult r;
+    m.finish(r);
+    summarise(r, cycles);
+    return r;
+  }
+
+ private:
+  static RobotParams robotParams(const BenchOptions& o) {
+    RobotParams rp = o.robot;
+    rp.passivity = o.layer;
+    rp.drift_compensation = o.layer && o.robot.drift_compensation;
+    rp.force_scale = o.master.force_scale;
+    return rp;
+  }
+  static MasterParams masterParams(const BenchOptions& o) {
+    MasterParams mp = o.master;
+    mp.port.enabled = o.layer && o.master.port.enabled;
+    return mp;
+  }
+
+  // The master's cycle at t: sample, observe the last period, take the newest command through
+  // the command path, render, send the state. Returns the handle's displacement over the last
+  // period [m].
+  Vec3 masterCycle(std::uint64_t k, double t) {
+    const Vec3 x = plant_.x;
+    const Vec3 dx = x - x_prev_;
+    x_prev_ = x;
+    master_.port.observe(master_.held, dx, T_);
+    takeCommands(t);
+    Vec6 w;
+    double gripper_torque = 0.0;
+    master_.shaper.step(true, w, gripper_torque);
+    // The velocity at the sample: the last period's mean (the backward difference) carried half a
+    // period on by the last change.
+    const Vec3 v = (1.5 * dx - 0.5 * dx_prev_) / T_;
+    dx_prev_ = dx;
+    master_.held = master_.port.limit(w.head<3>(), v, T_);
+    forward_.push(t, MasterSample{k + 1, t, x, master_.held, 0});
+    return dx;
+  }
+
+  // The commands that arrived by t: the newest goes to the shaper (the receiver's order rule
+  // drops older ones, the engine's slot keeps the last).
+  void takeCommands(double t) {
+    RobotCommand cmd;
+    bool fresh = false;
+    ExternalWrenchCommand ext;
+    while (backward_.pop(t, cmd)) {
+      if (cmd.seq <= master_.last_seq) continue;
+      master_.last_seq = cmd.seq;
+      ext.sender = 1;
+      ext.seq = cmd.seq;
+      ext.wrench.head<3>() = o_.master.force_scale * cmd.force;
+      fresh = true;
+      if (o_.two_port) master_.port.remoteInput(cmd.energy_in);
+    }
+    if (fresh) master_.shaper.accept(ext, 0.0);
+  }
+
+  // The robot's period at the same time: the samples that arrived, a step, the command back.
+  void robotPeriod(double t) {
+    MasterSample s;
+    while (forward_.pop(t, s))
+      robot_.receive(s);
+    backward_.push(t + T_, robot_.step());
+  }
+
+  void summarise(BenchResult& r, std::uint64_t cycles) const {
+    const RobotStatus& rs = robot_.status();
+    r.duration = static_cast<double>(cycles) * T_;
+    r.cycles = cycles;
+    r.observer_min = master_.port.minEnergy();
+    r.observer_end = master_.port.energy();
+    r.dissipated_master = master_.port.dissipated();
+    r.dissipated_robot = rs.passivity.dissipated;
+    r.drift_end = (rs.target - rs.position).norm();
+    r.forward_sent = forward_.link().sent();
+    r.forward_lost = forward_.link().lost();
+    r.backward_sent = backward_.link().sent();
+    r.backward_lost = backward_.link().lost();
+    r.command_timeouts = master_.shaper.state().timeouts;
+    r.robot_holds = rs.registrations > 0 ? rs.registrations - 1 : 0;
+    r.master_active_cycles = master_.port.activeCycles();
+    r.robot_active_steps = rs.passivity.active_steps;
+    r.stable = r.wall_holds > 0 && r.wall_oscillation_pp <= 0.5e-3 && r.observer_min >= -1e-3;
+  }
+
+  const BenchOptions& o_;
+  double T_;
+  RemoteRobot robot_;
+  MasterSide master_;
+  MasterPlant plant_;
+  DelayLine<MasterSample> forward_;
+  DelayLine<RobotCommand> backward_;
+  TeleopScript script_;
+  Vec3 x_prev_ = Vec3::Zero();
+  Vec3 dx_prev_ = Vec3::Zero();
+};
+
+}  // namespace
+
+BenchResult runTeleopBench(const BenchOptions& o) {
+  checkOptions(o);
+  return Bench(o).run();
 }
 
 }  // namespace hapticon::core::teleop
