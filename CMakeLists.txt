@@ -77,6 +77,8 @@ find_package(CLI11 2.1 REQUIRED)
 add_subdirectory(app)
 # A stand-alone client of the streams (no Hapticon library): the round-trip test runs it.
 add_subdirectory(examples/sphere_client)
+# The stand-alone remote robot (no Hapticon library): a CLI test runs it.
+add_subdirectory(examples/remote_robot_client)
 
 if(HAPTICON_BUILD_TESTS)
   enable_testing()

@@ -32,7 +32,7 @@ if(app_tests)
   hapticon_test(hapticon_cli_tests
                 SOURCES ${app_tests} ${CMAKE_CURRENT_SOURCE_DIR}/support/cli_run.cpp
                 DEPS hapticon::cli)
-  add_dependencies(hapticon_cli_tests hapticon-cli sphere_client)  # tests run the executables
+  add_dependencies(hapticon_cli_tests hapticon-cli sphere_client remote_robot_client)  # tests run them
   target_compile_definitions(hapticon_cli_tests PRIVATE
                              HAPTICON_SPHERE_CLIENT="$<TARGET_FILE:sphere_client>")
   target_compile_definitions(hapticon_cli_tests PRIVATE
