@@ -52,7 +52,12 @@ stream::Endpoint loopbackEndpoint(const std::string& host_port, const std::strin
   try {
     return stream::parseEndpoint("bin:" + host_port, false);
   } catch (const stream::EndpointError& e) {
-    throw CliError(option + ": " + e.what() + " (expected HOST:PORT on 127.0.0.0/8)");
+    const std::string why = e.what();
+    if (why.find("not a loopback address") != std::string::npos) {
+      throw CliError(option + ": '" + host_port +
+                     "' is not on 127.0.0.0/8; the relay stays on the loopback interface");
+    }
+    throw CliError(option + ": " + why + " (expected HOST:PORT on 127.0.0.0/8)");
   }
 }
 
@@ -120,7 +125,8 @@ class RelayDirection {
       const Held h = heap_.back();
       heap_.pop_back();
       const Slot& s = pool_[h.slot];
-      (tx_.send(std::span<const std::uint8_t>(s.bytes.data(), s.size)) == 0 ? forwarded_ : send_failed_) += 1;
+      (tx_.send(std::span<const std::uint8_t>(s.bytes.data(), s.size)) == 0 ? forwarded_
+                                                                            : send_failed_) += 1;
       free_.push_back(h.slot);
     }
     return heap_.empty() ? INFINITY : heap_.front().arrival;

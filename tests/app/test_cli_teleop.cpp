@@ -156,7 +156,7 @@ TEST(CliLinkRelay, ItDelaysAndLosesDatagramsAtItsRates) {
 TEST(CliLinkRelay, BadOptionsAreRefused) {
   const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
       {{"link-relay", "--forward-in", "10.0.0.1:9", "--forward-out", "127.0.0.1:9"},
-       "--forward-in: "},
+       "--forward-in: '10.0.0.1:9' is not on 127.0.0.0/8"},
       {{"link-relay", "--forward-in", "127.0.0.1:9", "--forward-out", "127.0.0.1:10",
         "--forward-delay", "600"},
        "--forward: delay: expected a number from 0 to 0.5"},
