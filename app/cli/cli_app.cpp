@@ -170,6 +170,7 @@ void configureCli(CLI::App& app, CliContext& ctx) {
   registerCanCommands(app, ctx);
   registerStreamCommands(app, ctx);
   registerSendWrenchCommands(app, ctx);
+  registerTeleopCommands(app, ctx);
 }
 
 int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
