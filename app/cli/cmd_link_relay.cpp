@@ -28,6 +28,7 @@
 #include "hapticon/stream/endpoint.hpp"
 #include "hapticon/stream/state_packet.hpp"
 #include "hapticon/stream/udp_socket.hpp"
+#include "option_checks.hpp"
 
 namespace hapticon::cli {
 namespace {
@@ -228,11 +229,16 @@ void addDirection(CLI::App* sub, DirectionOptions& d, const std::string& name,
                   const std::string& what) {
   sub->add_option("--" + name + "-in", d.in, "HOST:PORT the relay listens on for " + what);
   sub->add_option("--" + name + "-out", d.out, "HOST:PORT it sends " + what + " on to");
-  sub->add_option("--" + name + "-delay", d.delay_ms, "One-way delay [ms], 0 to 500");
-  sub->add_option("--" + name + "-jitter", d.jitter_ms, "± jitter [ms], at most the delay");
-  sub->add_option("--" + name + "-loss", d.loss, "Loss probability per datagram [0, 1)");
-  sub->add_option("--" + name + "-duplicate", d.duplicate, "Duplication probability");
-  sub->add_option("--" + name + "-reorder", d.reorder, "Reordering probability (0-5 ms late)");
+  sub->add_option("--" + name + "-delay", d.delay_ms, "One-way delay [ms], 0 to 500")
+      ->check(finiteIn(0.0, 1e3 * tp::kMaxLinkDelay));
+  sub->add_option("--" + name + "-jitter", d.jitter_ms, "± jitter [ms], at most the delay")
+      ->check(finiteIn(0.0, 1e3 * tp::kMaxLinkDelay));
+  sub->add_option("--" + name + "-loss", d.loss, "Loss probability per datagram [0, 1)")
+      ->check(finiteIn(0.0, 0.99));
+  sub->add_option("--" + name + "-duplicate", d.duplicate, "Duplication probability")
+      ->check(finiteIn(0.0, 1.0));
+  sub->add_option("--" + name + "-reorder", d.reorder, "Reordering probability (0-5 ms late)")
+      ->check(finiteIn(0.0, 1.0));
 }
 
 }  // namespace
@@ -248,8 +254,9 @@ void registerLinkRelayCommands(CLI::App& app, CliContext& ctx) {
   addDirection(sub, o->backward, "backward", "the commands");
   sub->get_option("--forward-in")->required();
   sub->get_option("--forward-out")->required();
-  sub->add_option("--duration", o->duration_s, "Relay for this long [s] (10; at most 3600)");
-  sub->add_option("--seed", o->seed, "Seed of both directions' draws");
+  sub->add_option("--duration", o->duration_s, "Relay for this long [s] (10; at most 3600)")
+      ->check(positiveUpTo(3600.0));
+  sub->add_option("--seed", o->seed, "Seed of both directions' draws")->check(seedValue());
   sub->callback([&ctx, o] {
     ctx.action = [&ctx, o] {
       if (o->backward.in.empty() != o->backward.out.empty())

@@ -16,6 +16,7 @@
 #include "cli_app.hpp"
 #include "hapticon/core/simulation/plant_simulator.hpp"
 #include "hapticon/core/teleop/teleop_bench.hpp"
+#include "option_checks.hpp"
 
 namespace hapticon::cli {
 namespace {
@@ -227,19 +228,28 @@ void registerTeleopCommands(CLI::App& app, CliContext& ctx) {
       "robot against a stiff wall and a soft object, for round trips with the passivity layer on "
       "and off (docs/teleoperation.md); deterministic for --seed");
   sub->add_option("--rtt", o->rtt_ms, "Round trips [ms], comma-separated (0 to 1000)")
-      ->delimiter(',');
-  sub->add_option("--jitter", o->jitter_ms, "± jitter of each one-way delay [ms] (at most it)");
-  sub->add_option("--loss", o->loss, "Loss probability per packet, each way [0, 0.9]");
-  sub->add_option("--duplicate", o->duplicate, "Duplication probability per packet, each way");
-  sub->add_option("--reorder", o->reorder, "Reordering probability per packet, each way");
+      ->delimiter(',')
+      ->check(finiteIn(0.0, 2e3 * tp::kMaxLinkDelay));
+  sub->add_option("--jitter", o->jitter_ms, "± jitter of each one-way delay [ms] (at most it)")
+      ->check(finiteIn(0.0, 1e3 * tp::kMaxLinkDelay));
+  sub->add_option("--loss", o->loss, "Loss probability per packet, each way [0, 0.9]")
+      ->check(finiteIn(0.0, 0.9));
+  sub->add_option("--duplicate", o->duplicate, "Duplication probability per packet, each way")
+      ->check(finiteIn(0.0, 1.0));
+  sub->add_option("--reorder", o->reorder, "Reordering probability per packet, each way")
+      ->check(finiteIn(0.0, 1.0));
   sub->add_option("--layer", o->layer, "The passivity layer: on, off or both (default)");
-  sub->add_option("--seed", o->seed, "Seed of the links' draws");
-  sub->add_option("--cycles", o->cycles, "10 s cycles of the operator's script (default 6)");
+  sub->add_option("--seed", o->seed, "Seed of the links' draws")->check(seedValue());
+  sub->add_option("--cycles", o->cycles, "10 s cycles of the operator's script (default 6)")
+      ->check(integerIn(1, 100));
   sub->add_option("--architecture", o->architecture,
                   "pf: position-force (default), pp: position-position");
-  sub->add_option("--motion-scale", o->motion_scale, "Robot motion per handle motion [0.1, 10]");
-  sub->add_option("--force-scale", o->force_scale, "Hand force per robot force [0.1, 10]");
-  sub->add_option("--wall-stiffness", o->wall_stiffness, "The remote wall [N/m] (10000)");
+  sub->add_option("--motion-scale", o->motion_scale, "Robot motion per handle motion [0.1, 10]")
+      ->check(finiteIn(0.1, 10.0));
+  sub->add_option("--force-scale", o->force_scale, "Hand force per robot force [0.1, 10]")
+      ->check(finiteIn(0.1, 10.0));
+  sub->add_option("--wall-stiffness", o->wall_stiffness, "The remote wall [N/m] (10000)")
+      ->check(finiteIn(100.0, 1e5));
   sub->add_flag("--two-port", o->two_port,
                 "The master's half budgets the robot's input energy (else one-port)");
   sub->add_flag("--no-drift-compensation", o->no_drift_compensation,
