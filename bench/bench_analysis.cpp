@@ -36,7 +36,7 @@ void BM_AnalysisWorkspace(benchmark::State& state) {
   double cpu = 0.0;
   for (auto _ : state) {
     const WorkspaceResult r = runWorkspace(m, s);
-    benchmark::DoNotOptimize(r.platform.volume);
+    benchmark::DoNotOptimize(r.platform.reach.volume.value);
     state.SetIterationTime(r.loop_seconds);
     configs += r.samples;
     cpu += r.loop_cpu_seconds;

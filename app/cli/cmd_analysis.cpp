@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: MIT
 // hapticon-cli workspace | accuracy | springs: the design-verification analyses of
-// hapticon::core (core/include/hapticon/core/analysis/analysis.hpp) on the command line. Each prints one
-// JSON document on stdout that echoes the seed, the sample count and every setting; lengths are
-// reported in the unit their key names (…_mm, …_cm3, …_arcsec, …_nm = N·m, …_rad). `--out FILE`
-// writes the kept samples as CSV (SI units). Bad input is a CliError (exit 2).
+// hapticon::core (core/include/hapticon/core/analysis/analysis.hpp) on the command line. Each
+// prints one JSON document on stdout that echoes the seed, the sample count and every setting;
+// lengths are reported in the unit their key names (…_mm, …_cm3, …_arcsec, …_nm = N·m, …_rad).
+// `--out FILE` writes the kept samples as CSV (SI units). Bad input is a CliError (exit 2).
 
 #include <algorithm>
 #include <cmath>
@@ -67,28 +67,48 @@ struct WorkspaceOptions {
   double radius_mm = 280.0;
   double height_mm = 130.0;
   double apex_z_mm = std::nan("");
+  double wrist_step_deg = 2.0;
   std::string out;
   bool detail = false;
 };
 
-json cloudJson(const core::CloudStats& c) {
-  return {{"bbox_mm", json::array({mm(c.bbox.min), mm(c.bbox.max)})},
-          {"volume_cm3", c.volume * kCm3},
-          {"voxels", c.voxels}};
+json checkJson(const core::ConvergenceCheck& c, double scale) {
+  return {{"half_points", c.half.value * scale},
+          {"half_std_error", c.half.std_error * scale},
+          {"all_points", c.full.value * scale},
+          {"all_std_error", c.full.std_error * scale},
+          {"z", c.z},
+          {"consistent", c.consistent}};
 }
 
-json coverageJson(const core::Coverage& c) {
-  return {{"fraction", c.fraction},
-          {"apex_z_mm", c.apex_z * kMm},
-          {"region_points", c.region_points},
-          {"covered_points", c.covered_points},
-          {"reachable_outside_cm3", c.reachable_outside * kCm3}};
+json cloudJson(const core::CloudStats& c) {
+  const core::ReachEstimate& r = c.reach;
+  return {{"bbox_mm", json::array({mm(c.bbox.min), mm(c.bbox.max)})},
+          {"volume_cm3", r.volume.value * kCm3},
+          {"volume_std_error_cm3", r.volume.std_error * kCm3},
+          {"volume_check_cm3", checkJson(r.volume_check, kCm3)},
+          {"points", r.points},
+          {"hits", r.hits},
+          {"box_cm3", r.box_volume * kCm3},
+          {"seconds", r.seconds},
+          {"voxels_touched_by_samples", c.voxels}};
+}
+
+json coverageJson(const core::CloudStats& c) {
+  const core::ReachEstimate& r = c.reach;
+  return {{"fraction", r.coverage.value},
+          {"std_error", r.coverage.std_error},
+          {"check", checkJson(r.coverage_check, 1.0)},
+          {"apex_z_mm", c.coverage.apex_z * kMm},
+          {"reachable_outside_cm3", r.outside.value * kCm3},
+          {"reachable_outside_std_error_cm3", r.outside.std_error * kCm3}};
 }
 
 void runWorkspaceCommand(CliContext& ctx, WorkspaceOptions o) {
   core::WorkspaceSettings& s = o.s;
   s.mode = o.mode == "grid" ? core::WorkspaceMode::Grid : core::WorkspaceMode::Joint;
   s.voxel = o.voxel_mm / kMm;
+  s.wrist_step = o.wrist_step_deg / kDeg;
   s.orientation_cell = o.orientation_cell_mm / kMm;
   s.required.shape = o.region == "cap" ? core::RegionShape::Cap : core::RegionShape::Sector;
   s.required.radius = o.radius_mm / kMm;
@@ -103,13 +123,15 @@ void runWorkspaceCommand(CliContext& ctx, WorkspaceOptions o) {
       rs.required.shape == core::RegionShape::Sector
           ? std::acos((rs.required.radius - rs.required.height) / rs.required.radius) * kDeg
           : 0.0;
-  json region = {{"shape", o.region},
-                 {"radius_mm", rs.required.radius * kMm},
-                 {"height_mm", rs.required.height * kMm},
-                 {"axis", "+z (base frame), cap toward +z"},
-                 {"placement", rs.required.fit_apex ? "fit: apex on the z axis at the best coverage"
-                                                    : "fixed: apex_z_mm"},
-                 {"volume_cm3", rs.required.volume() * kCm3}};
+  json region = {
+      {"shape", o.region},
+      {"radius_mm", rs.required.radius * kMm},
+      {"height_mm", rs.required.height * kMm},
+      {"axis", "+z (base frame), cap toward +z"},
+      {"placement", rs.required.fit_apex ? "fit: apex on the z axis at the best coverage of the "
+                                           "reachable voxel centres"
+                                         : "fixed: apex_z_mm"},
+      {"volume_cm3", rs.required.volume() * kCm3}};
   if (rs.required.shape == core::RegionShape::Sector) region["half_angle_deg"] = alpha;
   if (!rs.required.fit_apex) region["apex_z_mm"] = rs.required.apex_z * kMm;
 
@@ -140,16 +162,23 @@ void runWorkspaceCommand(CliContext& ctx, WorkspaceOptions o) {
       {"handle", cloudJson(r.handle)},
       {"coverage",
        {{"region", region},
-        {"platform", coverageJson(r.platform.coverage)},
-        {"handle", coverageJson(r.handle.coverage)}}},
+        {"platform", coverageJson(r.platform)},
+        {"handle", coverageJson(r.handle)}}},
       {"orientation",
        {{"cell_mm", rs.orientation_cell * kMm},
         {"cells", r.orientation.size()},
         {"q4_range_deg", summary(q4_range)},
         {"min_axis_range_deg", summary(min_range)}}},
+      {"estimator",
+       "hit-or-miss: points uniform in a box bounding the reachable set, each classified by "
+       "inverse kinematics (handle: over the wrist grid); std errors are one sigma; the check "
+       "compares the first half of the points with all of them (consistent: z <= 3)"},
       {"settings",
        {{"mode", o.mode},
         {"samples_requested", o.s.samples},
+        {"reach_points", rs.reach_points},
+        {"wrist_step_deg", r.wrist_step * kDeg},
+        {"wrist_poses", r.wrist_poses},
         {"threads", rs.threads},
         {"cond_max", rs.cond_max},
         {"voxel_mm", rs.voxel * kMm},
@@ -196,8 +225,9 @@ void addWorkspace(CLI::App& app, CliContext& ctx) {
   auto o = std::make_shared<WorkspaceOptions>();
   CLI::App* sub = app.add_subcommand(
       "workspace",
-      "Workspace Monte Carlo: reachable platform and handle positions, volume (voxels), coverage "
-      "of the required workspace, reachable wrist rotation per position");
+      "Workspace Monte Carlo: reachable platform and handle positions, volume and coverage of "
+      "the required workspace (hit-or-miss, with standard errors), reachable wrist rotation per "
+      "position");
   sub->add_option("--samples", o->s.samples, "Joint-space draws (joint mode)")
       ->check(CLI::Range(std::uint64_t(1), std::uint64_t(1) << 40));
   sub->add_option("--seed", o->s.seed, "Random seed");
@@ -209,7 +239,15 @@ void addWorkspace(CLI::App& app, CliContext& ctx) {
       ->check(CLI::IsMember({"joint", "grid"}));
   sub->add_option("--cond-max", o->s.cond_max,
                   "Keep configurations whose J_d condition number is at most this");
-  sub->add_option("--voxel-mm", o->voxel_mm, "Voxel edge for the volume and coverage [mm]");
+  sub->add_option("--voxel-mm", o->voxel_mm,
+                  "Voxel edge of the views and of the required workspace's placement [mm]");
+  sub->add_option("--reach-points", o->s.reach_points,
+                  "Hit-or-miss points per reachable set (platform, handle) for the volume and "
+                  "coverage")
+      ->check(CLI::Range(std::uint64_t(2), std::uint64_t(1) << 36));
+  sub->add_option("--wrist-step-deg", o->wrist_step_deg,
+                  "Largest wrist-grid step of the handle classifier [deg]")
+      ->check(CLI::Range(0.01, 90.0));
   sub->add_option("--orientation-cell-mm", o->orientation_cell_mm,
                   "Cell edge of the orientation-range map [mm]");
   sub->add_option("--keep", o->s.keep, "Valid samples kept for --out (evenly strided)");

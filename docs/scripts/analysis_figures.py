@@ -76,7 +76,8 @@ def workspace_figure(ws, samples, img):
             ax.set_xlabel(a + " [mm]")
             ax.set_ylabel(b + " [mm]")
             ax.set_aspect("equal")
-            ax.set_title("%s, %s plane (coverage %.1f %%)" % (cloud, plane, 100 * cov["fraction"]))
+            ax.set_title("%s, %s plane (coverage %.1f ± %.1f %%)" %
+                         (cloud, plane, 100 * cov["fraction"], 100 * cov["std_error"]))
     axes[0][0].legend(loc="lower left", fontsize=7)
     fig.suptitle("Workspace Monte Carlo, seed %d, %d samples (colour: cond(J_d))" %
                  (ws["seed"], ws["samples"]))

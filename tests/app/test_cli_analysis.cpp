@@ -68,7 +68,7 @@ std::vector<std::vector<double>> readCsv(const std::string& path, std::string& h
 TEST(CliWorkspace, JsonShapeEchoAndCsvAgreeWithForwardKinematics) {
   const std::string csv = tempPath("ws.csv");
   const json j = ok({"workspace", "--samples", "20000", "--seed", "3", "--threads", "2",
-                     "--voxel-mm", "10", "--keep", "500", "--out", csv});
+                     "--voxel-mm", "10", "--keep", "500", "--reach-points", "20000", "--out", csv});
   EXPECT_EQ(j["seed"], 3);
   EXPECT_EQ(j["samples"], 20000);
   EXPECT_LE(j["valid"].get<std::uint64_t>(), 20000U);
@@ -82,9 +82,18 @@ TEST(CliWorkspace, JsonShapeEchoAndCsvAgreeWithForwardKinematics) {
       EXPECT_LT(j[cloud]["bbox_mm"][0][a].get<double>(), j[cloud]["bbox_mm"][1][a].get<double>());
     }
     EXPECT_GT(j[cloud]["volume_cm3"].get<double>(), 0.0);
+    // The hit-or-miss estimate's error, from its counts, and its convergence check.
+    const double n = j[cloud]["points"].get<double>(), k = j[cloud]["hits"].get<double>();
+    EXPECT_EQ(n, 20000.0);
+    EXPECT_NEAR(j[cloud]["volume_cm3"].get<double>(), j[cloud]["box_cm3"].get<double>() * k / n,
+                1e-9 * j[cloud]["box_cm3"].get<double>());
+    EXPECT_NEAR(j[cloud]["volume_std_error_cm3"].get<double>(),
+                j[cloud]["box_cm3"].get<double>() * std::sqrt(k / n * (1 - k / n) / n), 1e-6);
+    EXPECT_TRUE(j[cloud]["volume_check_cm3"]["consistent"].is_boolean());
     const double f = j["coverage"][cloud]["fraction"].get<double>();
     EXPECT_GE(f, 0.0);
     EXPECT_LE(f, 1.0);
+    EXPECT_GT(j["coverage"][cloud]["std_error"].get<double>(), 0.0);
   }
   EXPECT_EQ(j["coverage"]["region"]["radius_mm"], 280.0);
   EXPECT_EQ(j["coverage"]["region"]["height_mm"], 130.0);
@@ -117,8 +126,8 @@ TEST(CliWorkspace, JsonShapeEchoAndCsvAgreeWithForwardKinematics) {
   std::filesystem::remove(csv);
 
   // The same seed with another thread count gives the same figures.
-  const json j1 =
-      ok({"workspace", "--samples", "20000", "--seed", "3", "--threads", "1", "--voxel-mm", "10"});
+  const json j1 = ok({"workspace", "--samples", "20000", "--seed", "3", "--threads", "1",
+                      "--voxel-mm", "10", "--reach-points", "20000"});
   EXPECT_EQ(j1["platform"]["volume_cm3"], j["platform"]["volume_cm3"]);
   EXPECT_EQ(j1["coverage"]["handle"]["fraction"], j["coverage"]["handle"]["fraction"]);
 }

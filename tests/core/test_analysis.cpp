@@ -38,6 +38,7 @@ WorkspaceSettings smallWorkspace() {
   s.voxel = 0.01;
   s.orientation_cell = 0.04;
   s.keep = 5'000;
+  s.reach_points = 20'000;
   return s;
 }
 
@@ -191,6 +192,9 @@ TEST(AnalysisWorkspace, DeterministicForASeedWhateverTheThreadCount) {
     EXPECT_EQ(r->platform.bbox.min, a.platform.bbox.min);
     EXPECT_EQ(r->handle.bbox.max, a.handle.bbox.max);
     EXPECT_EQ(r->platform.coverage.covered_points, a.platform.coverage.covered_points);
+    EXPECT_EQ(r->platform.reach.hits, a.platform.reach.hits);
+    EXPECT_EQ(r->handle.reach.hits, a.handle.reach.hits);
+    EXPECT_EQ(r->handle.reach.coverage.value, a.handle.reach.coverage.value);
     EXPECT_EQ(r->cond_histogram.counts, a.cond_histogram.counts);
     ASSERT_EQ(r->kept.size(), a.kept.size());
     for (std::size_t i = 0; i < a.kept.size(); ++i)
@@ -276,7 +280,11 @@ TEST(AnalysisWorkspace, GridModeAgreesWithJointSampling) {
   const WorkspaceResult grid = runWorkspace(m, s);
   EXPECT_GT(grid.valid, 1000U);
   EXPECT_GT(grid.rejected_limits, 0U);
-  EXPECT_NEAR(grid.platform.volume, joint.platform.volume, 0.2 * joint.platform.volume);
+  // Grid mode keeps the elbow-out branch only: its centres are a subset of the classified ones.
+  const double grid_volume = double(grid.valid) * std::pow(s.voxel, 3);
+  EXPECT_LE(grid_volume,
+            joint.platform.reach.volume.value + 4.0 * joint.platform.reach.volume.std_error);
+  EXPECT_GT(grid_volume, 0.8 * joint.platform.reach.volume.value);
   for (const WorkspaceSample& w : grid.kept) {
     for (int i = 0; i < 6; ++i) {
       ASSERT_GE(w.q[i], m.limits.lower[i]);
@@ -295,15 +303,21 @@ TEST(AnalysisWorkspace, ProgressReachesTotalAndCancelStopsEarly) {
   std::atomic<std::uint64_t> last{0};
   std::atomic<int> calls{0};
   ctl.on_progress = [&](std::uint64_t done, std::uint64_t total) {
-    EXPECT_EQ(total, s.samples);
+    EXPECT_GE(total, s.samples);
     last = done;
     ++calls;
   };
   const WorkspaceResult r = runWorkspace(m, s, &ctl);
-  EXPECT_EQ(ctl.done.load(), s.samples);
-  EXPECT_EQ(ctl.total.load(), s.samples);
-  EXPECT_EQ(last.load(), s.samples);
-  EXPECT_EQ(std::uint64_t(calls.load()), (s.samples + kAnalysisBlock - 1) / kAnalysisBlock);
+  // The joint samples, the platform's voxel centres and the two hit-or-miss passes.
+  const auto d = VoxelSet(platformBounds(m), s.voxel).dims();
+  const std::uint64_t centres = std::uint64_t(d[0] * d[1] * d[2]);
+  const std::uint64_t work = s.samples + centres + 2 * s.reach_points;
+  EXPECT_EQ(ctl.done.load(), work);
+  EXPECT_EQ(ctl.total.load(), work);
+  EXPECT_EQ(last.load(), work);
+  auto blocks = [](std::uint64_t n) { return (n + kAnalysisBlock - 1) / kAnalysisBlock; };
+  EXPECT_EQ(std::uint64_t(calls.load()),
+            blocks(s.samples) + blocks(centres) + 2 * blocks(s.reach_points));
   EXPECT_FALSE(r.cancelled);
 
   AnalysisControl stop;

@@ -26,13 +26,13 @@
 #include "hapticon/ui/analysis/accuracy_panel.hpp"
 #include "hapticon/ui/analysis/accuracy_view_model.hpp"
 #include "hapticon/ui/analysis/analysis_plots.hpp"
-#include "hapticon/ui/shell/console.hpp"
-#include "hapticon/ui/session/device_session.hpp"
-#include "hapticon/ui/shell/panel_busy.hpp"
 #include "hapticon/ui/analysis/springs_panel.hpp"
 #include "hapticon/ui/analysis/springs_view_model.hpp"
 #include "hapticon/ui/analysis/workspace_panel.hpp"
 #include "hapticon/ui/analysis/workspace_view_model.hpp"
+#include "hapticon/ui/session/device_session.hpp"
+#include "hapticon/ui/shell/console.hpp"
+#include "hapticon/ui/shell/panel_busy.hpp"
 #include "qt_app.hpp"
 
 namespace hapticon::ui {
@@ -75,6 +75,7 @@ core::WorkspaceSettings smallWorkspace() {
   s.threads = 2;
   s.keep = 4'000;
   s.voxel = 0.01;
+  s.reach_points = 20'000;
   return s;
 }
 
@@ -95,7 +96,8 @@ TEST(WorkspaceViewModel, ResultEqualsAnIndependentCoreRunAndProgressReachesOne) 
   EXPECT_EQ(r.valid, direct.valid);
   EXPECT_EQ(r.platform.voxels, direct.platform.voxels);
   EXPECT_EQ(r.handle.voxels, direct.handle.voxels);
-  EXPECT_DOUBLE_EQ(r.platform.coverage.fraction, direct.platform.coverage.fraction);
+  EXPECT_DOUBLE_EQ(r.platform.reach.coverage.value, direct.platform.reach.coverage.value);
+  EXPECT_DOUBLE_EQ(r.handle.reach.volume.value, direct.handle.reach.volume.value);
   EXPECT_DOUBLE_EQ(r.platform.coverage.apex_z, direct.platform.coverage.apex_z);
   EXPECT_TRUE(r.platform.bbox.min.isApprox(direct.platform.bbox.min));
   EXPECT_TRUE(r.platform.bbox.max.isApprox(direct.platform.bbox.max));
@@ -129,7 +131,9 @@ TEST(WorkspaceViewModel, ResultEqualsAnIndependentCoreRunAndProgressReachesOne) 
   const auto side = vm.requiredOutline(Plane::YZ, CloudPoint::Platform);
   EXPECT_NEAR(side[0].points.back().second, r.platform.coverage.apex_z * 1000.0, 1e-9);
   EXPECT_TRUE(vm.coverageText(CloudPoint::Platform)
-                  .contains(QString::number(r.platform.coverage.fraction * 100.0, 'f', 1)));
+                  .contains(QString::number(r.platform.reach.coverage.value * 100.0, 'f', 1)));
+  EXPECT_TRUE(vm.summaryText(CloudPoint::Platform)
+                  .contains(QString::number(r.platform.reach.volume.value * 1e3, 'f', 2)));
   // Evenly strided: at most the limit, and more than half of it.
   const std::size_t shown = vm.cloudPoints(CloudPoint::Platform, 1000).size();
   EXPECT_LE(shown, 1000U);

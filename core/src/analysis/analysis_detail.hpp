@@ -169,4 +169,20 @@ inline std::uint64_t keepStride(std::uint64_t samples, std::size_t keep) {
   return std::max<std::uint64_t>(1, (samples + keep - 1) / keep);
 }
 
+// The workspace's reach estimates (analysis_reach.cpp): the placement of the required workspace
+// on the classified voxel centres and the hit-or-miss volume and coverage of both sets.
+struct ReachResults {
+  Coverage platform_placement;
+  Coverage handle_placement;
+  ReachEstimate platform;
+  ReachEstimate handle;
+  double wrist_step = 0.0;      // of the handle classifier's wrist grid [rad]
+  std::size_t wrist_poses = 0;  // poses of that grid
+};
+// Points estimateReach evaluates (for the progress total): platform voxel centres + 2 passes.
+std::uint64_t reachWork(const DeviceModel& m, const WorkspaceSettings& s);
+ReachResults estimateReach(const DeviceModel& m, const WorkspaceSettings& s,
+                           AnalysisControl* control, std::uint64_t progress_offset,
+                           std::uint64_t progress_total);
+
 }  // namespace hapticon::core::detail

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
-// Workspace Monte Carlo (paper figure 3): reachable platform and handle positions, volume by
-// voxel counting, coverage of the required workspace, reachable wrist angles per position.
+// Workspace Monte Carlo (paper figure 3): reachable platform and handle positions for the views,
+// reachable wrist angles per position; the volume and coverage come from analysis_reach.cpp.
 
 #include <chrono>
 #include <cmath>
@@ -50,6 +50,11 @@ void checkSettings(const WorkspaceSettings& s) {
   }
   detail::requirePositive(s.voxel, "voxel", "m");
   detail::requirePositive(s.orientation_cell, "orientation_cell", "m");
+  detail::requirePositive(s.wrist_step, "wrist_step", "rad");
+  if (s.reach_points < 2) {
+    throw std::invalid_argument("reach_points: expected at least 2 (two halves), got " +
+                                std::to_string(s.reach_points));
+  }
 }
 
 }  // namespace
@@ -76,8 +81,9 @@ WorkspaceResult runWorkspace(const DeviceModel& m, const WorkspaceSettings& sett
   }
   const std::uint64_t blocks = detail::blockCount(total);
   s.threads = detail::resolveThreads(s.threads, blocks);
+  const std::uint64_t work = total + detail::reachWork(m, s);
   if (control) {
-    control->total = total;
+    control->total = work;
     control->done = 0;
   }
 
@@ -173,8 +179,7 @@ WorkspaceResult runWorkspace(const DeviceModel& m, const WorkspaceSettings& sett
   };
 
   const auto t_loop = std::chrono::steady_clock::now();
-  res.samples =
-      detail::runBlocks(total, s.threads, control, 0, total, block, &res.loop_cpu_seconds);
+  res.samples = detail::runBlocks(total, s.threads, control, 0, work, block, &res.loop_cpu_seconds);
   res.loop_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t_loop).count();
   res.cancelled = detail::cancelled(control) && res.samples < total;
@@ -213,16 +218,20 @@ WorkspaceResult runWorkspace(const DeviceModel& m, const WorkspaceSettings& sett
   res.rejected_singular = acc.singular;
   res.cond_histogram = acc.cond;
 
-  auto stats = [&](const VoxelSet& v, const Box3& box) {
-    CloudStats c;
-    c.bbox = box;
-    c.voxels = v.count();
-    c.volume = v.volume();
-    c.coverage = bestCoverage(v, s.required);
-    return c;
-  };
-  res.platform = stats(acc.platform, acc.platform_box);
-  res.handle = stats(acc.handle, acc.handle_box);
+  res.platform.bbox = acc.platform_box;
+  res.platform.voxels = acc.platform.count();
+  res.handle.bbox = acc.handle_box;
+  res.handle.voxels = acc.handle.count();
+  if (!res.cancelled) {
+    const detail::ReachResults reach = detail::estimateReach(m, s, control, total, work);
+    res.platform.coverage = reach.platform_placement;
+    res.platform.reach = reach.platform;
+    res.handle.coverage = reach.handle_placement;
+    res.handle.reach = reach.handle;
+    res.wrist_step = reach.wrist_step;
+    res.wrist_poses = reach.wrist_poses;
+    res.cancelled = detail::cancelled(control) && res.handle.reach.points == 0;
+  }
 
   std::size_t occupied = 0;
   for (std::size_t c = 0; c < ocells; ++c)

@@ -191,22 +191,41 @@ std::vector<Polyline> WorkspaceViewModel::requiredOutline(Plane plane, CloudPoin
 QString WorkspaceViewModel::coverageText(CloudPoint point) const {
   if (!result_) return {};
   const core::RequiredWorkspace& req = result_->settings.required;
-  const core::Coverage& c =
-      (point == CloudPoint::Handle ? result_->handle : result_->platform).coverage;
+  const core::CloudStats& cloud = point == CloudPoint::Handle ? result_->handle : result_->platform;
+  const core::ReachEstimate& r = cloud.reach;
   const QString shape =
       req.shape == core::RegionShape::Sector ? QStringLiteral("sector") : QStringLiteral("cap");
   return QStringLiteral(
              "Required workspace: spherical %1, radius %2 mm, height %3 mm, axis +z, "
-             "%4 %5 mm (%6 L). Covered by the %7: %8 %")
+             "%4 %5 mm (%6 L). Covered by the %7: %8 \u00b1 %9 %")
       .arg(shape)
       .arg(req.radius * kMm, 0, 'f', 0)
       .arg(req.height * kMm, 0, 'f', 0)
       .arg(req.fit_apex ? QStringLiteral("apex placed for best coverage at z =")
                         : QStringLiteral("apex at z ="))
-      .arg(c.apex_z * kMm, 0, 'f', 1)
-      .arg(c.region_volume * 1e3, 0, 'f', 2)
+      .arg(cloud.coverage.apex_z * kMm, 0, 'f', 1)
+      .arg(req.volume() * 1e3, 0, 'f', 2)
       .arg(point == CloudPoint::Handle ? QStringLiteral("handle") : QStringLiteral("platform"))
-      .arg(c.fraction * 100.0, 0, 'f', 1);
+      .arg(r.coverage.value * 100.0, 0, 'f', 1)
+      .arg(r.coverage.std_error * 100.0, 0, 'f', 1);
+}
+
+QString WorkspaceViewModel::volumeText(CloudPoint point) const {
+  if (!result_) return {};
+  const core::ReachEstimate& r =
+      (point == CloudPoint::Handle ? result_->handle : result_->platform).reach;
+  if (r.points == 0) return QStringLiteral("Volume: not estimated (the run was cancelled).");
+  const core::ConvergenceCheck& c = r.volume_check;
+  return QStringLiteral(
+             "Volume %1 \u00b1 %2 L (hit-or-miss, %3 points; first half %4 \u00b1 %5 L: %6).")
+      .arg(r.volume.value * 1e3, 0, 'f', 2)
+      .arg(r.volume.std_error * 1e3, 0, 'f', 2)
+      .arg(r.points)
+      .arg(c.half.value * 1e3, 0, 'f', 2)
+      .arg(c.half.std_error * 1e3, 0, 'f', 2)
+      .arg(c.consistent && r.coverage_check.consistent
+               ? QStringLiteral("converged")
+               : QStringLiteral("NOT converged, use more points"));
 }
 
 QString WorkspaceViewModel::summaryText(CloudPoint point) const {
@@ -232,10 +251,8 @@ QString WorkspaceViewModel::summaryText(CloudPoint point) const {
                 .arg(c.bbox.min.z() * kMm, 0, 'f', 1)
                 .arg(c.bbox.max.z() * kMm, 0, 'f', 1);
   }
-  text += QStringLiteral("Volume %1 L (%2 voxels of %3 mm). %4 s, %5 M samples/s on %6 threads.")
-              .arg(c.volume * 1e3, 0, 'f', 2)
-              .arg(c.voxels)
-              .arg(r.settings.voxel * kMm, 0, 'g', 3)
+  text += volumeText(point);
+  text += QStringLiteral(" %1 s, %2 M samples/s on %3 threads.")
               .arg(r.seconds, 0, 'f', 2)
               .arg(rate / 1e6, 0, 'f', 2)
               .arg(r.settings.threads);

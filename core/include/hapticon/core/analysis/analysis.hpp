@@ -190,6 +190,43 @@ enum class WorkspaceMode {
           // when the angles are within the limits; the wrist q4-q6 drawn uniformly in its limits
 };
 
+// ---------------------------------------------------------------------------------------------
+// Reachable volume by hit-or-miss: points drawn uniformly in a box that bounds the reachable set,
+// each classified exactly (detail::ReachClassifier), so that the volume box_volume * hits / points
+// is an unbiased estimate whatever the point count, with the binomial standard error.
+struct Estimate {
+  double value = 0.0;
+  double std_error = 0.0;  // one standard deviation of the estimate (same unit as value)
+};
+
+// The same estimate from the first half of the points (N/2) against all of them (N). The halves
+// are nested, so var(half - full) = var(half) - var(full); z is |full - half| over its square
+// root, and consistent says z <= 3 (the estimate has converged to within its stated error).
+struct ConvergenceCheck {
+  Estimate half;
+  Estimate full;
+  double z = 0.0;
+  bool consistent = false;
+};
+ConvergenceCheck convergenceCheck(const Estimate& half, const Estimate& full);
+
+// Volume fraction hits / points of a box of volume box_volume as an Estimate [m³].
+Estimate hitOrMissVolume(std::uint64_t hits, std::uint64_t points, double box_volume);
+
+struct ReachEstimate {
+  std::uint64_t points = 0;  // drawn uniformly in the box (0: not run, e.g. cancelled)
+  std::uint64_t hits = 0;    // of them reachable
+  double box_volume = 0.0;   // [m³]
+  Estimate volume;           // reachable volume [m³]
+  ConvergenceCheck volume_check;
+  // The required workspace at the placement of CloudStats::coverage (apex_z there).
+  double region_volume = 0.0;  // closed form [m³]
+  Estimate coverage;           // reachable part of the region / its volume (a fraction)
+  ConvergenceCheck coverage_check;
+  Estimate outside;  // reachable volume outside the region [m³]
+  double seconds = 0.0;
+};
+
 struct WorkspaceSettings {
   WorkspaceMode mode = WorkspaceMode::Joint;
   std::uint64_t samples =
@@ -201,6 +238,11 @@ struct WorkspaceSettings {
   double orientation_cell = 0.02;  // cell edge of the orientation-range map [m]
   std::size_t keep = 100'000;      // at most this many valid samples kept for views
   RequiredWorkspace required;
+  // Hit-or-miss points per reachable set (platform, handle) for the volume and the coverage.
+  std::uint64_t reach_points = 400'000;
+  // Largest step of the wrist grid the handle classifier searches [rad] (per wrist joint the
+  // handle point depends on; coarsened when the grid would exceed 4096 wrist poses).
+  double wrist_step = 2.0 * kPi / 180.0;
 };
 
 struct WorkspaceSample {
@@ -212,9 +254,12 @@ struct WorkspaceSample {
 
 struct CloudStats {
   Box3 bbox;                 // over all valid samples [m]
-  std::uint64_t voxels = 0;  // occupied voxels
-  double volume = 0.0;       // voxels * voxel³ [m³]
-  Coverage coverage;         // of the required workspace (its own best placement)
+  std::uint64_t voxels = 0;  // voxels touched by the samples (for views: it grows with the count)
+  // Placement of the required workspace: the lattice coverage of the voxel centres classified
+  // reachable (platform; the handle's from those centres swept by the wrist grid), a set that
+  // does not depend on the sample count, at its best apex (or the fixed one).
+  Coverage coverage;
+  ReachEstimate reach;  // volume and coverage by hit-or-miss, with their standard errors
 };
 
 // Reachable wrist angles in one cell of the handle position (only cells with samples).
@@ -243,6 +288,8 @@ struct WorkspaceResult {
   double loop_cpu_seconds = 0.0;
   CloudStats platform;
   CloudStats handle;
+  double wrist_step = 0.0;                   // the handle classifier's wrist grid step [rad]
+  std::size_t wrist_poses = 0;               // and its pose count
   std::vector<OrientationCell> orientation;  // handle-position cells, z-major order
   Histogram cond_histogram;                  // cond(J_d) of the valid samples over [1, cond_max)
   std::vector<WorkspaceSample> kept;         // evenly strided subset, in sample order
@@ -414,6 +461,38 @@ struct FastKinematics {
   double R = 0.0, r = 0.0, l = 0.0, L = 0.0;
   Vec3 t5, t6, th;
 };
+
+// Membership of the reachable sets the joint sampling explores. platform(p): some joint angles
+// 1-3 within the limits (either inverse-kinematics branch of every arm) close the delta at p, the
+// forward solution gives p back and cond(J_d) <= cond_max. handle(h): some pose of the wrist grid
+// (joints 4-6 within their limits, steps <= wrist_step, only along the joints the handle point
+// depends on) puts the platform at a reachable point h - offset.
+class ReachClassifier {
+ public:
+  static constexpr std::size_t kMaxWristPoses = 4096;
+  ReachClassifier(const DeviceModel& m, double cond_max, double wrist_step);
+  bool platform(const Vec3& p) const;
+  bool handle(const Vec3& h) const;
+  const std::vector<Vec3>& wristOffsets() const { return offsets_; }  // h - p per pose [m]
+  double wristStep() const { return step_; }                          // as used [rad]
+
+ private:
+  FastKinematics fk_;
+  Vec3 lo_, hi_;  // joints 1-3 limits [rad]
+  double cond_max_;
+  Box3 platform_box_;
+  std::vector<Vec3> offsets_;
+  double step_ = 0.0;
+};
+
+// Hit-or-miss over `box` with the settings' reach_points, seed, threads and required workspace
+// (apex at apex_z): `classify` says whether a point is in the set (called from the workers at
+// once: it must be thread-safe). Random stream `stream` of the seed; progress from
+// progress_offset of progress_total. Returns points = 0 when cancelled before the end.
+ReachEstimate hitOrMiss(const Box3& box, const WorkspaceSettings& s, double apex_z,
+                        std::uint64_t stream, const std::function<bool(const Vec3&)>& classify,
+                        AnalysisControl* control = nullptr, std::uint64_t progress_offset = 0,
+                        std::uint64_t progress_total = 0);
 }  // namespace detail
 
 }  // namespace hapticon::core

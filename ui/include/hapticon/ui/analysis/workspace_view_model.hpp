@@ -62,8 +62,11 @@ class WorkspaceViewModel : public QObject {
   GridImage projection(Plane plane, CloudPoint point, ColourQuantity quantity) const;
   // Outline of the required workspace in `plane` [mm], at the apex placement found for `point`.
   std::vector<Polyline> requiredOutline(Plane plane, CloudPoint point) const;
-  // "Coverage of the required workspace (...): 41.5 % (apex z = 5.0 mm), ..." for `point`.
+  // "Required workspace: ... Covered by the platform: 32.9 ± 0.2 %" for `point` (the
+  // hit-or-miss estimate and its standard error).
   QString coverageText(CloudPoint point) const;
+  // "Volume 8.12 ± 0.02 L (hit-or-miss, N points; first half ...: converged)" for `point`.
+  QString volumeText(CloudPoint point) const;
   // One-paragraph summary: samples, valid, bbox, volume, time, throughput.
   QString summaryText(CloudPoint point) const;
 
