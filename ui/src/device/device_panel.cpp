@@ -30,6 +30,7 @@
 #include "hapticon/ui/can/can_drive_table.hpp"
 #include "hapticon/ui/can/can_link.hpp"
 #include "hapticon/ui/can/can_settings_form.hpp"
+#include "hapticon/ui/device/loop_timing_view.hpp"
 #include "hapticon/ui/device/replay_controls.hpp"
 #include "hapticon/ui/device/replay_settings_form.hpp"
 #include "hapticon/ui/session/device_session.hpp"
@@ -291,10 +292,8 @@ DevicePanel::DevicePanel(EngineController& controller, QWidget* parent)
   // Timing.
   auto* timing_box = new QGroupBox(QStringLiteral("Loop timing"));
   auto* tl = new QVBoxLayout(timing_box);
-  timing_label_ = new QLabel;
-  timing_label_->setObjectName(QStringLiteral("deviceTiming"));
-  timing_label_->setTextFormat(Qt::RichText);
-  tl->addWidget(timing_label_);
+  timing_ = new LoopTimingView;
+  tl->addWidget(timing_);
 
   // CANopen drives.
   drives_box_ = new QGroupBox(QStringLiteral("CANopen drives"));
@@ -504,34 +503,7 @@ void DevicePanel::refreshStatus() {
   } else {
     fault_label_->setText(QStringLiteral("No fault"));
   }
-  if (!connected) {
-    timing_label_->setText(QStringLiteral("Not connected"));
-    return;
-  }
-  const QString rt = s.scheduler.rfind("SCHED_FIFO", 0) == 0
-                         ? QStringLiteral("<span style='color:#1b7a2e'>%1</span>")
-                         : QStringLiteral("<span style='color:#b35900'>%1</span>");
-  timing_label_->setText(
-      QStringLiteral(
-          "<table cellspacing='2'>"
-          "<tr><td>Rate achieved</td><td align='right'><b>%1 Hz</b> (set %2 Hz)</td></tr>"
-          "<tr><td>Period jitter p99</td><td align='right'><b>%3 \u00b5s</b></td></tr>"
-          "<tr><td>Compute p99</td><td align='right'><b>%4 \u00b5s</b></td></tr>"
-          "<tr><td>Missed deadlines</td><td align='right'><b>%5</b> of %6 cycles</td></tr>"
-          "<tr><td>Scheduler</td><td align='right'>%7</td></tr>"
-          "<tr><td>Memory lock</td><td align='right'>%8</td></tr>"
-          "<tr><td>Telemetry dropped</td><td align='right'>%9</td></tr></table>")
-          .arg(s.achieved_rate_hz, 0, 'f', 1)
-          .arg(s.rate_hz, 0, 'f', 0)
-          .arg(s.jitter_p99_us, 0, 'f', 0)
-          .arg(s.compute_p99_us, 0, 'f', 0)
-          .arg(s.missed_deadlines)
-          .arg(s.cycles)
-          .arg(rt.arg(QString::fromStdString(s.scheduler).toHtmlEscaped()))
-          .arg(s.memory_locked ? QStringLiteral("locked")
-                               : QStringLiteral("not locked ") +
-                                     QString::fromStdString(s.memory_lock_error).toHtmlEscaped())
-          .arg(s.telemetry_dropped));
+  timing_->display(s, connected, controller_.settings().mode == EngineMode::RealTime);
 }
 
 void DevicePanel::refreshReadouts() {

@@ -14,10 +14,11 @@
 #include <ctime>
 
 #include "hapticon/ui/device/device_panel.hpp"
+#include "hapticon/ui/device/loop_timing_view.hpp"
 #include "hapticon/ui/device/replay_settings_form.hpp"
 #include "hapticon/ui/haptics/haptics_panel.hpp"
-#include "hapticon/ui/session/engine_controller.hpp"
 #include "hapticon/ui/plots/live_plots_panel.hpp"
+#include "hapticon/ui/session/engine_controller.hpp"
 #include "hapticon/ui/shell/main_window.hpp"
 
 namespace hapticon::ui {
@@ -39,10 +40,16 @@ QString statusLine(const EngineController& c) {
                    .arg(s.external_active ? QStringLiteral(" (holding one)") : QString())
                    .arg(s.external_timeouts);
   }
-  return QStringLiteral("Loop: %1 Hz  |  jitter p99 %2 \u00b5s  |  missed %3%4  |  %5")
-      .arg(s.achieved_rate_hz, 0, 'f', 1)
+  const QString rate = loopRateLow(s, c.settings().mode == EngineMode::RealTime)
+                           ? QStringLiteral("<b style='color:#c0171d'>%1 Hz of %2 (low)</b>")
+                                 .arg(s.achieved_rate_hz, 0, 'f', 1)
+                                 .arg(s.rate_hz, 0, 'f', 0)
+                           : QStringLiteral("%1 Hz").arg(s.achieved_rate_hz, 0, 'f', 1);
+  return QStringLiteral("Loop: %1  |  jitter p99 %2 \u00b5s  |  missed %3, skipped %4%5  |  %6")
+      .arg(rate)
       .arg(s.jitter_p99_us, 0, 'f', 0)
       .arg(s.missed_deadlines)
+      .arg(s.skipped_periods)
       .arg(commands, rec);
 }
 
@@ -132,8 +139,8 @@ EngineController& addDeviceConsole(MainWindow& window, DeviceSession& session) {
     disconnect_action->setEnabled(connected);
     const bool can_force = connected && controller->backend() != nullptr &&
                            controller->backend()->forceRefusal() == nullptr;  // not a replay
-    force_action->setEnabled(connected && (s.force_enabled || (can_force && s.state ==
-                                                                   core::DeviceState::Enabled)));
+    force_action->setEnabled(
+        connected && (s.force_enabled || (can_force && s.state == core::DeviceState::Enabled)));
     force_action->setChecked(s.force_enabled);
     force_action->setText(s.force_enabled ? QStringLiteral("Disable force")
                                           : QStringLiteral("Enable force"));

@@ -40,6 +40,8 @@ class QTableWidget;
 
 namespace hapticon::ui {
 
+class LoopTimingView;
+
 // One joint's readout (Qt-free, tested without a screen).
 struct JointReadout {
   double angle_deg = 0.0;     // measured angle [°]
@@ -152,7 +154,7 @@ class DevicePanel : public QWidget {
   QLabel* message_label_ = nullptr;
   QTableWidget* joints_ = nullptr;
   std::array<QProgressBar*, core::kAllJoints> bars_{};
-  QLabel* timing_label_ = nullptr;
+  LoopTimingView* timing_ = nullptr;
   QLabel* calibration_label_ = nullptr;
   CanopenSettingsForm* can_form_ = nullptr;
   ReplaySettingsForm* replay_form_ = nullptr;
