@@ -27,6 +27,7 @@
 #include "hapticon/core/estimation/estimator_evaluation.hpp"
 #include "hapticon/core/estimation/estimator_presets.hpp"
 #include "hapticon/core/estimation/estimator_soak.hpp"
+#include "hapticon/core/estimation/offline_tune.hpp"
 #include "hapticon/core/recording/recording_csv.hpp"
 #include "hapticon/core/simulation/plant_simulator.hpp"
 #include "hapticon/core/simulation/simulation.hpp"
@@ -205,9 +206,58 @@ nlohmann::json reportJson(const core::EvaluationReport& r) {
 // ---------------------------------------------------------------- estimate
 
 struct EstimateArgs {
-  std::string input, out, estimator = "nmkf", preset;
+  std::string input, out, estimator = "nmkf", preset, pre_tune = "auto";
   std::vector<std::string> sets;
 };
+
+std::string fixed(double v, int digits) {
+  std::ostringstream o;
+  o << std::fixed << std::setprecision(digits) << v;
+  return o.str();
+}
+
+// Offline the whole recording is at hand: a recording that ends before or soon after the online
+// self-tuning's first result (core::kFirstTuneSeconds) would otherwise run (mostly) on its
+// starting values, so `auto` runs the first search on the whole recording before the estimate
+// when it is shorter than twice that (`on`: always, `off`: never). The report says what happened
+// and why.
+nlohmann::json preTune(core::Estimator& e, const Samples& s, const std::string& mode) {
+  const double duration = double(s.in.size()) / s.rate_hz;
+  nlohmann::json j = {{"mode", mode}, {"recording_s", duration}, {"ran", false}};
+  const core::SelfTuneStatus st = e.selfTuneStatus();
+  // Short: the online result would be in force for less than half the recording (a 3 s one
+  // would get it at its last sample).
+  const bool short_recording = duration < 2.0 * core::kFirstTuneSeconds;
+  auto say = [&](const std::string& text) {
+    j["note"] = text;
+    return j;
+  };
+  if (!st.supported) return say("the estimator does not tune itself");
+  if (!st.enabled) return say("adapt = 0: the self-tuning is off");
+  if (duration < core::kMinTuneSeconds) {
+    return say("recording too short for any tune (" + fixed(duration, 2) + " s; a search needs " +
+               fixed(core::kMinTuneSeconds, 1) + " s): the estimate ran on the starting values");
+  }
+  if (mode == "off") {
+    return say(short_recording ? "off: the online self-tuning's first result (at " +
+                                     fixed(core::kFirstTuneSeconds, 1) +
+                                     " s) came late or never in this recording, so the estimate "
+                                     "ran mostly on the starting values"
+                               : "off");
+  }
+  if (mode == "auto" && !short_recording) {
+    return say("not needed: the online self-tuning's first result is in force at " +
+               fixed(core::kFirstTuneSeconds, 1) + " s");
+  }
+  j["ran"] = core::tuneOn(e, s.in);
+  if (!j["ran"].get<bool>())
+    return say("the search failed: the estimate ran on the starting values");
+  return say("the first self-tuning search ran on the whole recording, then the estimate" +
+             std::string(short_recording ? " (online, the first result is in force at " +
+                                               fixed(core::kFirstTuneSeconds, 1) +
+                                               " s, too late for this recording)"
+                                         : ""));
+}
 
 void registerEstimate(CLI::App& app, CliContext& ctx) {
   auto a = std::make_shared<EstimateArgs>();
@@ -219,8 +269,8 @@ void registerEstimate(CLI::App& app, CliContext& ctx) {
       "{\"estimator\", \"rate_hz\", \"samples\", \"warmup_s\", \"parameters\", \"scores\": "
       "{\"q\"|\"qd\"|\"qdd\": {\"rmse\", \"rmse_per_joint\", \"max\", \"lag_ms\", ...}, "
       "\"nis\": {\"mean\", \"lo\", \"hi\"}, \"step_ns\", \"restarts\", \"restart_reasons\"}, "
-      "\"tuning\": {\"preset\", \"rule\"}, \"preset\", \"adaptation\"}. Scores skip a 1 s "
-      "warm-up.");
+      "\"tuning\": {\"preset\", \"rule\"}, \"preset\", \"pre_tune\", \"adaptation\"}. Scores "
+      "skip a 1 s warm-up.");
   sub->add_option("--input", a->input, "Recording CSV (simulate format)")->required();
   sub->add_option("--out", a->out, "Output CSV of the estimates")->required();
   sub->add_option("--estimator", a->estimator, "Estimator: " + knownEstimators());
@@ -229,6 +279,11 @@ void registerEstimate(CLI::App& app, CliContext& ctx) {
                   "the tuning rule for the scenario named in FILE.csv.meta.json, which simulate "
                   "writes; without it the estimators' defaults)");
   sub->add_option("--set", a->sets, "Parameter KEY=VALUE (repeatable; after --preset)");
+  sub->add_option("--pre-tune", a->pre_tune,
+                  "Self-tuning filters: run the first search on the whole recording before the "
+                  "estimate: auto (when the recording is shorter than 6 s, twice the online "
+                  "self-tuning's first result), on, off")
+      ->check(CLI::IsMember({"auto", "on", "off"}));
   sub->callback([&ctx, a] {
     ctx.action = [&ctx, a] {
       const Samples s = loadSamples(a->input);
@@ -243,6 +298,7 @@ void registerEstimate(CLI::App& app, CliContext& ctx) {
         const Assignment as = parseAssignment(t, false);
         applyOrFail(*e, as.key, as.value);
       }
+      const nlohmann::json pre_tune = preTune(*e, s, a->pre_tune);
       std::vector<core::EstimatorOutput> out;
       const core::EvaluationReport r = core::evaluateEstimator(
           *e, s.in, s.has_truth ? &s.truth : nullptr, s.rate_hz, kWarmupS, &out);
@@ -273,6 +329,7 @@ void registerEstimate(CLI::App& app, CliContext& ctx) {
       doc["scenario"] = scenario.empty() ? nlohmann::json(nullptr) : nlohmann::json(scenario);
       doc["tuning"] = tuningJson(tuning);
       doc["preset"] = core::tuningLabel(tuning.preset);
+      doc["pre_tune"] = pre_tune;
       doc["adaptation"] = adaptationJson(*e);
       doc["parameters"] = parametersJson(*e);
       doc["scores"] = reportJson(r);

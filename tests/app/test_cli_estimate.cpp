@@ -32,12 +32,13 @@ std::string tempPath(const std::string& name) {
 }
 
 // q_j = 0.1 + 0.2 sin(2 pi f_j t) on all joints, 3 s at 1 kHz, with or without truth columns.
-std::string writeRecording(const std::string& name, bool truth, double noise_shift = 0.0) {
+std::string writeRecording(const std::string& name, bool truth, double noise_shift = 0.0,
+                           int samples = 3000) {
   const std::string path = tempPath(name);
   std::vector<std::string> cols =
       truth ? core::simulationCsvColumns() : core::recordingInputColumns();
   core::CsvWriter w(path, cols);
-  for (int k = 0; k < 3000; ++k) {
+  for (int k = 0; k < samples; ++k) {
     core::SimulationRow row;
     row.t = k * 1e-3;
     for (int j = 0; j < 7; ++j) {
@@ -109,6 +110,43 @@ TEST(CliEstimate, WithoutTruthReportsNisOnlyAndAppliesSetAndPreset) {
   EXPECT_EQ(doc["adaptation"]["adapt"], 1.0);
   EXPECT_NE(doc["adaptation"]["pinned"].dump().find("sigma_q"), std::string::npos);  // --set
   EXPECT_EQ(doc["scores"]["restarts"], 0);
+}
+
+// A recording shorter than the online self-tuning needs: offline, the first search runs on the
+// whole of it before the estimate, which then beats the same filter on its starting values
+// (scored against the closed-form truth); without the pre-tune the report says why not.
+TEST(CliEstimate, AShortRecordingIsTunedOnItsWholeLengthFirst) {
+  const std::string in = writeRecording("short.csv", true, 2e-4, 2500);
+  const std::string out = tempPath("short_out.csv");
+  const Result tuned = run({"estimate", "--input", in, "--out", out});
+  ASSERT_EQ(tuned.code, 0) << tuned.err;
+  const json t = json::parse(tuned.out);
+  EXPECT_TRUE(t["pre_tune"]["ran"].get<bool>()) << t["pre_tune"].dump();
+  EXPECT_EQ(t["pre_tune"]["mode"], "auto");
+  EXPECT_NEAR(t["pre_tune"]["recording_s"].get<double>(), 2.5, 1e-9);
+  EXPECT_EQ(t["scores"]["self_tune"]["tunes"], 1);
+  const Result plain = run({"estimate", "--input", in, "--out", out, "--pre-tune", "off"});
+  ASSERT_EQ(plain.code, 0) << plain.err;
+  const json p = json::parse(plain.out);
+  EXPECT_FALSE(p["pre_tune"]["ran"].get<bool>());
+  EXPECT_NE(p["pre_tune"]["note"].get<std::string>().find("starting values"), std::string::npos);
+  EXPECT_EQ(p["scores"]["self_tune"]["tunes"], 0);
+  EXPECT_LT(t["scores"]["qdd"]["rmse"].get<double>(), p["scores"]["qdd"]["rmse"].get<double>());
+  EXPECT_NE(t["parameters"].dump(), p["parameters"].dump());
+
+  // Too short for any search: said so, and the estimate still runs.
+  const std::string tiny = writeRecording("tiny.csv", true, 2e-4, 600);
+  const Result r = run({"estimate", "--input", tiny, "--out", out});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json j = json::parse(r.out);
+  EXPECT_FALSE(j["pre_tune"]["ran"].get<bool>());
+  EXPECT_NE(j["pre_tune"]["note"].get<std::string>().find("too short for any tune"),
+            std::string::npos);
+  // A filter without self-tuning says that instead.
+  const Result fd = run({"estimate", "--input", in, "--out", out, "--estimator", "levant"});
+  ASSERT_EQ(fd.code, 0) << fd.err;
+  EXPECT_NE(json::parse(fd.out)["pre_tune"]["note"].get<std::string>().find("does not tune"),
+            std::string::npos);
 }
 
 TEST(CliEstimate, BadInputIsExitTwoWithOneLine) {

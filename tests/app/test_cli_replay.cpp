@@ -54,7 +54,9 @@ TEST(CliReplay, FreeRunReplayRecordsExactlyTheEstimatesOfEstimate) {
     EXPECT_EQ(j["replay"]["has_truth"], true);
     EXPECT_EQ(j["record"]["rows"], 1500);
     EXPECT_EQ(j["record"]["dropped"], 0);
-    const Result b = run({"estimate", "--input", in, "--out", est, "--estimator", "nmkf"});
+    // The replay tunes online, as the engine does: the offline estimate without its pre-tune.
+    const Result b =
+        run({"estimate", "--input", in, "--out", est, "--estimator", "nmkf", "--pre-tune", "off"});
     ASSERT_EQ(b.code, 0) << b.err;
     EXPECT_EQ(json::parse(b.out)["preset"], j["preset"]);
 

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdint>
 #include <map>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,7 @@
 #include "estimator_test_signals.hpp"
 #include "hapticon/core/estimation/autotune.hpp"
 #include "hapticon/core/estimation/estimator.hpp"
+#include "hapticon/core/estimation/offline_tune.hpp"
 #include "hapticon/core/estimation/self_tune_evaluation.hpp"
 #include "hapticon/core/model/device_model.hpp"
 #include "hapticon/core/simulation/simulation.hpp"
@@ -100,6 +102,36 @@ TEST(SelfTune, FindsTheMeasurementNoiseAndLeavesPinnedKeysAlone) {
   runAll(*e, plant(sigma, 4.5));
   EXPECT_NE(e->parameter("tau_ext_rw"), rw0) << "released: adapted again";
   EXPECT_THROW(e->releaseParameter("no_such_key"), std::invalid_argument);
+}
+
+// Offline, the first search on a whole short recording (core::tuneOn): the same measurement
+// noise the online windows find, applied without pinning, pinned keys kept; refused without
+// self-tuning, with adapt = 0 or with less than kMinTuneSeconds of samples.
+TEST(SelfTune, OfflineTuneOnAShortRecordingFindsTheNoiseWithoutPinning) {
+  const double sigma = 0.02;
+  const auto data = plant(sigma, 2.5);
+  std::vector<hc::EstimatorInput> in;
+  for (const ht::TruthSample& d : data)
+    in.push_back(d.in);
+  auto e = hc::makeEstimator("nmkf", model(), 1000.0);
+  const double rw0 = 0.5;
+  e->setParameter("tau_ext_rw", rw0);
+  ASSERT_TRUE(hc::tuneOn(*e, in));
+  EXPECT_NEAR(e->parameter("sigma_q"), sigma, 0.25 * sigma);
+  EXPECT_FALSE(e->pinned("sigma_q")) << "adapted, not pinned";
+  EXPECT_EQ(e->parameter("tau_ext_rw"), rw0) << "pinned keys are kept";
+  EXPECT_EQ(e->selfTuneStatus().tunes, 1u);
+
+  const std::span<const hc::EstimatorInput> all(in);
+  auto short_one = hc::makeEstimator("nmkf", model(), 1000.0);
+  EXPECT_FALSE(hc::tuneOn(*short_one, all.first(std::size_t(0.9 * 1000.0))));
+  EXPECT_EQ(short_one->parameter("sigma_q"),
+            hc::makeEstimator("nmkf", model(), 1000.0)->parameter("sigma_q"));
+  auto frozen = hc::makeEstimator("nmkf", model(), 1000.0);
+  frozen->setParameter("adapt", 0.0);
+  EXPECT_FALSE(hc::tuneOn(*frozen, in));
+  auto fd = hc::makeEstimator("fd-lpf", model(), 1000.0);
+  EXPECT_FALSE(hc::tuneOn(*fd, in));
 }
 
 TEST(SelfTune, HoldAndAdaptZeroKeepTheValues) {

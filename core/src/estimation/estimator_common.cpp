@@ -8,6 +8,7 @@
 
 #include "estimation/estimator_detail.hpp"
 #include "estimation/self_tune_detail.hpp"
+#include "hapticon/core/estimation/offline_tune.hpp"
 
 namespace hapticon::core {
 namespace detail {
@@ -61,6 +62,14 @@ void EstimatorBase::setAsyncTuning(bool async) {
 
 bool EstimatorBase::runPendingTune() {
   return tuner_ && tuner_->run();
+}
+
+bool EstimatorBase::tuneOn(std::span<const EstimatorInput> samples) {
+  if (!tuner_ || values_[adapt_index_] < 0.5) return false;
+  if (double(samples.size()) < kMinTuneSeconds * rate_hz_) return false;
+  if (!tuner_->searchNow(samples, values_, pinned_)) return false;
+  applyParameters();
+  return true;
 }
 
 std::size_t EstimatorBase::indexOf(std::string_view key) const {
@@ -164,12 +173,17 @@ std::vector<ParameterInfo> withSelfTune(std::vector<ParameterInfo> schema,
       p.adaptive = p.adaptive || p.key == k;
     p.adaptive = p.adaptive || p.key.rfind("tau_ext_rw_j", 0) == 0;
   }
-  ParameterInfo adapt{"adapt", "0/1/2",
+  ParameterInfo adapt{"adapt",
+                      "0/1/2",
                       "1: self-tuning on: the adaptive noise intensities are searched on every "
                       "window of measurements by the multi-step prediction error and follow the "
                       "motion (an explicit value pins a key); 2: the same search by the "
                       "innovation likelihood (for comparison); 0: they stay as they are",
-                      1.0, 0.0, 2.0, false, false};
+                      1.0,
+                      0.0,
+                      2.0,
+                      false,
+                      false};
   schema.push_back(adapt);
   return schema;
 }
@@ -285,6 +299,11 @@ double Butterworth2::step(double x) {
 }
 
 }  // namespace detail
+
+bool tuneOn(Estimator& e, std::span<const EstimatorInput> samples) {
+  auto* base = dynamic_cast<detail::EstimatorBase*>(&e);
+  return base != nullptr && base->tuneOn(samples);
+}
 
 std::unique_ptr<Estimator> makeFixedEstimator(std::string_view name, const DeviceModel& model,
                                               double rate_hz) {

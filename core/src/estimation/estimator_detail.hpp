@@ -8,16 +8,17 @@
 // Threads: as Estimator (one owning thread).
 
 #include <array>
-#include <initializer_list>
 #include <cmath>
 #include <cstdint>
+#include <initializer_list>
 #include <memory>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
 
-#include "hapticon/core/model/device_model.hpp"
 #include "hapticon/core/estimation/estimator.hpp"
+#include "hapticon/core/model/device_model.hpp"
 #include "hapticon/core/model/types.hpp"
 
 namespace hapticon::core::detail {
@@ -64,6 +65,8 @@ class EstimatorBase : public Estimator {
   SelfTuneStatus selfTuneStatus() const final;
   void setAsyncTuning(bool async) final;
   bool runPendingTune() final;
+  // core::tuneOn (offline_tune.hpp).
+  bool tuneOn(std::span<const EstimatorInput> samples);
   // The factory, for an estimator whose schema has `adapt`: creates its self-tuner.
   void enableSelfTune(const DeviceModel& model);
 
@@ -101,7 +104,7 @@ class EstimatorBase : public Estimator {
   RestartReason pending_restart_ = RestartReason::None;
   RestartReason last_restart_ = RestartReason::None;
   std::uint32_t restarts_ = 0;
-  int nis_run_ = 0;        // consecutive valid samples with NIS > nis_max
+  int nis_run_ = 0;  // consecutive valid samples with NIS > nis_max
   int since_full_check_ = 0;
 
   std::string name_;

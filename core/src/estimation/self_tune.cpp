@@ -12,6 +12,7 @@
 
 #include "estimation/self_tune_detail.hpp"
 #include "hapticon/core/estimation/autotune.hpp"
+#include "hapticon/core/estimation/offline_tune.hpp"
 
 namespace hapticon::core::detail {
 namespace {
@@ -138,6 +139,9 @@ void keepInsideRanges(const std::vector<ParameterInfo>& schema, const std::vecto
 
 }  // namespace
 
+static_assert(SelfTuner::kWindowS + SelfTuner::kDelayS == kFirstTuneSeconds,
+              "the public first-tune time is the first window plus its delay");
+
 SelfTuner::SelfTuner(std::string estimator, const DeviceModel& model, double rate_hz,
                      std::vector<ParameterInfo> schema)
     : estimator_(std::move(estimator)),
@@ -206,6 +210,27 @@ bool SelfTuner::run() {
   search(job);
   search_cpu_ns_.fetch_add(threadCpuNs() - t0, std::memory_order_relaxed);
   state_.store(kDone, std::memory_order_release);
+  return true;
+}
+
+bool SelfTuner::searchNow(std::span<const EstimatorInput> samples, std::vector<double>& values,
+                          const std::vector<char>& pinned) {
+  Job job;
+  job.samples.assign(samples.begin(), samples.end());
+  job.start = values;
+  job.pinned = pinned;
+  job.wide = true;
+  job.result.resize(schema_.size());
+  const std::int64_t t0 = threadCpuNs();
+  search(job);
+  search_cpu_ns_.fetch_add(threadCpuNs() - t0, std::memory_order_relaxed);
+  if (!job.ok) return false;
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    if (!std::isnan(job.result[i]) && !pinned[i]) values[i] = job.result[i];
+  }
+  ++posted_;  // the windows that follow start from these values: narrow searches
+  ++tunes_;
+  last_tune_t_ = samples.empty() ? 0.0 : samples.back().t;
   return true;
 }
 

@@ -15,6 +15,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -45,6 +46,10 @@ class SelfTuner {
 
   // Runs the posted search, if any; true if it ran one. Allocates.
   bool run();
+  // Offline: the first (wide) search on `samples`, now, written into `values` (pinned keys
+  // kept); later windows search narrowly. False when the search failed. Allocates.
+  bool searchNow(std::span<const EstimatorInput> samples, std::vector<double>& values,
+                 const std::vector<char>& pinned);
 
   void setAsync(bool async) { async_ = async; }
   bool async() const { return async_; }
@@ -62,7 +67,7 @@ class SelfTuner {
     std::vector<char> pinned;   // owner's pins when posted
     bool wide = true;           // the first search: wide grid
     double due_t = 0.0;
-    double end_t = 0.0;  // time of the window's last sample
+    double end_t = 0.0;          // time of the window's last sample
     std::vector<double> result;  // per schema entry; NaN: not changed
     bool ok = false;
   };
