@@ -81,6 +81,8 @@ nlohmann::json DdsStream::report() const {
                    {"published", s.published},
                    {"failed", s.failed},
                    {"skipped", s.skipped},
+                   {"superseded", s.superseded},
+                   {"stale", s.stale},
                    {"dropped", s.dropped},
                    {"scheduler", s.scheduler}};
   j["last_error"] = s.last_error.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.last_error);

@@ -53,8 +53,8 @@ class DdsStream {
   DdsStream(const DdsStream&) = delete;
   DdsStream& operator=(const DdsStream&) = delete;
   void stop();
-  // {"domain", "topics": [...], "rate_hz", "published", "failed", "skipped", "dropped",
-  //  "last_error", "scheduler"}
+  // {"domain", "topics": [...], "rate_hz", "published", "failed", "skipped", "superseded",
+  //  "stale", "dropped", "last_error", "scheduler"}
   nlohmann::json report() const;
 
  private:

@@ -27,6 +27,26 @@ bool RateGate::pass(double t) {
   return true;
 }
 
+bool LatestWins::offer(double t) {
+  if (!gate_.pass(t)) {
+    ++skipped_;
+    return false;
+  }
+  if (pending_) ++superseded_;
+  pending_ = true;
+  return true;
+}
+
+bool LatestWins::take(double t_mono, double now) {
+  if (!pending_) return false;
+  pending_ = false;
+  if (!(now - t_mono <= max_age_)) {  // also a non-finite age
+    ++stale_;
+    return false;
+  }
+  return true;
+}
+
 void PublicationWait::observe(const core::TelemetrySample& s) {
   if (have_prev_ && s.t > prev_t_) period_ = s.t - prev_t_;
   prev_t_ = s.t;

@@ -5,7 +5,9 @@
 // lost or malformed, in order, and its CSV holds the run's samples (device time = cycle / rate,
 // unit quaternions); send-wrench --to dds reaches run --command dds through its CommandArbiter;
 // bad DDS options are refused. Without it, every DDS spec is refused with an error that says the
-// build has no DDS. No timing is asserted: the bounds only guard against a hang.
+// build has no DDS. Both sets of tests always exist: the ones that do not apply to this build
+// report themselves as skipped, with the reason. No timing is asserted: the bounds only guard
+// against a hang.
 
 #include <gtest/gtest.h>
 
@@ -33,6 +35,15 @@ void refused(const std::vector<std::string>& args, const std::string& text) {
 }
 
 #ifdef HAPTICON_WITH_DDS
+constexpr bool kDdsBuilt = true;
+#else
+constexpr bool kDdsBuilt = false;
+#endif
+constexpr const char* kNeedsDds =
+    "this hapticon-cli is built without the DDS transport (HAPTICON_WITH_DDS off: Cyclone DDS, "
+    "cyclonedds-dev, was not found): the DDS round trips cannot run";
+constexpr const char* kNeedsNoDds =
+    "this hapticon-cli has the DDS transport: the refusal of DDS specs is for builds without it";
 
 std::vector<double> fields(const std::string& line) {
   std::vector<double> out;
@@ -44,6 +55,7 @@ std::vector<double> fields(const std::string& line) {
 }
 
 TEST(CliDdsStream, RunStreamDdsRoundTripsToStreamEchoListenDds) {
+  if (!kDdsBuilt) GTEST_SKIP() << kNeedsDds;
   const std::string csv = ::testing::TempDir() + "hapticon_dds_echo.csv";
   test::CliResult echo;
   std::thread t([&] {
@@ -57,7 +69,11 @@ TEST(CliDdsStream, RunStreamDdsRoundTripsToStreamEchoListenDds) {
   const json rep = json::parse(r.out);
   const json& d = rep["dds"];
   EXPECT_EQ(d["domain"], "dds domain 200 (loopback 127.0.0.1)");
-  EXPECT_EQ(d["published"], 4000) << d.dump();
+  // Latest wins: every cycle's sample is written, or replaced by a newer one before its turn,
+  // or too old at its turn; none is queued or left unaccounted.
+  EXPECT_EQ(d["published"].get<int>() + d["superseded"].get<int>() + d["stale"].get<int>(), 4000)
+      << d.dump();
+  EXPECT_EQ(d["skipped"], 0);
   EXPECT_EQ(d["failed"], 0);
   EXPECT_EQ(d["dropped"], 0);
   EXPECT_EQ(d["topics"], json({"rt/hapticon/pose", "rt/hapticon/twist", "rt/hapticon/accel",
@@ -74,7 +90,8 @@ TEST(CliDdsStream, RunStreamDdsRoundTripsToStreamEchoListenDds) {
   EXPECT_EQ(e["latency_us"]["count"], 500);
 
   // The CSV: the UDP echo's header, one row per sample, in order; device time = cycle / 1000
-  // (the packet's seq is the publisher's count, cycle the engine's: equal for every sample).
+  // (the packet's seq is the publisher's count, cycle the engine's: equal until latest wins
+  // replaces a sample, then the cycle runs ahead).
   std::ifstream f(csv);
   std::string line;
   ASSERT_TRUE(std::getline(f, line));
@@ -82,14 +99,17 @@ TEST(CliDdsStream, RunStreamDdsRoundTripsToStreamEchoListenDds) {
             0u);
   int rows = 0;
   double prev_seq = -1.0;
+  double prev_cycle = -1.0;
   while (std::getline(f, line)) {
     const std::vector<double> v = fields(line);
     ASSERT_EQ(v.size(), 55u);
     if (prev_seq >= 0.0) {
       EXPECT_EQ(v[0], prev_seq + 1.0);
+      EXPECT_GT(v[1], prev_cycle);
     }
     prev_seq = v[0];
-    EXPECT_EQ(v[0], v[1]);                   // seq, cycle
+    prev_cycle = v[1];
+    EXPECT_GE(v[1], v[0]);                   // cycle, seq
     EXPECT_NEAR(v[2], v[1] / 1000.0, 1e-9);  // t
     EXPECT_GT(v[4], v[3]);                   // received after the encoder sample
     // quaternion qx, qy, qz, qw at columns 34..37: unit, w >= 0
@@ -103,6 +123,7 @@ TEST(CliDdsStream, RunStreamDdsRoundTripsToStreamEchoListenDds) {
 }
 
 TEST(CliDdsStream, SendWrenchToDdsReachesRunCommandDds) {
+  if (!kDdsBuilt) GTEST_SKIP() << kNeedsDds;
   test::CliResult r;
   std::thread t([&] {
     r = run({"run", "--device", "sim", "--rate", "1000", "--duration", "4", "--no-realtime",
@@ -134,6 +155,7 @@ TEST(CliDdsStream, SendWrenchToDdsReachesRunCommandDds) {
 }
 
 TEST(CliDdsStream, BadDdsOptionsAreRefused) {
+  if (!kDdsBuilt) GTEST_SKIP() << kNeedsDds;
   refused({"run", "--free-run", "--duration", "0.01", "--stream", "dds", "--dds-domain", "300"},
           "--dds-domain: expected a domain id from 0 to 232, got 300");
   refused({"run", "--free-run", "--duration", "0.01", "--stream", "dds", "--stream", "dds"},
@@ -150,17 +172,14 @@ TEST(CliDdsStream, BadDdsOptionsAreRefused) {
           "--gripper: a DDS command has no gripper torque");
 }
 
-#else
-
 TEST(CliDdsStream, WithoutTheDdsTransportEveryDdsSpecIsRefused) {
+  if (kDdsBuilt) GTEST_SKIP() << kNeedsNoDds;
   const std::string no = "dds is not available: this hapticon-cli was built without the DDS";
   refused({"run", "--free-run", "--duration", "0.01", "--stream", "dds"}, "--stream: " + no);
   refused({"run", "--free-run", "--duration", "0.01", "--command", "dds"}, "--command: " + no);
   refused({"stream-echo", "--listen", "dds"}, "--listen: " + no);
   refused({"send-wrench", "--to", "dds"}, "--to: " + no);
 }
-
-#endif
 
 }  // namespace
 }  // namespace hapticon::cli

@@ -113,7 +113,7 @@ TEST_F(DdsStreamTopics, EveryFieldOfEveryTopicEqualsTheTelemetrySampleItCameFrom
   const double offset_before = test::realtimeMinusMonotonic();
   for (int k = 0; k < kSamples; ++k) {
     sent.push_back(sampleAt(k));
-    hub->publish(sent.back());
+    publishOne(*hub, pub, sent.back());
   }
   std::vector<DdsStateSample> got;
   ASSERT_TRUE(test::pollUntil([&] {
@@ -198,7 +198,7 @@ TEST_F(DdsStreamTopics, ARateDecimatesByDeviceTime) {
   ASSERT_TRUE(
       test::pollUntil([&] { return rx.matchedWriters() >= 1 && pub.matchedReaders() >= 1; }));
   for (int k = 0; k < 40; ++k)
-    hub->publish(sampleAt(k));
+    publishOne(*hub, pub, sampleAt(k));
   std::vector<DdsStateSample> got;
   ASSERT_TRUE(test::pollUntil([&] {
     DdsStateSample s;
@@ -211,7 +211,48 @@ TEST_F(DdsStreamTopics, ARateDecimatesByDeviceTime) {
     EXPECT_EQ(got[i].packet.cycle, 4 * i);
     EXPECT_EQ(got[i].packet.seq, i);
   }
-  EXPECT_TRUE(test::pollUntil([&] { return pub.status().skipped == 30; }));
+  EXPECT_EQ(pub.status().skipped, 30u);
+  EXPECT_EQ(pub.status().superseded, 0u);
+}
+
+// Latest wins: a sample older than max_age_s at its turn is never written (counted as stale),
+// and of a burst queued at once the newest is written and every one is accounted for.
+TEST_F(DdsStreamTopics, AStaleSampleIsNeverWrittenAndABurstEndsWithItsNewest) {
+  open(13);
+  DdsStatePublisher pub(domain, hub->subscribe());
+  DdsStateReceiver rx(domain);
+  ASSERT_TRUE(
+      test::pollUntil([&] { return rx.matchedWriters() >= 1 && pub.matchedReaders() >= 1; }));
+  core::TelemetrySample old = sampleAt(0);
+  old.t_mono -= 1.0;  // a second old: far beyond the 20 ms
+  publishOne(*hub, pub, old);
+  EXPECT_EQ(pub.status().stale, 1u);
+  EXPECT_EQ(pub.status().published, 0u);
+
+  constexpr int kBurst = 200;
+  for (int k = 1; k <= kBurst; ++k)
+    hub->publish(sampleAt(k));
+  ASSERT_TRUE(test::pollUntil([&] { return handled(pub) == 1u + kBurst; }))
+      << "handled " << handled(pub);
+  const DdsPublisherStatus st = pub.status();
+  EXPECT_EQ(st.stale, 1u);  // the burst is fresh
+  EXPECT_EQ(st.failed, 0u);
+  EXPECT_EQ(st.skipped, 0u);
+  EXPECT_EQ(st.published + st.superseded, std::uint64_t(kBurst));
+  // The receiver gets the published ones in order, the newest last; never the stale one.
+  std::vector<DdsStateSample> got;
+  ASSERT_TRUE(test::pollUntil([&] {
+    DdsStateSample s;
+    while (rx.receive(0.01, s) == DdsStateReceiver::Result::Sample)
+      got.push_back(s);
+    return !got.empty() && got.back().packet.cycle == std::uint64_t(kBurst);
+  })) << "the burst's newest sample never arrived";
+  EXPECT_EQ(got.size(), st.published);
+  for (std::size_t i = 0; i < got.size(); ++i) {
+    EXPECT_EQ(got[i].packet.seq, i);  // seq counts what was written, from 0
+    EXPECT_NE(got[i].packet.cycle, 0u);
+    if (i > 0) EXPECT_GT(got[i].packet.cycle, got[i - 1].packet.cycle);
+  }
 }
 
 }  // namespace

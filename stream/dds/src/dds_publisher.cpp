@@ -36,7 +36,8 @@ struct DdsStatePublisher::Impl {
   // Publisher thread only.
   stream::StatePacket packet;
   std::uint64_t seq = 0;
-  stream::RateGate gate;
+  stream::LatestWins latest;
+  core::TelemetrySample newest;  // the sample latest keeps
   geometry_msgs_msg_dds__PoseStamped_ pose{};
   geometry_msgs_msg_dds__TwistStamped_ twist{};
   geometry_msgs_msg_dds__AccelStamped_ accel{};
@@ -69,12 +70,16 @@ DdsStatePublisher::DdsStatePublisher(std::shared_ptr<DdsDomain> domain,
     throw std::invalid_argument("dds publisher: poll_interval_s must be in (0, 0.1] s, got " +
                                 std::to_string(options_.poll_interval_s));
   }
+  if (!(options_.max_age_s > 0.0 && options_.max_age_s <= 1.0)) {
+    throw std::invalid_argument("dds publisher: max_age_s must be in (0, 1] s, got " +
+                                std::to_string(options_.max_age_s));
+  }
   if (options_.rt_priority < 0 || options_.rt_priority > 99) {
     throw std::invalid_argument("dds publisher: rt_priority must be 0 (normal) or 1 to 99, got " +
                                 std::to_string(options_.rt_priority));
   }
   Impl& m = *impl_;
-  m.gate = stream::RateGate(options_.rate_hz);
+  m.latest = stream::LatestWins(options_.rate_hz, options_.max_age_s);
   m.participant = OwnedEntity(domain_->createParticipant());
   const dds_entity_t p = m.participant.get();
   const QosPtr qos = latestOnlyQos();
@@ -126,6 +131,8 @@ DdsPublisherStatus DdsStatePublisher::status() const {
   s.published = published_.load();
   s.failed = failed_.load();
   s.skipped = skipped_.load();
+  s.superseded = superseded_.load();
+  s.stale = stale_.load();
   s.dropped = subscription_->dropped();
   s.scheduler = started_.load() ? scheduler_ : std::string();
   std::lock_guard lock(impl_->error_mutex);
@@ -139,87 +146,100 @@ int DdsStatePublisher::matchedReaders() const {
   return static_cast<int>(st.current_count);
 }
 
+// The five messages of `sample` (the preallocated ones of Impl), all with the same stamp.
+void DdsStatePublisher::fillMessages(const core::TelemetrySample& sample) {
+  Impl& m = *impl_;
+  stream::StatePacket& p = m.packet;
+  stream::makeStatePacket(sample, m.seq, p);
+  const builtin_interfaces_msg_dds__Time_ stamp = toStamp(p.t_mono + realtimeOffset());
+
+  setHeader(m.pose.header, stamp);
+  m.pose.pose.position.x = p.position[0];
+  m.pose.pose.position.y = p.position[1];
+  m.pose.pose.position.z = p.position[2];
+  m.pose.pose.orientation.x = p.quaternion[0];
+  m.pose.pose.orientation.y = p.quaternion[1];
+  m.pose.pose.orientation.z = p.quaternion[2];
+  m.pose.pose.orientation.w = p.quaternion[3];
+
+  setHeader(m.twist.header, stamp);
+  setVector(m.twist.twist.linear, p.velocity);
+  setVector(m.twist.twist.angular, p.angular_velocity);
+
+  setHeader(m.accel.header, stamp);
+  setVector(m.accel.accel.linear, p.acceleration);
+  m.accel.accel.angular.x = sample.handle_accel(3);
+  m.accel.accel.angular.y = sample.handle_accel(4);
+  m.accel.accel.angular.z = sample.handle_accel(5);
+
+  setHeader(m.joints.header, stamp);
+  m.position = p.q;
+  m.velocity = p.qd;
+  for (std::size_t i = 0; i < 7; ++i)
+    m.effort[i] = sample.tau(static_cast<Eigen::Index>(i));
+
+  hapticon_msgs_msg_dds__DeviceState_& st = m.state;
+  setHeader(st.header, stamp);
+  st.t = p.t;
+  st.t_mono = p.t_mono;
+  st.seq = p.seq;
+  st.cycle = p.cycle;
+  st.state = p.state;
+  st.fault = p.fault;
+  st.flags = p.flags;
+  st.valid = p.valid();
+  for (std::size_t i = 0; i < 7; ++i)
+    st.qdd[i] = p.qdd[i];
+  st.gripper_angle = p.gripper_angle;
+  st.gripper_rate = p.gripper_rate;
+  st.wrench_applied.force.x = p.wrench_applied[0];
+  st.wrench_applied.force.y = p.wrench_applied[1];
+  st.wrench_applied.force.z = p.wrench_applied[2];
+  st.wrench_applied.torque.x = p.wrench_applied[3];
+  st.wrench_applied.torque.y = p.wrench_applied[4];
+  st.wrench_applied.torque.z = p.wrench_applied[5];
+}
+
+// The five writes of the filled messages. The state topic last: a subscriber that has it has
+// the others of the sample too, when none was lost. Best effort and keep last 1: a write never
+// waits for a reader or for room in the history.
+void DdsStatePublisher::writeMessages() {
+  Impl& m = *impl_;
+  dds_return_t rc = dds_write(m.w_pose, &m.pose);
+  if (rc >= 0) rc = dds_write(m.w_twist, &m.twist);
+  if (rc >= 0) rc = dds_write(m.w_accel, &m.accel);
+  if (rc >= 0) rc = dds_write(m.w_joints, &m.joints);
+  if (rc >= 0) rc = dds_write(m.w_state, &m.state);
+  if (rc >= 0) {
+    ++m.seq;
+    published_.fetch_add(1, std::memory_order_relaxed);
+  } else {
+    failed_.fetch_add(1, std::memory_order_relaxed);
+    std::lock_guard lock(m.error_mutex);
+    m.last_error = "dds_write: " + retcodeText(rc);
+  }
+}
+
+// Latest wins (stream::LatestWins): per wake-up, everything queued is drained and only the
+// newest sample the rate lets through is written, if it is not older than max_age_s by then.
 void DdsStatePublisher::threadMain() {
   scheduler_ = stream::setForwardingThreadScheduling(options_.rt_priority);
   started_.store(true);
   Impl& m = *impl_;
-  const auto publish = [this, &m](const core::TelemetrySample& sample) {
-    if (!m.gate.pass(sample.t)) {
-      skipped_.fetch_add(1, std::memory_order_relaxed);
-      return;
-    }
-    stream::StatePacket& p = m.packet;
-    stream::makeStatePacket(sample, m.seq++, p);
-    const builtin_interfaces_msg_dds__Time_ stamp = toStamp(p.t_mono + realtimeOffset());
-
-    setHeader(m.pose.header, stamp);
-    m.pose.pose.position.x = p.position[0];
-    m.pose.pose.position.y = p.position[1];
-    m.pose.pose.position.z = p.position[2];
-    m.pose.pose.orientation.x = p.quaternion[0];
-    m.pose.pose.orientation.y = p.quaternion[1];
-    m.pose.pose.orientation.z = p.quaternion[2];
-    m.pose.pose.orientation.w = p.quaternion[3];
-
-    setHeader(m.twist.header, stamp);
-    setVector(m.twist.twist.linear, p.velocity);
-    setVector(m.twist.twist.angular, p.angular_velocity);
-
-    setHeader(m.accel.header, stamp);
-    setVector(m.accel.accel.linear, p.acceleration);
-    m.accel.accel.angular.x = sample.handle_accel(3);
-    m.accel.accel.angular.y = sample.handle_accel(4);
-    m.accel.accel.angular.z = sample.handle_accel(5);
-
-    setHeader(m.joints.header, stamp);
-    m.position = p.q;
-    m.velocity = p.qd;
-    for (std::size_t i = 0; i < 7; ++i)
-      m.effort[i] = sample.tau(static_cast<Eigen::Index>(i));
-
-    hapticon_msgs_msg_dds__DeviceState_& st = m.state;
-    setHeader(st.header, stamp);
-    st.t = p.t;
-    st.t_mono = p.t_mono;
-    st.seq = p.seq;
-    st.cycle = p.cycle;
-    st.state = p.state;
-    st.fault = p.fault;
-    st.flags = p.flags;
-    st.valid = p.valid();
-    for (std::size_t i = 0; i < 7; ++i)
-      st.qdd[i] = p.qdd[i];
-    st.gripper_angle = p.gripper_angle;
-    st.gripper_rate = p.gripper_rate;
-    st.wrench_applied.force.x = p.wrench_applied[0];
-    st.wrench_applied.force.y = p.wrench_applied[1];
-    st.wrench_applied.force.z = p.wrench_applied[2];
-    st.wrench_applied.torque.x = p.wrench_applied[3];
-    st.wrench_applied.torque.y = p.wrench_applied[4];
-    st.wrench_applied.torque.z = p.wrench_applied[5];
-
-    // The state topic last: a subscriber that has it has the others of the sample too, when
-    // none was lost.
-    dds_return_t rc = dds_write(m.w_pose, &m.pose);
-    if (rc >= 0) rc = dds_write(m.w_twist, &m.twist);
-    if (rc >= 0) rc = dds_write(m.w_accel, &m.accel);
-    if (rc >= 0) rc = dds_write(m.w_joints, &m.joints);
-    if (rc >= 0) rc = dds_write(m.w_state, &m.state);
-    if (rc >= 0) {
-      published_.fetch_add(1, std::memory_order_relaxed);
-    } else {
-      failed_.fetch_add(1, std::memory_order_relaxed);
-      std::lock_guard lock(m.error_mutex);
-      m.last_error = "dds_write: " + retcodeText(rc);
-    }
-  };
   stream::PublicationWait wait(options_.poll_interval_s);
   for (;;) {
     const bool stopping = stop_.load();
     const std::size_t n = subscription_->drain([&](const core::TelemetrySample& s) {
-      publish(s);
+      if (m.latest.offer(s.t)) m.newest = s;
       wait.observe(s);
     });
+    if (m.latest.take(m.newest.t_mono, stream::monotonicSeconds())) {
+      fillMessages(m.newest);
+      writeMessages();
+    }
+    skipped_.store(m.latest.skipped(), std::memory_order_relaxed);
+    superseded_.store(m.latest.superseded(), std::memory_order_relaxed);
+    stale_.store(m.latest.stale(), std::memory_order_relaxed);
     if (stopping) return;
     wait.sleep(n);
   }

@@ -182,7 +182,11 @@ void DdsBox::refresh() {
               dds_.publisherActive() ? bold(QString::number(p.readers)) + QStringLiteral(" matched")
                                      : QStringLiteral("—"));
   rows += row(QStringLiteral("Skipped, dropped"),
-              QStringLiteral("%1 by the rate, %2 lagging").arg(p.skipped).arg(p.dropped));
+              QStringLiteral("%1 by the rate, %2 superseded by newer ones, %3 stale, %4 lagging")
+                  .arg(p.skipped)
+                  .arg(p.superseded)
+                  .arg(p.stale)
+                  .arg(p.dropped));
   rows += row(QStringLiteral("Failed"), count(p.failed));
   if (!p.last_error.empty())
     rows += row(QStringLiteral("Last error"), QString::fromStdString(p.last_error).toHtmlEscaped());

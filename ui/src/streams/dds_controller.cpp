@@ -237,6 +237,8 @@ void DdsController::refresh() {
     publish_view_.published = s.published;
     publish_view_.failed = s.failed;
     publish_view_.skipped = s.skipped;
+    publish_view_.superseded = s.superseded;
+    publish_view_.stale = s.stale;
     publish_view_.dropped = s.dropped;
     publish_view_.last_error = s.last_error;
     publish_view_.scheduler = s.scheduler;

@@ -12,9 +12,17 @@
 // until then (at most `poll` after now), and looks again every 20 µs when the predicted sample is
 // not there yet. So in real time it wakes about once per cycle just after the sample is out.
 //
-// Threads: one object per forwarding thread. Both allocate nothing.
+// LatestWins: the choice of a latest-wins forwarder (the DDS publisher, whose five writes per
+// sample cost more than a cycle when the machine is loaded). A state sample is worth something
+// only until the next one, so of the samples drained in one wake-up only the newest the rate lets
+// through is sent; the older ones it replaces are counted as superseded instead of queued. At
+// send time a sample older than max_age (its t_mono against now) is not sent but counted as
+// stale, so a forwarder that was held up never publishes old state.
+//
+// Threads: one object per forwarding thread. They allocate nothing.
 
 #include <cstddef>
+#include <cstdint>
 #include <string>
 
 #include "hapticon/core/engine/telemetry.hpp"
@@ -32,6 +40,36 @@ class RateGate {
   double rate_hz_;
   bool started_ = false;
   double due_t_ = 0.0;  // device time of the next sample due [s] (rate_hz_ > 0)
+};
+
+class LatestWins {
+ public:
+  // rate_hz as RateGate's; max_age_s > 0 [s].
+  explicit LatestWins(double rate_hz = 0.0, double max_age_s = 0.020)
+      : gate_(rate_hz), max_age_(max_age_s) {}
+  double maxAgeS() const { return max_age_; }
+  // A sample drained, with its device time t [s], in order. True when it is now the one to send
+  // (the caller keeps it); a sample kept before and not sent yet is then counted as superseded.
+  // False when the rate leaves it out (counted as skipped).
+  bool offer(double t);
+  // Whether a sample is kept and not sent yet.
+  bool pending() const { return pending_; }
+  // At send time: true when the kept sample, taken at t_mono [s, CLOCK_MONOTONIC], may still go
+  // at now [s, same clock], i.e. now - t_mono <= max_age; false counts it as stale. Either way
+  // nothing is kept afterwards. False without a kept sample (nothing counted).
+  bool take(double t_mono, double now);
+
+  std::uint64_t skipped() const { return skipped_; }
+  std::uint64_t superseded() const { return superseded_; }
+  std::uint64_t stale() const { return stale_; }
+
+ private:
+  RateGate gate_;
+  double max_age_;
+  bool pending_ = false;
+  std::uint64_t skipped_ = 0;
+  std::uint64_t superseded_ = 0;
+  std::uint64_t stale_ = 0;
 };
 
 class PublicationWait {

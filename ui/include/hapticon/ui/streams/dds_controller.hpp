@@ -40,6 +40,8 @@ struct DdsPublishView {
   std::uint64_t published = 0;
   std::uint64_t failed = 0;
   std::uint64_t skipped = 0;
+  std::uint64_t superseded = 0;  // replaced by a newer sample (latest wins)
+  std::uint64_t stale = 0;       // too old at their turn, not written
   std::uint64_t dropped = 0;
   int readers = 0;  // matched on the pose topic
   std::string last_error;
