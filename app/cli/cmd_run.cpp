@@ -258,8 +258,7 @@ void runEngine(CliContext& ctx, const RunOptions& given) {
 
   std::unique_ptr<DdsStream> dds_stream;
   if (stream_dds) {
-    dds_stream =
-        std::make_unique<DdsStream>(*engine, o.dds, o.streams.rate_hz, o.streams.priority);
+    dds_stream = std::make_unique<DdsStream>(*engine, o.dds, o.streams.rate_hz, o.streams.priority);
   }
 
   std::unique_ptr<CommandPort> command_port;
@@ -328,8 +327,18 @@ void runEngine(CliContext& ctx, const RunOptions& given) {
                               {"timeouts", st.external_timeouts},
                               {"active", st.external_active}};
   doc["sim_time_s"] = st.sim_time;
+  // wall_time_s is the whole run: the set-up, the cycles, and a self-tuning search still running
+  // after the last cycle, which wait() waits for (seconds on a loaded machine). The engine's own
+  // pace is realtime_factor: in real time, the periods that ran a cycle over the periods that
+  // went by (the cycles and the periods skipped because a cycle came more than a period late);
+  // in free run, device time over wall time.
   doc["wall_time_s"] = wall_s;
-  doc["realtime_factor"] = wall_s > 0.0 ? (double(st.cycles) / o.rate_hz) / wall_s : 0.0;
+  if (o.free_run) {
+    doc["realtime_factor"] = wall_s > 0.0 ? (double(st.cycles) / o.rate_hz) / wall_s : 0.0;
+  } else {
+    doc["realtime_factor"] =
+        st.cycles > 0 ? double(st.cycles) / double(st.cycles + st.skipped_periods) : 0.0;
+  }
   doc["device"] = o.backend;
   if (replay != nullptr) {
     doc["replay"] = {{"input", replay->input()},       {"rows", replay->rows()},
