@@ -107,15 +107,13 @@ class DifferenceEstimator final : public core::Estimator {
   }
   std::string_view name() const override { return name_; }
   const std::vector<core::ParameterInfo>& parameters() const override { return params_; }
-  double parameter(std::string_view key) const override {
-    if (key != "gain") throw std::invalid_argument("unknown parameter");
-    return gain_;
+  double parameterAt(std::size_t index) const noexcept override {
+    return index == 0 ? gain_ : std::nan("");
   }
-  void setParameter(std::string_view key, double value) override {
-    if (key != "gain" || !(value >= 0.1 && value <= 10.0)) {
-      throw std::invalid_argument("bad parameter");
-    }
+  bool setParameterAt(std::size_t index, double value) noexcept override {
+    if (parameterRefusal(index, value) != nullptr) return false;
     gain_ = value;
+    return true;
   }
   void reset(const core::Vec7& q0) override {
     prev_ = q0;
@@ -157,8 +155,8 @@ class FixedEstimator final : public core::Estimator {
       : q_(q), qd_(qd), qdd_(qdd) {}
   std::string_view name() const override { return "test-fixed"; }
   const std::vector<core::ParameterInfo>& parameters() const override { return params_; }
-  double parameter(std::string_view) const override { throw std::invalid_argument("none"); }
-  void setParameter(std::string_view, double) override { throw std::invalid_argument("none"); }
+  double parameterAt(std::size_t) const noexcept override { return std::nan(""); }
+  bool setParameterAt(std::size_t, double) noexcept override { return false; }
   void reset(const core::Vec7&) override {}
   void step(const core::EstimatorInput&, core::EstimatorOutput& out) override {
     out.q = q_;

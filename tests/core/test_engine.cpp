@@ -12,9 +12,10 @@
 
 #include "alloc_guard.hpp"
 #include "engine_test_support.hpp"
-#include "hapticon/core/model/dynamics.hpp"
 #include "hapticon/core/engine/engine.hpp"
+#include "hapticon/core/model/dynamics.hpp"
 #include "hapticon/core/model/kinematics.hpp"
+#include "wait_for.hpp"
 
 namespace hapticon::core {
 namespace {
@@ -650,11 +651,11 @@ TEST_F(EngineFixture, RealTimeThreadReportsItsSchedulerAndStopsOnRequest) {
   // A command round trip while running.
   const CommandTicket t = engine->enableForce(true);
   ASSERT_TRUE(t.posted());
-  while (!engine->commandResult(t.seq))
-    std::this_thread::yield();
+  ASSERT_TRUE(hapticon::test::waitFor([&] { return engine->commandResult(t.seq).has_value(); }))
+      << "the worker never acknowledged enable_force";
   EXPECT_TRUE(engine->commandResult(t.seq)->ok);
-  while (engine->status().cycles < 5)
-    std::this_thread::yield();
+  ASSERT_TRUE(hapticon::test::waitFor([&] { return engine->status().cycles >= 5; }))
+      << "the worker ran " << engine->status().cycles << " of 5 cycles";
   engine->stop();
   const EngineStatus s = engine->status();
   EXPECT_FALSE(s.running);
@@ -692,12 +693,18 @@ TEST_F(EngineFixture, OneCycleAllocatesNothing) {
   ControlParams p = o.control;
   p.wall_stiffness = 200.0;
   ASSERT_TRUE(engine->setControlParams(p).posted());
-  ASSERT_TRUE(engine->setEstimatorParameter(0, "gain", 2.0).posted());
+  const CommandTicket set = engine->setEstimatorParameter(0, "gain", 2.0);
+  ASSERT_TRUE(set.posted());
+  const CommandTicket release = engine->releaseEstimatorParameter(0, "");
+  ASSERT_TRUE(release.posted());
   {
     test::AllocationGuard guard;
     engine->runCycles(1);
     EXPECT_EQ(guard.count(), 0);
   }
+  EXPECT_TRUE(engine->commandResult(set.seq)->ok);
+  EXPECT_TRUE(engine->commandResult(release.seq)->ok);
+  EXPECT_EQ(engine->estimatorParameterValues(0), std::vector<double>{2.0});
   script.q(0) = std::numeric_limits<double>::quiet_NaN();
   {
     test::AllocationGuard guard;
@@ -743,8 +750,8 @@ class RestartedEstimator final : public Estimator {
  public:
   std::string_view name() const override { return "test-restarted"; }
   const std::vector<ParameterInfo>& parameters() const override { return params_; }
-  double parameter(std::string_view) const override { throw std::invalid_argument("none"); }
-  void setParameter(std::string_view, double) override { throw std::invalid_argument("none"); }
+  double parameterAt(std::size_t) const noexcept override { return std::nan(""); }
+  bool setParameterAt(std::size_t, double) noexcept override { return false; }
   void reset(const Vec7&) override {}
   void step(const EstimatorInput& in, EstimatorOutput& out) override {
     out.q = in.q_meas + Vec7::Constant(2.0);  // far beyond the joint limits

@@ -8,8 +8,8 @@
 #include <memory>
 
 #include "engine_test_support.hpp"  // ScriptedDevice
-#include "hapticon/core/model/device_model.hpp"
 #include "hapticon/core/engine/engine.hpp"
+#include "hapticon/core/model/device_model.hpp"
 
 namespace hapticon::core {
 namespace {
@@ -26,8 +26,14 @@ class InnovationEstimator final : public Estimator {
   }
   std::string_view name() const override { return innovation_ ? "test-innov" : "test-plain"; }
   const std::vector<ParameterInfo>& parameters() const override { return params_; }
-  double parameter(std::string_view) const override { return sigma_; }
-  void setParameter(std::string_view, double v) override { sigma_ = v; }
+  double parameterAt(std::size_t i) const noexcept override {
+    return i == 0 ? sigma_ : std::nan("");
+  }
+  bool setParameterAt(std::size_t i, double v) noexcept override {
+    if (parameterRefusal(i, v) != nullptr) return false;
+    sigma_ = v;
+    return true;
+  }
   void reset(const Vec7&) override {}
   void step(const EstimatorInput& in, EstimatorOutput& out) override {
     out.q = in.q_meas;

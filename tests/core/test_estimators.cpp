@@ -4,15 +4,19 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <set>
+#include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "alloc_guard.hpp"
 #include "estimator_test_signals.hpp"
-#include "hapticon/core/model/device_model.hpp"
 #include "hapticon/core/estimation/estimator.hpp"
 #include "hapticon/core/estimation/estimator_presets.hpp"
+#include "hapticon/core/model/device_model.hpp"
 
 namespace hc = hapticon::core;
 using hapticon::test::TruthSample;
@@ -336,6 +340,56 @@ TEST(Estimators, StepDoesNotAllocate) {
       count = guard.count();
     }
     EXPECT_EQ(count, 0) << n << " allocated " << count << " times in " << data.size() << " steps";
+  }
+}
+
+// The worker's path (Engine::applyParameterCommand): by schema index, refused indices and values
+// change nothing and report false, accepted ones take effect; none of it throws or allocates.
+TEST(Estimators, SettingByIndexNeverThrowsOrAllocatesAndRefusesWhatTheSchemaRefuses) {
+  static_assert(noexcept(std::declval<hc::Estimator&>().setParameterAt(0, 1.0)));
+  static_assert(noexcept(std::declval<hc::Estimator&>().releaseParameterAt(0)));
+  static_assert(noexcept(std::declval<hc::Estimator&>().releaseAll()));
+  static_assert(noexcept(std::declval<const hc::Estimator&>().parameterAt(0)));
+  for (const std::string& n : hc::estimatorNames()) {
+    SCOPED_TRACE(n);
+    auto e = hc::makeEstimator(n, model(), 1000.0);
+    const std::vector<hc::ParameterInfo> schema = e->parameters();
+    long count = 0;
+    {
+      hapticon::test::AllocationGuard guard;
+      for (std::size_t i = 0; i < schema.size(); ++i) {
+        const hc::ParameterInfo& p = schema[i];
+        const double before = e->parameterAt(i);
+        const double below = p.min_value - std::max(1e-12, 1e-6 * std::abs(p.min_value));
+        for (double bad : {std::nan(""), std::numeric_limits<double>::infinity(), below,
+                           p.max_value + std::max(1e-12, 1e-6 * std::abs(p.max_value))}) {
+          EXPECT_FALSE(e->setParameterAt(i, bad)) << p.key << " = " << bad;
+          EXPECT_EQ(e->parameterAt(i), before) << p.key;
+        }
+        EXPECT_TRUE(e->setParameterAt(i, p.max_value)) << p.key;
+        EXPECT_EQ(e->parameterAt(i), p.max_value) << p.key;
+        EXPECT_TRUE(e->setParameterAt(i, p.default_value)) << p.key;
+        EXPECT_EQ(e->pinnedAt(i), p.adaptive) << p.key;  // an explicit value pins an adaptive key
+        e->releaseParameterAt(i);
+        EXPECT_FALSE(e->pinnedAt(i)) << p.key;
+      }
+      EXPECT_FALSE(e->setParameterAt(schema.size(), schema.front().default_value));
+      e->releaseParameterAt(schema.size());  // ignored
+      EXPECT_TRUE(std::isnan(e->parameterAt(schema.size())));
+      e->releaseAll();
+      count = guard.count();
+    }
+    EXPECT_EQ(count, 0) << "allocations";
+    // The key-based setter (control side) names what it refuses.
+    try {
+      e->setParameter(schema.front().key, std::nan(""));
+      ADD_FAILURE() << "NaN accepted";
+    } catch (const std::invalid_argument& ex) {
+      EXPECT_NE(std::string(ex.what()).find(schema.front().key), std::string::npos) << ex.what();
+    }
+    EXPECT_THROW(e->setParameter("no-such-key", 1.0), std::invalid_argument);
+    EXPECT_EQ(e->parameterIndex("no-such-key"), -1);
+    EXPECT_EQ(e->parameterIndex(schema.back().key), static_cast<int>(schema.size() - 1));
   }
 }
 

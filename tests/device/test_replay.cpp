@@ -25,6 +25,7 @@
 #include "hapticon/core/simulation/simulation.hpp"
 #include "hapticon/device/replay/replay_device.hpp"
 #include "hapticon/device/sim/sim_device.hpp"
+#include "wait_for.hpp"
 
 namespace hapticon::device {
 namespace {
@@ -46,8 +47,10 @@ class KeepingEstimator final : public Estimator {
   const std::vector<core::ParameterInfo>& parameters() const override {
     return inner_->parameters();
   }
-  double parameter(std::string_view k) const override { return inner_->parameter(k); }
-  void setParameter(std::string_view k, double v) override { inner_->setParameter(k, v); }
+  double parameterAt(std::size_t i) const noexcept override { return inner_->parameterAt(i); }
+  bool setParameterAt(std::size_t i, double v) noexcept override {
+    return inner_->setParameterAt(i, v);
+  }
   void reset(const Vec7& q0) override {
     ++resets;
     inner_->reset(q0);
@@ -57,8 +60,8 @@ class KeepingEstimator final : public Estimator {
     if (outputs_->size() < outputs_->capacity()) outputs_->push_back(out);
     if (inputs_->size() < inputs_->capacity()) inputs_->push_back(in);
   }
-  bool pinned(std::string_view k) const override { return inner_->pinned(k); }
-  void releaseParameter(std::string_view k) override { inner_->releaseParameter(k); }
+  bool pinnedAt(std::size_t i) const noexcept override { return inner_->pinnedAt(i); }
+  void releaseParameterAt(std::size_t i) noexcept override { inner_->releaseParameterAt(i); }
   void holdAdaptation(bool hold) override { inner_->holdAdaptation(hold); }
   core::SelfTuneStatus selfTuneStatus() const override { return inner_->selfTuneStatus(); }
   void setAsyncTuning(bool async) override { inner_->setAsyncTuning(async); }
@@ -192,10 +195,10 @@ TEST_F(ReplayTest, TheRecordersOwnCsvReplaysAsEstimateReadsIt) {
     core::Recorder rec(engine->subscribe(), path, ro);
     for (std::uint64_t done = 500; done <= 2500; done += 500) {
       engine->runCycles(500);
-      // The recorder drains its own ring on its thread: wait for it (bounded) before the ring
-      // of 2048 samples could fill.
-      for (int i = 0; i < 2000 && rec.rowsWritten() < done; ++i)
-        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      // The recorder drains its own ring on its thread: wait for it before the ring of 2048
+      // samples could fill.
+      ASSERT_TRUE(hapticon::test::waitFor([&] { return rec.rowsWritten() >= done; }))
+          << "the recorder wrote " << rec.rowsWritten() << " of " << done << " rows";
     }
     rec.stop();
     ASSERT_EQ(rec.dropped(), 0u);

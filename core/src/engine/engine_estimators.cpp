@@ -46,33 +46,31 @@ CommandTicket Engine::setEstimatorParameter(int slot, std::string_view key, doub
   }
   const Estimator* e = shadowLocked(slot);
   if (e == nullptr) return refused("estimator slot " + std::to_string(slot) + " is empty");
-  const ParameterInfo* info = nullptr;
-  for (const ParameterInfo& p : e->parameters()) {
-    if (p.key == key) info = &p;
-  }
-  if (info == nullptr) {
+  const int index = e->parameterIndex(key);
+  if (index < 0) {
     std::string known;
     for (const ParameterInfo& p : e->parameters())
       known += (known.empty() ? "" : ", ") + p.key;
     return refused("estimator '" + std::string(e->name()) + "' has no parameter '" +
                    std::string(key) + "' (known: " + known + ")");
   }
-  if (!std::isfinite(value) || value < info->min_value || value > info->max_value) {
-    return refused("estimator '" + std::string(e->name()) + "' parameter '" + info->key +
-                   "' = " + std::to_string(value) + " " + info->unit + " out of range (expected " +
-                   std::to_string(info->min_value) + " to " + std::to_string(info->max_value) +
-                   ")");
+  const auto i = static_cast<std::size_t>(index);
+  if (e->parameterRefusal(i, value) != nullptr) {
+    const ParameterInfo& info = e->parameters()[i];
+    return refused("estimator '" + std::string(e->name()) + "' parameter '" + info.key +
+                   "' = " + std::to_string(value) + " " + info.unit + " out of range (expected " +
+                   std::to_string(info.min_value) + " to " + std::to_string(info.max_value) + ")");
   }
+  // The worker applies it by index on this very estimator (Engine::applyParameterCommand).
   Command c;
   c.type = CommandType::SetEstimatorParameter;
   c.slot = slot;
+  c.param = index;
+  c.target = e;
   c.value = value;
-  if (key.size() + 1 > c.key.size()) return refused("parameter key too long");
-  std::copy(key.begin(), key.end(), c.key.begin());
   CommandTicket t = post(c);
   if (t.posted()) {
     auto& values = shadow_values_[static_cast<std::size_t>(slot + 1)];
-    const std::size_t i = static_cast<std::size_t>(info - e->parameters().data());
     if (i < values.size()) values[i] = value;
   }
   return t;

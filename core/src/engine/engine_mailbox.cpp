@@ -175,21 +175,10 @@ void Engine::applyCommand(Command& cmd) {
       ack(cmd, r.ok(), r.ok() ? "ok" : r.reason);
       return;
     }
-    case CommandType::SetEstimatorParameter: {
-      Estimator* e = slotEstimator(cmd.slot);
-      if (e == nullptr) {
-        ack(cmd, false, "refused: estimator slot is empty");
-        return;
-      }
-      try {
-        e->setParameter(std::string_view(cmd.key.data()), cmd.value);
-        if (cmd.slot < 0) self_tune_dirty_ = true;
-        ack(cmd, true, "ok");
-      } catch (const std::exception& ex) {
-        ack(cmd, false, ex.what());
-      }
+    case CommandType::SetEstimatorParameter:
+    case CommandType::ReleaseEstimatorParameter:
+      applyParameterCommand(cmd);
       return;
-    }
     case CommandType::SetPrimaryEstimator: {
       Estimator* incoming = cmd.estimator;
       cmd.estimator = nullptr;
@@ -242,26 +231,6 @@ void Engine::applyCommand(Command& cmd) {
       ack(cmd, true, "ok");
       return;
     }
-    case CommandType::ReleaseEstimatorParameter: {
-      Estimator* e = slotEstimator(cmd.slot);
-      if (e == nullptr) {
-        ack(cmd, false, "refused: estimator slot is empty");
-        return;
-      }
-      try {
-        const std::string_view key(cmd.key.data());
-        if (key.empty()) {
-          e->releaseAll();
-        } else {
-          e->releaseParameter(key);
-        }
-        if (cmd.slot < 0) self_tune_dirty_ = true;
-        ack(cmd, true, "ok: released to the self-tuning");
-      } catch (const std::exception& ex) {
-        ack(cmd, false, ex.what());
-      }
-      return;
-    }
     case CommandType::SetAdaptWithForce:
       adapt_with_force_ = cmd.value != 0.0;
       adapt_with_force_flag_.store(adapt_with_force_, std::memory_order_relaxed);
@@ -276,6 +245,33 @@ void Engine::applyCommand(Command& cmd) {
       ack(cmd, true, "ok: program aborted, torque back to the control law");
       return;
   }
+}
+
+// A parameter set or release, by the schema index the control side resolved and checked: the
+// worker only confirms that the slot still holds the estimator it was resolved on, so nothing
+// here can throw or allocate.
+void Engine::applyParameterCommand(const Command& cmd) noexcept {
+  Estimator* e = slotEstimator(cmd.slot);
+  if (e == nullptr || e != cmd.target) {
+    ack(cmd, false, "refused: the slot's estimator changed since the command was posted");
+    return;
+  }
+  if (cmd.type == CommandType::SetEstimatorParameter) {
+    if (!e->setParameterAt(static_cast<std::size_t>(cmd.param), cmd.value)) {
+      ack(cmd, false, "refused: parameter index or value out of range");
+      return;
+    }
+    if (cmd.slot < 0) self_tune_dirty_ = true;
+    ack(cmd, true, "ok");
+    return;
+  }
+  if (cmd.param < 0) {
+    e->releaseAll();
+  } else {
+    e->releaseParameterAt(static_cast<std::size_t>(cmd.param));
+  }
+  if (cmd.slot < 0) self_tune_dirty_ = true;
+  ack(cmd, true, "ok: released to the self-tuning");
 }
 
 void Engine::endProgram(const char* abort_reason) {

@@ -127,24 +127,22 @@ CommandTicket Engine::releaseEstimatorParameter(int slot, std::string_view key) 
   }
   const Estimator* e = shadowLocked(slot);
   if (e == nullptr) return refused("estimator slot " + std::to_string(slot) + " is empty");
-  if (!key.empty()) {
-    const ParameterInfo* info = nullptr;
+  const int index = key.empty() ? -1 : e->parameterIndex(key);
+  if (!key.empty() && (index < 0 || !e->parameters()[static_cast<std::size_t>(index)].adaptive)) {
     std::string adaptive;
     for (const ParameterInfo& p : e->parameters()) {
-      if (p.key == key) info = &p;
       if (p.adaptive) adaptive += (adaptive.empty() ? "" : ", ") + p.key;
     }
-    if (info == nullptr || !info->adaptive) {
-      return refused("estimator '" + std::string(e->name()) + "' has no adaptive parameter '" +
-                     std::string(key) + "' (adaptive: " +
-                     (adaptive.empty() ? std::string("none") : adaptive) + ")");
-    }
+    return refused("estimator '" + std::string(e->name()) + "' has no adaptive parameter '" +
+                   std::string(key) +
+                   "' (adaptive: " + (adaptive.empty() ? std::string("none") : adaptive) + ")");
   }
+  // The worker applies it by index on this very estimator (Engine::applyParameterCommand).
   Command c;
   c.type = CommandType::ReleaseEstimatorParameter;
   c.slot = slot;
-  if (key.size() + 1 > c.key.size()) return refused("parameter key too long");
-  std::copy(key.begin(), key.end(), c.key.begin());
+  c.param = index;  // -1: every adaptive parameter
+  c.target = e;
   return post(c);
 }
 
@@ -190,8 +188,8 @@ void Engine::fillSelfTune(SelfTuneTelemetry& t) {
     const std::size_t n = std::min(schema.size(), kSelfTuneTelemetryValues);
     std::uint32_t mask = 0;
     for (std::size_t i = 0; i < n; ++i) {
-      t.values[i] = static_cast<float>(primary_->parameter(schema[i].key));
-      if (primary_->pinned(schema[i].key)) mask |= 1u << i;
+      t.values[i] = static_cast<float>(primary_->parameterAt(i));
+      if (primary_->pinnedAt(i)) mask |= 1u << i;
     }
     t.value_count = static_cast<std::uint8_t>(n);
     t.pinned_mask = mask;

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -32,12 +33,12 @@ void EstimatorBase::enableSelfTune(const DeviceModel& model) {
   }
 }
 
-bool EstimatorBase::pinned(std::string_view key) const {
-  return pinned_[indexOf(key)] != 0;
+bool EstimatorBase::pinnedAt(std::size_t index) const noexcept {
+  return index < pinned_.size() && pinned_[index] != 0;
 }
 
-void EstimatorBase::releaseParameter(std::string_view key) {
-  pinned_[indexOf(key)] = 0;
+void EstimatorBase::releaseParameterAt(std::size_t index) noexcept {
+  if (index < pinned_.size()) pinned_[index] = 0;
 }
 
 SelfTuneStatus EstimatorBase::selfTuneStatus() const {
@@ -63,34 +64,18 @@ bool EstimatorBase::runPendingTune() {
   return tuner_ && tuner_->run();
 }
 
-std::size_t EstimatorBase::indexOf(std::string_view key) const {
-  for (std::size_t i = 0; i < schema_.size(); ++i) {
-    if (schema_[i].key == key) return i;
-  }
-  std::string known;
-  for (const ParameterInfo& p : schema_)
-    known += (known.empty() ? "" : ", ") + p.key;
-  throw std::invalid_argument(name_ + ": unknown parameter '" + std::string(key) +
-                              "' (known: " + known + ")");
+double EstimatorBase::parameterAt(std::size_t index) const noexcept {
+  return index < values_.size() ? values_[index] : std::numeric_limits<double>::quiet_NaN();
 }
 
-double EstimatorBase::parameter(std::string_view key) const {
-  return values_[indexOf(key)];
-}
-
-void EstimatorBase::setParameter(std::string_view key, double value) {
-  const std::size_t i = indexOf(key);
-  const ParameterInfo& p = schema_[i];
-  if (!std::isfinite(value) || value < p.min_value || value > p.max_value) {
-    std::ostringstream os;
-    os << name_ << ": parameter '" << p.key << "' = " << value << " is out of range ["
-       << p.min_value << ", " << p.max_value << "] " << p.unit << " (expected a finite value)";
-    throw std::invalid_argument(os.str());
-  }
-  values_[i] = value;
-  if (p.adaptive) pinned_[i] = 1;  // an explicit value wins over the adaptation
+bool EstimatorBase::setParameterAt(std::size_t index, double value) noexcept {
+  if (parameterRefusal(index, value) != nullptr) return false;
+  const ParameterInfo& p = schema_[index];
+  values_[index] = value;
+  if (p.adaptive) pinned_[index] = 1;  // an explicit value wins over the adaptation
   applyParameters();
   if (p.resets_state && started_) resetState(q_last_);
+  return true;
 }
 
 void EstimatorBase::reset(const Vec7& q0) {
@@ -164,12 +149,17 @@ std::vector<ParameterInfo> withSelfTune(std::vector<ParameterInfo> schema,
       p.adaptive = p.adaptive || p.key == k;
     p.adaptive = p.adaptive || p.key.rfind("tau_ext_rw_j", 0) == 0;
   }
-  ParameterInfo adapt{"adapt", "0/1/2",
+  ParameterInfo adapt{"adapt",
+                      "0/1/2",
                       "1: self-tuning on: the adaptive noise intensities are searched on every "
                       "window of measurements by the multi-step prediction error and follow the "
                       "motion (an explicit value pins a key); 2: the same search by the "
                       "innovation likelihood (for comparison); 0: they stay as they are",
-                      1.0, 0.0, 2.0, false, false};
+                      1.0,
+                      0.0,
+                      2.0,
+                      false,
+                      false};
   schema.push_back(adapt);
   return schema;
 }
@@ -300,10 +290,66 @@ bool hasParameter(const Estimator& e, std::string_view key) {
   return false;
 }
 
-void Estimator::releaseAll() {
-  for (const ParameterInfo& p : parameters()) {
-    if (p.adaptive) releaseParameter(p.key);
+void Estimator::releaseAll() noexcept {
+  const std::vector<ParameterInfo>& schema = parameters();
+  for (std::size_t i = 0; i < schema.size(); ++i) {
+    if (schema[i].adaptive) releaseParameterAt(i);
   }
+}
+
+int Estimator::parameterIndex(std::string_view key) const noexcept {
+  const std::vector<ParameterInfo>& schema = parameters();
+  for (std::size_t i = 0; i < schema.size(); ++i) {
+    if (schema[i].key == key) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+const char* Estimator::parameterRefusal(std::size_t index, double value) const noexcept {
+  const std::vector<ParameterInfo>& schema = parameters();
+  if (index >= schema.size()) return "no such parameter";
+  if (!std::isfinite(value)) return "not a finite value";
+  if (value < schema[index].min_value || value > schema[index].max_value) return "out of range";
+  return nullptr;
+}
+
+namespace {
+
+// The index of `key` in e's schema; throws std::invalid_argument listing the known keys.
+std::size_t knownIndex(const Estimator& e, std::string_view key) {
+  const int i = e.parameterIndex(key);
+  if (i >= 0) return static_cast<std::size_t>(i);
+  std::string known;
+  for (const ParameterInfo& p : e.parameters())
+    known += (known.empty() ? "" : ", ") + p.key;
+  throw std::invalid_argument(std::string(e.name()) + ": unknown parameter '" + std::string(key) +
+                              "' (known: " + known + ")");
+}
+
+}  // namespace
+
+double Estimator::parameter(std::string_view key) const {
+  return parameterAt(knownIndex(*this, key));
+}
+
+bool Estimator::pinned(std::string_view key) const {
+  return pinnedAt(knownIndex(*this, key));
+}
+
+void Estimator::releaseParameter(std::string_view key) {
+  releaseParameterAt(knownIndex(*this, key));
+}
+
+void Estimator::setParameter(std::string_view key, double value) {
+  const std::size_t i = knownIndex(*this, key);
+  if (parameterRefusal(i, value) != nullptr) {
+    const ParameterInfo& p = parameters()[i];
+    std::ostringstream os;
+    os << name() << ": parameter '" << p.key << "' = " << value << " is out of range ["
+       << p.min_value << ", " << p.max_value << "] " << p.unit << " (expected a finite value)";
+    throw std::invalid_argument(os.str());
+  }
+  setParameterAt(i, value);
 }
 
 std::vector<std::string> estimatorNames() {

@@ -8,16 +8,16 @@
 // Threads: as Estimator (one owning thread).
 
 #include <array>
-#include <initializer_list>
 #include <cmath>
 #include <cstdint>
+#include <initializer_list>
 #include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
 
-#include "hapticon/core/model/device_model.hpp"
 #include "hapticon/core/estimation/estimator.hpp"
+#include "hapticon/core/model/device_model.hpp"
 #include "hapticon/core/model/types.hpp"
 
 namespace hapticon::core::detail {
@@ -51,15 +51,15 @@ class EstimatorBase : public Estimator {
 
   std::string_view name() const final { return name_; }
   const std::vector<ParameterInfo>& parameters() const final { return schema_; }
-  double parameter(std::string_view key) const final;
-  void setParameter(std::string_view key, double value) final;
+  double parameterAt(std::size_t index) const noexcept final;
+  bool setParameterAt(std::size_t index, double value) noexcept final;
   void reset(const Vec7& q0) final;
   void step(const EstimatorInput& in, EstimatorOutput& out) final;
   void setGuardLimits(const GuardLimits& limits) { guard_ = limits; }
   const GuardLimits& guard() const { return guard_; }
 
-  bool pinned(std::string_view key) const final;
-  void releaseParameter(std::string_view key) final;
+  bool pinnedAt(std::size_t index) const noexcept final;
+  void releaseParameterAt(std::size_t index) noexcept final;
   void holdAdaptation(bool hold) final { held_ = hold; }
   SelfTuneStatus selfTuneStatus() const final;
   void setAsyncTuning(bool async) final;
@@ -92,7 +92,6 @@ class EstimatorBase : public Estimator {
   void initialise() { applyParameters(); }
 
  private:
-  std::size_t indexOf(std::string_view key) const;
   // The first bound `out` breaks (estimator_guard.cpp), None when it is within all of them.
   RestartReason checkGuard(const EstimatorInput& in, const EstimatorOutput& out);
   void restartFromMeasurement(const EstimatorInput& in, RestartReason why, EstimatorOutput& out);
@@ -101,7 +100,7 @@ class EstimatorBase : public Estimator {
   RestartReason pending_restart_ = RestartReason::None;
   RestartReason last_restart_ = RestartReason::None;
   std::uint32_t restarts_ = 0;
-  int nis_run_ = 0;        // consecutive valid samples with NIS > nis_max
+  int nis_run_ = 0;  // consecutive valid samples with NIS > nis_max
   int since_full_check_ = 0;
 
   std::string name_;

@@ -59,13 +59,13 @@
 #include "hapticon/core/engine/device_io.hpp"
 #include "hapticon/core/engine/device_lifecycle.hpp"
 #include "hapticon/core/engine/external_wrench.hpp"
-#include "hapticon/core/estimation/estimator.hpp"
 #include "hapticon/core/engine/safety.hpp"
-#include "hapticon/core/util/latest_value.hpp"
-#include "hapticon/core/util/spsc_ring.hpp"
 #include "hapticon/core/engine/telemetry.hpp"
 #include "hapticon/core/engine/timing_histogram.hpp"
 #include "hapticon/core/engine/torque_program.hpp"
+#include "hapticon/core/estimation/estimator.hpp"
+#include "hapticon/core/util/latest_value.hpp"
+#include "hapticon/core/util/spsc_ring.hpp"
 
 namespace hapticon::core {
 
@@ -158,9 +158,9 @@ struct EngineStatus {
   bool memory_locked = false;
   std::string memory_lock_error;  // empty when locked or not requested
   std::uint64_t commands_applied = 0;
-  bool adapt_with_force = false;       // EngineOptions::adapt_with_force, as last set
-  bool tuning_thread = false;          // the tuning thread is running
-  std::uint64_t tuning_searches = 0;   // self-tuning searches run off the worker (thread, stepped)
+  bool adapt_with_force = false;      // EngineOptions::adapt_with_force, as last set
+  bool tuning_thread = false;         // the tuning thread is running
+  std::uint64_t tuning_searches = 0;  // self-tuning searches run off the worker (thread, stepped)
   // Missing samples since connect (cycles run on the prediction; see TelemetrySample), late
   // samples fed to the estimators, the longest run of consecutive missing samples [cycles] and
   // the count tolerated before MissingSample trips (SafetySupervisor::missingTrip() - 1).
@@ -291,8 +291,12 @@ class Engine {
     std::uint64_t seq = 0;
     int slot = -1;
     double value = 0.0;
-    std::array<char, 48> key{};
-    Estimator* estimator = nullptr;  // ownership passes to the worker with the command
+    // An estimator parameter command: the schema index the control side resolved and checked
+    // when it posted (-1 with ReleaseEstimatorParameter: all adaptive ones), and the estimator
+    // it resolved it on, which must still be the slot's when the worker applies it.
+    int param = -1;
+    const Estimator* target = nullptr;
+    Estimator* estimator = nullptr;    // ownership passes to the worker with the command
     TorqueProgram* program = nullptr;  // likewise
     ControlParams control;
     SafetyLimits safety;
@@ -319,14 +323,15 @@ class Engine {
   void setupRealtime();
   void applyCommands();
   void applyCommand(Command& cmd);
+  void applyParameterCommand(const Command& cmd) noexcept;
   void ack(const Command& cmd, bool ok, const char* message, const FaultInfo& cause = {});
   void cycle(double period, double wake_latency, double wake_time);
   void trip(FaultInfo f);
   void computeHandle(const Vec7& q, const Vec7& qd, const Vec7& qdd, bool have_rates);
   void retire(Estimator* e);
   void endProgram(const char* abort_reason);  // nullptr: it finished by itself
-  void holdAdaptation();                     // worker: force output holds the self-tuning
-  void fillSelfTune(SelfTuneTelemetry& t);   // worker: the primary's, into the telemetry
+  void holdAdaptation();                      // worker: force output holds the self-tuning
+  void fillSelfTune(SelfTuneTelemetry& t);    // worker: the primary's, into the telemetry
 
   // Tuning thread and its registry (engine_tuning.cpp).
   void startTuning();
@@ -360,9 +365,9 @@ class Engine {
   HandleState handle_;
   Vec6 handle_accel_ = Vec6::Zero();
   Vec7 tau_prev_ = Vec7::Zero();
-  Vec7 tau_hold_ = Vec7::Zero();  // torque written in the last cycle with a fresh sample
-  std::uint64_t est_cycle_ = 0;   // cycle whose sample the primary estimate is at
-  std::uint32_t missed_run_ = 0;  // consecutive cycles without a fresh sample
+  Vec7 tau_hold_ = Vec7::Zero();   // torque written in the last cycle with a fresh sample
+  std::uint64_t est_cycle_ = 0;    // cycle whose sample the primary estimate is at
+  std::uint32_t missed_run_ = 0;   // consecutive cycles without a fresh sample
   Vec7 tau_input_ = Vec7::Zero();  // the estimators' torque input of the last usable sample
   double wall_period_ = 0.0;  // worker: the wall-clock period of this cycle [s] (1/rate / speed)
   Vec7 last_q_ = Vec7::Zero();
@@ -371,7 +376,7 @@ class Engine {
   bool force_enabled_ = false;
   bool estop_pending_ = false;
   TorqueProgram* program_ = nullptr;  // worker-owned while running
-  FaultInfo violation_;  // the first check failing in the last cycle (None: all clear)
+  FaultInfo violation_;               // the first check failing in the last cycle (None: all clear)
   FaultInfo active_fault_;
   std::uint64_t cycle_ = 0;
   std::uint64_t epoch_ = 0;

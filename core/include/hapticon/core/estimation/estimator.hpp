@@ -7,6 +7,7 @@
 // steps by the owning thread (the engine applies mailbox changes between cycles); the schema
 // (parameters()) is immutable after construction and may be read from any thread.
 
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -96,15 +97,15 @@ struct CovarianceSummary {
 
 // Self-tuning state of an estimator (docs/estimators.md, "Self-tuning").
 struct SelfTuneStatus {
-  bool supported = false;       // the estimator can tune itself (it has the `adapt` parameter)
-  bool enabled = false;         // `adapt` is 1
-  bool held = false;            // holdAdaptation(true): the values are kept as they are
-  bool async = false;           // setAsyncTuning(true)
-  std::uint32_t tunes = 0;      // results applied since construction
-  std::uint32_t late = 0;       // of which applied after the sample they were due at
-  std::uint32_t skipped = 0;    // windows dropped because the last search was still running
-  double last_tune_t = -1.0;    // sample time [s] at which the last result was applied (-1: none)
-  double search_cpu_s = 0.0;    // thread CPU time spent in the searches [s] (all threads)
+  bool supported = false;     // the estimator can tune itself (it has the `adapt` parameter)
+  bool enabled = false;       // `adapt` is 1
+  bool held = false;          // holdAdaptation(true): the values are kept as they are
+  bool async = false;         // setAsyncTuning(true)
+  std::uint32_t tunes = 0;    // results applied since construction
+  std::uint32_t late = 0;     // of which applied after the sample they were due at
+  std::uint32_t skipped = 0;  // windows dropped because the last search was still running
+  double last_tune_t = -1.0;  // sample time [s] at which the last result was applied (-1: none)
+  double search_cpu_s = 0.0;  // thread CPU time spent in the searches [s] (all threads)
 };
 
 class Estimator {
@@ -118,11 +119,23 @@ class Estimator {
   // Parameter schema (fixed after construction).
   virtual const std::vector<ParameterInfo>& parameters() const = 0;
   // Current value of a parameter; throws std::invalid_argument for an unknown key.
-  virtual double parameter(std::string_view key) const = 0;
-  // Sets a parameter without resetting the filter state unless the parameter says so. Throws
-  // std::invalid_argument for an unknown key or a value out of [min_value, max_value] or not
-  // finite. Not real-time safe only in that it may throw; it never allocates.
-  virtual void setParameter(std::string_view key, double value) = 0;
+  double parameter(std::string_view key) const;
+  // The value of schema entry `index` (NaN for an index out of range). Never throws or allocates.
+  virtual double parameterAt(std::size_t index) const noexcept = 0;
+  // Index of `key` in parameters(), or -1 when there is none. Never allocates.
+  int parameterIndex(std::string_view key) const noexcept;
+  // nullptr when `value` may be set on schema entry `index` (an index of parameters(), a finite
+  // value within [min_value, max_value]), else why not (a string literal). Never allocates.
+  const char* parameterRefusal(std::size_t index, double value) const noexcept;
+  // Sets a parameter by key (control side, offline runs): throws std::invalid_argument naming the
+  // estimator, the key and the range for an unknown key or a refused value (parameterRefusal),
+  // else setParameterAt.
+  void setParameter(std::string_view key, double value);
+  // Sets schema entry `index` to `value` without resetting the filter state unless the parameter
+  // says so. Real-time (the engine's worker applies a parameter command with it, the control side
+  // having checked the value with parameterRefusal when it was posted): never throws, never
+  // allocates; a refused index or value changes nothing and returns false.
+  virtual bool setParameterAt(std::size_t index, double value) noexcept = 0;
   // Restarts the estimate from the given positions at rest.
   virtual void reset(const Vec7& q0) = 0;
   // One sample: real-time safe, no allocation.
@@ -140,13 +153,17 @@ class Estimator {
   //
   // setParameter() on an adaptive key pins it: the explicit value (an operator's, a preset's)
   // wins over the adaptation until releaseParameter(key); unknown keys throw
-  // std::invalid_argument. Not real-time: call between steps on the owning thread.
+  // std::invalid_argument. pinnedAt, releaseParameterAt and releaseAll() are the worker's:
+  // they never throw and never allocate (an index out of range is ignored). Call between steps on
+  // the owning thread.
   //
   // The defaults below are those of an estimator without self-tuning (nothing pinned, calls
   // ignored), so test doubles and other estimators need not implement them.
-  virtual bool pinned(std::string_view /*key*/) const { return false; }
-  virtual void releaseParameter(std::string_view /*key*/) {}
-  void releaseAll();
+  bool pinned(std::string_view key) const;  // throws std::invalid_argument for an unknown key
+  virtual bool pinnedAt(std::size_t /*index*/) const noexcept { return false; }
+  void releaseParameter(std::string_view key);
+  virtual void releaseParameterAt(std::size_t /*index*/) noexcept {}
+  void releaseAll() noexcept;
   // Keeps the adapted values as they are without changing `adapt` (the engine while force output
   // is on). Real-time safe.
   virtual void holdAdaptation(bool /*hold*/) {}
