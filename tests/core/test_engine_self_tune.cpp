@@ -16,6 +16,7 @@
 
 #include "hapticon/core/engine/engine.hpp"
 #include "hapticon/core/model/device_model.hpp"
+#include "wait_for.hpp"
 
 namespace hapticon::core {
 namespace {
@@ -88,8 +89,10 @@ class RecordingEstimator final : public Estimator {
   }
   std::string_view name() const override { return inner_->name(); }
   const std::vector<ParameterInfo>& parameters() const override { return inner_->parameters(); }
-  double parameter(std::string_view k) const override { return inner_->parameter(k); }
-  void setParameter(std::string_view k, double v) override { inner_->setParameter(k, v); }
+  double parameterAt(std::size_t i) const noexcept override { return inner_->parameterAt(i); }
+  bool setParameterAt(std::size_t i, double v) noexcept override {
+    return inner_->setParameterAt(i, v);
+  }
   void reset(const Vec7& q0) override {
     if (!probe_->has_reset) {
       probe_->has_reset = true;
@@ -105,8 +108,8 @@ class RecordingEstimator final : public Estimator {
       probe_->outputs.push_back(out);
     }
   }
-  bool pinned(std::string_view k) const override { return inner_->pinned(k); }
-  void releaseParameter(std::string_view k) override { inner_->releaseParameter(k); }
+  bool pinnedAt(std::size_t i) const noexcept override { return inner_->pinnedAt(i); }
+  void releaseParameterAt(std::size_t i) noexcept override { inner_->releaseParameterAt(i); }
   void holdAdaptation(bool hold) override { inner_->holdAdaptation(hold); }
   SelfTuneStatus selfTuneStatus() const override { return inner_->selfTuneStatus(); }
   void setAsyncTuning(bool async) override {
@@ -142,8 +145,8 @@ class EngineSelfTune : public ::testing::Test {
     eo.rate_hz = kRate;
     eo.try_realtime = false;
     eo.lock_memory = false;
-    auto e = std::make_unique<Engine>(model, std::make_unique<SineDevice>(), std::move(primary),
-                                      eo);
+    auto e =
+        std::make_unique<Engine>(model, std::make_unique<SineDevice>(), std::move(primary), eo);
     e->connect();
     return e;
   }
@@ -168,6 +171,16 @@ class EngineSelfTune : public ::testing::Test {
         last = s;
     }
     return last;
+  }
+  // Results applied by the step at device time t_last [s] of a synchronous self-tuning that
+  // records from t_first on, by its documented schedule (docs/estimators.md, "Self-tuning"):
+  // windows of 2 s of samples, each result applied 1 s after its window's last sample.
+  static std::uint32_t tunesBy(double t_first, double t_last) {
+    constexpr double kWindow = 2.0, kDelay = 1.0, kDt = 1.0 / kRate;
+    std::uint32_t n = 0;
+    while (t_first + (n + 1) * kWindow - kDt + kDelay <= t_last + 0.5 * kDt)
+      ++n;
+    return n;
   }
   static double valueOf(const EstimatorSelfTune& st, const std::string& key) {
     for (std::size_t i = 0; i < st.schema.size(); ++i) {
@@ -200,21 +213,33 @@ TEST_F(EngineSelfTune, RealTimeSearchesRunOnTheTuningThreadAndTheirResultsAreApp
   engine->stop();
   ASSERT_TRUE(tuned);
   EXPECT_FALSE(engine->status().tuning_thread);
-  EXPECT_GT(engine->status().tuning_searches, 0u);
+  TelemetrySample last;
+  while (sub->pop(last)) {
+  }
+  // Every search ran on the tuning thread, through the two estimators.
+  EXPECT_EQ(engine->status().tuning_searches,
+            std::uint64_t(probe->searches.load() + cmp_probe->searches.load()));
 
   const EstimatorSelfTune st = engine->estimatorSelfTune(-1);
   EXPECT_TRUE(st.status.async);
   EXPECT_TRUE(st.status.enabled);
+  // What the telemetry said last is the estimator's own count. Asynchronous: a result is
+  // applied at its due sample or, when its search ran late, after it; never more than the
+  // schedule has due, never without a search.
+  EXPECT_EQ(last.self_tune.tunes, st.status.tunes);
   EXPECT_GE(st.status.tunes, 1u);
+  EXPECT_LE(st.status.tunes, tunesBy(0.0, last.t));
+  EXPECT_GE(std::uint32_t(probe->searches.load()), st.status.tunes);
   EXPECT_GT(st.status.last_tune_t, 2.9);
   // The search moved the jerk intensity away from its default.
   const double def = makeEstimator("ti-kf", model, kRate)->parameter("jerk_noise");
   EXPECT_NE(valueOf(st, "jerk_noise"), def);
   EXPECT_TRUE(probe->async.load());
   EXPECT_TRUE(cmp_probe->async.load());
-  EXPECT_GE(probe->searches.load(), 1);
   EXPECT_GE(cmp_probe->searches.load(), 1);
-  EXPECT_GE(engine->estimatorSelfTune(0).status.tunes, 1u);
+  const std::uint32_t cmp_tunes = engine->estimatorSelfTune(0).status.tunes;
+  EXPECT_GE(cmp_tunes, 1u);
+  EXPECT_LE(cmp_tunes, tunesBy(0.0, last.t));
   // No search ever ran on the worker (the thread that steps the estimators).
   for (const auto& p : {probe, cmp_probe}) {
     std::lock_guard lock(p->mutex);
@@ -238,7 +263,8 @@ TEST_F(EngineSelfTune, FreeRunIsSynchronousAndEqualsAnOfflineRunSampleForSample)
   const EstimatorSelfTune st = engine->estimatorSelfTune(-1);
   EXPECT_FALSE(st.status.async);
   EXPECT_FALSE(probe->async.load());
-  EXPECT_GE(st.status.tunes, 1u);
+  EXPECT_EQ(st.status.tunes, tunesBy(0.0, double(kCycles - 1) / kRate));  // at 2.999 and 4.999 s
+  EXPECT_EQ(st.status.tunes, 2u);
   EXPECT_EQ(st.status.late, 0u);
   EXPECT_EQ(engine->status().tuning_searches, 0u);
 
@@ -280,16 +306,21 @@ TEST_F(EngineSelfTune, ForceOutputHoldsTheAdaptationUnlessAllowed) {
   auto sub = engine->subscribe();
   const TelemetrySample last = runDrained(*engine, *sub, 4000);
   EXPECT_TRUE(engine->status().adapt_with_force);
+  // Recording from t = 4 s (cycle 4000) to 7.999 s: windows close at 5.999 s (applied at
+  // 6.999 s) and 7.999 s (searched, not yet due), for each of the two estimators.
+  const std::uint32_t expected = tunesBy(4.0, 7.999);
+  EXPECT_EQ(expected, 1u);
   for (int slot : {-1, 0}) {
     const EstimatorSelfTune st = engine->estimatorSelfTune(slot);
     EXPECT_FALSE(st.status.held) << slot;
-    EXPECT_GE(st.status.tunes, 1u) << slot;
+    EXPECT_EQ(st.status.tunes, expected) << slot;
+    EXPECT_NEAR(st.status.last_tune_t, 6.999, 1e-9) << slot;
   }
-  EXPECT_GT(engine->status().tuning_searches, 0u);
+  EXPECT_EQ(engine->status().tuning_searches, 4u);
   EXPECT_TRUE(last.force_enabled);
   EXPECT_FALSE(last.self_tune.held);
   EXPECT_TRUE(last.self_tune.adapt_with_force);
-  EXPECT_GE(last.self_tune.tunes, 1u);
+  EXPECT_EQ(last.self_tune.tunes, expected);
 
   // Force off: adapting again without the setting; force on with it cleared: held again.
   ASSERT_TRUE(engine->setAdaptWithForce(false).posted());
@@ -309,7 +340,8 @@ TEST_F(EngineSelfTune, TheOptionLetsItAdaptWithForceFromTheStart) {
   EXPECT_TRUE(engine->status().adapt_with_force);
   const EstimatorSelfTune st = engine->estimatorSelfTune(-1);
   EXPECT_FALSE(st.status.held);
-  EXPECT_GE(st.status.tunes, 1u);
+  EXPECT_EQ(st.status.tunes, tunesBy(0.0, 3.199));  // at 2.999 s
+  EXPECT_EQ(st.status.tunes, 1u);
 }
 
 TEST_F(EngineSelfTune, SetParameterPinsAndReleaseGivesTheKeyBack) {
@@ -334,7 +366,8 @@ TEST_F(EngineSelfTune, SetParameterPinsAndReleaseGivesTheKeyBack) {
   const double jerk_before = valueOf(st, "jerk_noise");
   runDrained(*engine, *sub, 3200);
   st = engine->estimatorSelfTune(-1);
-  EXPECT_GE(st.status.tunes, 1u);
+  EXPECT_EQ(st.status.tunes, tunesBy(0.0, 3.2));  // 3201 cycles: at 2.999 s
+  EXPECT_EQ(st.status.tunes, 1u);
   EXPECT_EQ(valueOf(st, "sigma_q"), 2e-4);
   EXPECT_NE(valueOf(st, "jerk_noise"), jerk_before);
 
@@ -366,35 +399,41 @@ TEST_F(EngineSelfTune, ReplacingAnEstimatorDuringItsSearchDefersItsDeletion) {
   auto probe = std::make_shared<Probe>();
   auto cmp_probe = std::make_shared<Probe>();
   probe->gate_open = false;
+  // A failed assertion below must not leave the tuning thread at the gate (the engine's
+  // destructor waits for it).
+  struct OpenGate {
+    Probe& p;
+    ~OpenGate() { p.gate_open = true; }
+  } open_gate{*probe};
   auto engine = makeEngine(recording("ti-kf", probe));
   engine->start();
   // The tuning thread polls the primary at once and waits at the gate, inside runPendingTune.
-  while (!probe->in_search.load())
-    std::this_thread::yield();
+  ASSERT_TRUE(hapticon::test::waitFor([&] { return probe->in_search.load(); }))
+      << "the tuning thread never polled the primary";
   ASSERT_TRUE(engine->setPrimaryEstimator(makeEstimator("ti-kf", model, kRate)).posted());
   ASSERT_TRUE(engine->setComparisonEstimator(0, recording("kf-pll", cmp_probe)).posted());
   // Wait until the worker has retired the old primary and the control side has collected it.
   const std::uint64_t seq = engine->setComparisonEstimator(1, nullptr).seq;
   ASSERT_NE(seq, 0u);
-  while (!engine->commandResult(seq))
-    std::this_thread::yield();
+  ASSERT_TRUE(hapticon::test::waitFor([&] { return engine->commandResult(seq).has_value(); }))
+      << "the worker never acknowledged the comparison change";
   (void)engine->status();  // collects the retired estimators
   EXPECT_FALSE(probe->destroyed.load()) << "deleted while its search was running";
   probe->gate_open = true;
-  while (!probe->destroyed.load())
-    std::this_thread::yield();
+  ASSERT_TRUE(hapticon::test::waitFor([&] { return probe->destroyed.load(); }))
+      << "the old primary was never deleted";
   EXPECT_FALSE(probe->destroyed_during_search.load());
 
   // A comparison cleared while the tuning thread polls it, then the engine destroyed while it
   // may be inside a search: the engine stops the tuning thread before its estimators go.
-  while (!cmp_probe->in_search.load())
-    std::this_thread::yield();
+  ASSERT_TRUE(hapticon::test::waitFor([&] { return cmp_probe->in_search.load(); }))
+      << "the tuning thread never polled the comparison";
   ASSERT_TRUE(engine->setComparisonEstimator(0, nullptr).posted());
   (void)engine->status();
   auto last = std::make_shared<Probe>();
   ASSERT_TRUE(engine->setComparisonEstimator(2, recording("ti-kf", last)).posted());
-  while (!last->in_search.load())
-    std::this_thread::yield();
+  ASSERT_TRUE(hapticon::test::waitFor([&] { return last->in_search.load(); }))
+      << "the tuning thread never polled the new comparison";
   engine.reset();
   EXPECT_TRUE(cmp_probe->destroyed.load());
   EXPECT_TRUE(last->destroyed.load());
