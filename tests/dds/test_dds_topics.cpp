@@ -251,7 +251,9 @@ TEST_F(DdsStreamTopics, AStaleSampleIsNeverWrittenAndABurstEndsWithItsNewest) {
   for (std::size_t i = 0; i < got.size(); ++i) {
     EXPECT_EQ(got[i].packet.seq, i);  // seq counts what was written, from 0
     EXPECT_NE(got[i].packet.cycle, 0u);
-    if (i > 0) EXPECT_GT(got[i].packet.cycle, got[i - 1].packet.cycle);
+    if (i > 0) {
+      EXPECT_GT(got[i].packet.cycle, got[i - 1].packet.cycle);
+    }
   }
 }
 
