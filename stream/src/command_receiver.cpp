@@ -149,10 +149,13 @@ bool CommandReceiver::process(std::span<const std::uint8_t> bytes, const SourceA
 }
 
 CommandReceiverStatus CommandReceiver::status() const {
+  return status(monotonicSeconds());
+}
+
+CommandReceiverStatus CommandReceiver::status(double now) const {
   CommandReceiverStatus s;
   s.endpoint = endpoint_.port != 0 ? endpoint_.toString() : std::string();
   s.running = running_.load();
-  const double now = monotonicSeconds();
   std::lock_guard lock(mutex_);
   s.counts = counts_;
   s.client = client_;

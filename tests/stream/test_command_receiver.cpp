@@ -13,6 +13,7 @@
 #include "hapticon/stream/command_packet.hpp"
 #include "hapticon/stream/command_receiver.hpp"
 #include "stream_test_support.hpp"
+#include "wait_for.hpp"
 
 namespace hapticon::stream {
 namespace {
@@ -112,31 +113,39 @@ TEST(CommandReceiver, JsonCommandsAndMalformedOnesByReason) {
   EXPECT_EQ(c.got[0].wrench(2), 3.0);
 }
 
-// The client's rate: 1 kHz while it sends (windows of 0.25 s), and once it has been quiet, at
-// most (commands since the window opened + 1) / time since, so it falls instead of holding.
+// The client's rate over windows of 0.25 s (closed by the first receipt at least 0.25 s after
+// the window opened) while it sends, and once it has been quiet, at most (commands since the
+// window opened + 1) / time since, so it falls instead of holding. Times are exact binary
+// fractions (a 1024 Hz sender) passed to process() and status(now): the counts are exact.
 TEST(CommandReceiver, TheRateFallsWhenTheClientGoesQuiet) {
+  constexpr double kStep = 1.0 / 1024.0;  // [s], exact
+  constexpr double kT0 = 1000.0;
+  const auto at = [](std::uint64_t k) { return kT0 + kStep * static_cast<double>(k); };
   Collect c;
   CommandReceiver r(StreamFormat::Binary, c.sink(), {.sender_silence_s = 100.0, .stale_s = 0.0});
   const SourceAddress a{kLoopback, 40000};
-  // 1000 commands at 1 kHz, the last of them 10 s before now.
-  const double t0 = monotonicSeconds() - 11.0;
+  // 1000 commands, k = 0 .. 999 at kT0 + k / 1024 s. The first window opens at k = 0 and holds
+  // k = 0 .. 256 (257 commands) when k = 256 closes it at 0.25 s; the next two hold 256 each
+  // (closed at k = 512 and 768); k = 769 .. 999 (231) are in the open one.
   for (std::uint64_t k = 0; k < 1000; ++k)
-    ASSERT_TRUE(r.process(packet(k + 1, 1.0), a, t0 + 1e-3 * static_cast<double>(k)));
-  const CommandReceiverStatus s = r.status();
-  ASSERT_TRUE(s.client.present);
-  EXPECT_GE(s.client.age, 10.0);
-  // At most 251 commands in an open window (250 per 0.25 s window plus the one that closed the
-  // last), over at least 10 s.
-  EXPECT_LE(s.client.rate_hz, 251.0 / 10.0);
-  EXPECT_GT(s.client.rate_hz, 0.0);
-  // While it sends, the closed window's rate: 251 commands over 0.25 s. The commands are
-  // stamped 100 s ahead of now, so status() sees no quiet time whatever the machine's load.
-  CommandReceiver live(StreamFormat::Binary, c.sink(), {.sender_silence_s = 100.0, .stale_s = 0.0});
-  const double t1 = monotonicSeconds() + 100.0;
+    ASSERT_TRUE(r.process(packet(k + 1, 1.0), a, at(k)));
+  const CommandReceiverStatus live = r.status(at(999));
+  ASSERT_TRUE(live.client.present);
+  EXPECT_EQ(live.client.age, 0.0);
+  EXPECT_EQ(live.client.rate_hz, 256.0 / 0.25);  // the last closed window's
+  // 10 s after the last command: (231 + 1) over the 10 s plus 231 steps since k = 768.
+  const double now = at(999) + 10.0;
+  const CommandReceiverStatus quiet = r.status(now);
+  EXPECT_EQ(quiet.client.age, 10.0);
+  EXPECT_DOUBLE_EQ(quiet.client.rate_hz, 232.0 / (now - at(768)));
+  EXPECT_EQ(quiet.client.accepted, 1000u);
+
+  // The first window alone: 257 commands over its 0.25 s.
+  CommandReceiver first(StreamFormat::Binary, c.sink(),
+                        {.sender_silence_s = 100.0, .stale_s = 0.0});
   for (std::uint64_t k = 0; k < 300; ++k)
-    ASSERT_TRUE(live.process(packet(k + 1, 1.0), a, t1 + 1e-3 * static_cast<double>(k)));
-  const CommandReceiverStatus l = live.status();
-  EXPECT_NEAR(l.client.rate_hz, 251.0 / 0.25, 5.0);
+    ASSERT_TRUE(first.process(packet(k + 1, 1.0), a, at(k)));
+  EXPECT_EQ(first.status(at(299)).client.rate_hz, 257.0 / 0.25);
 }
 
 TEST(CommandReceiver, ReceivesOnTheLoopbackPort) {
@@ -145,6 +154,7 @@ TEST(CommandReceiver, ReceivesOnTheLoopbackPort) {
   CommandReceiver r(at, c.sink());
   r.start();
   UdpSocket tx = UdpSocket::sender(at);
+  const double before = monotonicSeconds();
   for (std::uint64_t k = 1; k <= 5; ++k) {
     const Bytes b = packet(k, static_cast<double>(k));
     ASSERT_EQ(tx.send(b), 0);
@@ -152,17 +162,28 @@ TEST(CommandReceiver, ReceivesOnTheLoopbackPort) {
   const Bytes junk(300, 0xAB);
   ASSERT_EQ(tx.send(junk), 0);
   // Wait for all six datagrams (no assertion on how long it takes).
-  for (int i = 0; i < 400 && r.status().counts.datagrams < 6; ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  ASSERT_TRUE(hapticon::test::waitFor([&] { return r.status().counts.datagrams >= 6; }))
+      << r.status().counts.datagrams << " of 6 datagrams arrived";
   r.stop();
+  const double after = monotonicSeconds();
   const CommandReceiverStatus s = r.status();
   EXPECT_EQ(s.counts.datagrams, 6u);
   EXPECT_EQ(s.counts.accepted, 5u);
   EXPECT_EQ(s.counts.malformedTotal(), 1u);
   EXPECT_EQ(s.client.address.rfind("127.0.0.1:", 0), 0u) << s.client.address;
   ASSERT_EQ(c.got.size(), 5u);
-  EXPECT_EQ(c.got[4].wrench(0), 5.0);
-  EXPECT_GT(c.got[4].t_receive, 0.0);
+  for (std::size_t k = 0; k < 5; ++k) {
+    EXPECT_EQ(c.got[k].seq, k + 1);
+    EXPECT_EQ(c.got[k].wrench(0), static_cast<double>(k + 1));
+    EXPECT_EQ(c.got[k].wrench(1), -1.0);
+    EXPECT_EQ(c.got[k].gripper_force, 0.003);
+    // Stamped on receipt, on CLOCK_MONOTONIC: between the first send and the stop.
+    EXPECT_GE(c.got[k].t_receive, before);
+    EXPECT_LE(c.got[k].t_receive, after);
+    if (k > 0) {
+      EXPECT_GE(c.got[k].t_receive, c.got[k - 1].t_receive);
+    }
+  }
 }
 
 }  // namespace

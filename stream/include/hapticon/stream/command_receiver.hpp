@@ -93,7 +93,10 @@ class CommandReceiver {
   void stop();
   std::uint16_t localPort() const { return socket_.localPort(); }
 
-  CommandReceiverStatus status() const;
+  CommandReceiverStatus status() const;  // status(monotonicSeconds())
+  // As seen at `now` [s, CLOCK_MONOTONIC]: the client's age and quiet-time rate are computed
+  // against it (tests pass the times process() was given).
+  CommandReceiverStatus status(double now) const;
 
   // One datagram from `from`, received at `now` [s, CLOCK_MONOTONIC]. True when accepted.
   bool process(std::span<const std::uint8_t> bytes, const SourceAddress& from, double now);
