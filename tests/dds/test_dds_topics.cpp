@@ -51,6 +51,23 @@ core::TelemetrySample sampleAt(int k) {
   return s;
 }
 
+// Every sample the publisher has dealt with: written, failed, or left out (rate, latest wins,
+// stale).
+std::uint64_t handled(const DdsStatePublisher& pub) {
+  const DdsPublisherStatus st = pub.status();
+  return st.published + st.failed + st.skipped + st.superseded + st.stale;
+}
+
+// Publishes `s` on the hub and waits until the publisher has dealt with it, so that each sample
+// is alone in its wake-up and latest wins keeps it.
+void publishOne(core::TelemetryHub& hub, const DdsStatePublisher& pub,
+                const core::TelemetrySample& s) {
+  const std::uint64_t before = handled(pub);
+  hub.publish(s);
+  ASSERT_TRUE(test::pollUntil([&] { return handled(pub) == before + 1; }))
+      << "the publisher never dealt with sample " << s.cycle;
+}
+
 TEST_F(DdsStreamTopics, TheTypeNamesAreExactlyRos2s) {
   open(10);
   DdsStatePublisher pub(domain, hub->subscribe());
@@ -103,7 +120,11 @@ TEST_F(DdsStreamTopics, EveryFieldOfEveryTopicEqualsTheTelemetrySampleItCameFrom
   open(11);
   auto sub = hub->subscribe();
   ASSERT_TRUE(sub);
-  DdsStatePublisher pub(domain, std::move(sub));
+  // A generous age limit: a publisher thread held up on a loaded machine must not make this
+  // test's samples stale (staleness has its own test below).
+  DdsPublisherOptions o;
+  o.max_age_s = 1.0;
+  DdsStatePublisher pub(domain, std::move(sub), o);
   DdsStateReceiver rx(domain);
   ASSERT_TRUE(
       test::pollUntil([&] { return rx.matchedWriters() >= 1 && pub.matchedReaders() >= 1; }));
@@ -193,6 +214,7 @@ TEST_F(DdsStreamTopics, ARateDecimatesByDeviceTime) {
   open(12);
   DdsPublisherOptions o;
   o.rate_hz = 250.0;  // every 4th sample of a 1 kHz device time
+  o.max_age_s = 1.0;  // never stale here, however late the thread runs
   DdsStatePublisher pub(domain, hub->subscribe(), o);
   DdsStateReceiver rx(domain);
   ASSERT_TRUE(
@@ -219,12 +241,14 @@ TEST_F(DdsStreamTopics, ARateDecimatesByDeviceTime) {
 // and of a burst queued at once the newest is written and every one is accounted for.
 TEST_F(DdsStreamTopics, AStaleSampleIsNeverWrittenAndABurstEndsWithItsNewest) {
   open(13);
-  DdsStatePublisher pub(domain, hub->subscribe());
+  DdsPublisherOptions o;
+  o.max_age_s = 1.0;  // the burst stays fresh however late the thread runs; the old one is not
+  DdsStatePublisher pub(domain, hub->subscribe(), o);
   DdsStateReceiver rx(domain);
   ASSERT_TRUE(
       test::pollUntil([&] { return rx.matchedWriters() >= 1 && pub.matchedReaders() >= 1; }));
   core::TelemetrySample old = sampleAt(0);
-  old.t_mono -= 1.0;  // a second old: far beyond the 20 ms
+  old.t_mono -= 100.0;  // far beyond the limit
   publishOne(*hub, pub, old);
   EXPECT_EQ(pub.status().stale, 1u);
   EXPECT_EQ(pub.status().published, 0u);
