@@ -7,9 +7,10 @@
 #include <filesystem>
 #include <memory>
 
-#include "hapticon/core/model/device_model.hpp"
+#include "alloc_guard.hpp"
 #include "hapticon/core/engine/engine.hpp"
 #include "hapticon/core/estimation/estimator.hpp"
+#include "hapticon/core/model/device_model.hpp"
 #include "hapticon/device/backends.hpp"
 #include "hapticon/device/canopen/can_mapping.hpp"
 #include "hapticon/device/canopen/canopen_device.hpp"
@@ -315,6 +316,46 @@ TEST_P(CanopenFault, TripsWithZeroTorqueAndRecoversByReset) {
     EXPECT_EQ(st.state, DriveState::OperationEnabled) << "joint " << st.joint;
   }
   (void)cp;
+}
+
+// The CANopen backend's cycle under the engine (SYNC, the TPDO wait and decode, the RPDO, the
+// status snapshot, the safety checks) allocates nothing on the engine's thread, as the simulated
+// one's (test_engine_sim.cpp): with force on, then in every cycle from the injection of each
+// fault to its trip and two after. The emulator's thread allocates as it likes; the guard counts
+// this thread only.
+TEST_P(CanopenFault, TheEngineCycleAllocatesNothingRunningAndThroughTheTrip) {
+  const FaultCase fc = faultCases()[static_cast<std::size_t>(GetParam())];
+  SCOPED_TRACE(fc.name);
+  Rig rig("operator", 5);
+  auto engine = rig.makeEngine();
+  auto sub = engine->subscribe();
+  engine->connect();
+  engine->runCycles(20);
+  ASSERT_TRUE(engine->enableForce(true).posted());
+  engine->runCycles(30);
+  ASSERT_EQ(engine->status().state, core::DeviceState::Enabled);
+  ASSERT_TRUE(engine->status().force_enabled);
+  core::TelemetrySample s;
+  const auto oneCycle = [&](const char* when, int k) {
+    long count = 0;
+    {
+      hapticon::test::AllocationGuard guard;
+      engine->runCycles(1);
+      count = guard.count();
+    }
+    EXPECT_EQ(count, 0) << when << " cycle " << k;
+    while (sub->pop(s)) {
+    }
+  };
+  for (int k = 0; k < 20; ++k)
+    oneCycle("running", k);
+  fc.inject(*rig.emulator);
+  int k = 0;
+  for (; k < 100 && engine->status().state != core::DeviceState::Fault; ++k)
+    oneCycle("after the injection", k);
+  ASSERT_EQ(engine->status().state, core::DeviceState::Fault) << "no trip in " << k << " cycles";
+  for (int j = 0; j < 2; ++j)
+    oneCycle("in fault", j);
 }
 
 INSTANTIATE_TEST_SUITE_P(Faults, CanopenFault, ::testing::Range(0, 6),

@@ -5,7 +5,9 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <random>
@@ -305,13 +307,16 @@ TEST(CanChannel, SocketCanOpenGivesAClearError) {
 
 // Seeded fuzz: random frames (ids biased to CANopen services, random lengths and bytes, random
 // flags) through every decoder and the candump formatter/parser; random records through the
-// master's receive path.
+// master's receive path. Every frame decodes to a terminated, non-empty text that fits the
+// buffer; every formatted line parses back (a CanError there fails the test) to the frame as the
+// format carries it, and formats again to the same line; a garbled line either parses or throws
+// CanError naming its line and column, never anything else.
 TEST(CanFuzz, DecodersAndCandumpNeverCrash) {
   constexpr std::uint64_t kSeed = 20261213;
   constexpr int kFrames = 1000000;
   std::mt19937_64 rng(kSeed);
   char buf[160];
-  std::size_t total = 0;
+  int round_trips = 0;
   for (int i = 0; i < kFrames; ++i) {
     CanFrame f;
     const std::uint64_t r = rng();
@@ -322,7 +327,10 @@ TEST(CanFuzz, DecodersAndCandumpNeverCrash) {
     f.len = static_cast<std::uint8_t>((r >> 48) % 70);  // includes invalid lengths
     for (auto& byte : f.data)
       byte = static_cast<std::uint8_t>(rng());
-    total += decodeFrame(f, buf, sizeof(buf));
+    const std::size_t n = decodeFrame(f, buf, sizeof(buf));
+    ASSERT_GT(n, 0u) << "frame " << i;
+    ASSERT_LT(n, sizeof(buf)) << "frame " << i;
+    ASSERT_EQ(std::strlen(buf), n) << "frame " << i;
     const FrameClass c = classifyFrame(f);
     EXPECT_LE(c.node, 127);
     if (i % 50 == 0) {
@@ -332,19 +340,41 @@ TEST(CanFuzz, DecodersAndCandumpNeverCrash) {
       if (f.fd() && !validFdLength(tf.frame.len)) tf.frame.len = 8;
       tf.t = static_cast<double>(i);
       const std::string line = formatCandump(tf, "can0");
-      try {
-        (void)parseCandumpLine(line, 1);
-      } catch (const CanError&) {
+      SCOPED_TRACE(line);
+      const CandumpRecord back = parseCandumpLine(line, 1);  // throws: the test fails
+      const CanFrame& g = back.frame.frame;
+      EXPECT_EQ(back.interface_name, "can0");
+      EXPECT_EQ(back.frame.t, tf.t);
+      EXPECT_EQ(g.error(), tf.frame.error());
+      EXPECT_EQ(g.fd(), tf.frame.fd());
+      if (tf.frame.error()) {
+        EXPECT_EQ(g.id, tf.frame.id & 0x1FFFFFFFu);
+      } else {
+        EXPECT_EQ(g.extended(), tf.frame.extended());
+        EXPECT_EQ(g.id, tf.frame.id & (tf.frame.extended() ? 0x1FFFFFFFu : 0x7FFu));
       }
+      const bool remote = !tf.frame.fd() && (tf.frame.flags & CanFrame::kRtr) != 0;
+      EXPECT_EQ((g.flags & CanFrame::kRtr) != 0, remote);
+      if (tf.frame.fd()) {
+        EXPECT_EQ((g.flags & CanFrame::kBrs) != 0, (tf.frame.flags & CanFrame::kBrs) != 0);
+      }
+      if (!remote) {
+        ASSERT_EQ(g.len, tf.frame.len);
+        for (std::size_t k = 0; k < g.len; ++k)
+          EXPECT_EQ(g.data[k], tf.frame.data[k]) << "byte " << k;
+      }
+      EXPECT_EQ(formatCandump(back.frame, back.interface_name), line);
+      ++round_trips;
       std::string garbled = line;
       garbled[static_cast<std::size_t>(rng() % garbled.size())] = static_cast<char>(rng());
       try {
-        (void)parseCandumpLine(garbled, 1);
-      } catch (const CanError&) {
+        (void)parseCandumpLine(garbled, 7);
+      } catch (const CanError& e) {
+        EXPECT_NE(std::string(e.what()).find("line 7, column"), std::string::npos) << e.what();
       }
     }
   }
-  EXPECT_GT(total, 0u);
+  EXPECT_EQ(round_trips, kFrames / 50);
 }
 
 TEST(CanFuzz, MasterReceivePathSurvivesRandomRecords) {
