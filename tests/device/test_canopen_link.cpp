@@ -22,6 +22,7 @@
 #include "hapticon/device/canopen/can_mapping.hpp"
 #include "hapticon/device/canopen/canopen_device.hpp"
 #include "hapticon/device/canopen/drive_emulator.hpp"
+#include "wait_for.hpp"
 
 namespace hapticon::device {
 namespace {
@@ -309,9 +310,8 @@ TEST_P(CanopenKill, AMasterKilledMidConnectionDoesNotStopTheNext) {
   if (during_setup) {
     // Kill it inside the set-up: once the emulator has answered its first SDO request (bounded
     // wait; the child blocks in configure() until the emulator answers).
-    for (int i = 0; i < 20000 && emu.sdoRequests() == 0; ++i)
-      std::this_thread::sleep_for(std::chrono::microseconds(100));
-    EXPECT_GT(emu.sdoRequests(), 0u) << "the first master sent no SDO request";
+    EXPECT_TRUE(hapticon::test::waitFor([&] { return emu.sdoRequests() > 0; }))
+        << "the first master sent no SDO request";
   }
   ::kill(child, SIGKILL);
   int status = 0;
