@@ -173,19 +173,17 @@ TEST_F(ReplayPanelTest, TheFormConnectsARecordingInRealTimeAndPauseStopsTheSampl
   ASSERT_TRUE(
       QTest::qWaitFor([&] { return controller_.status().telemetry_received >= 50; }, 15000));
   panel.replayControls()->setPaused(true);
-  // Wait until a drain brings nothing new: the worker holds from its next cycle.
-  std::uint64_t seen = 0;
-  ASSERT_TRUE(QTest::qWaitFor(
-      [&] {
-        controller_.drain();
-        const std::uint64_t now = controller_.status().telemetry_received;
-        const bool still = now == seen;
-        seen = now;
-        return still;
-      },
-      15000));
+  // The worker has found the replay paused once: every sample before that is in the ring now.
+  ASSERT_TRUE(QTest::qWaitFor([&] { return replay()->pausedReads() > 0; }, 15000))
+      << "the worker never found the replay paused";
+  controller_.drain();
+  const std::uint64_t seen = controller_.status().telemetry_received;
   const std::uint64_t cycles = controller_.engine()->status().cycles;
-  QTest::qWait(100);
+  // A hundred more cycles of the worker find it paused (a condition, not a time), and nothing
+  // comes out of them: no cycle counted, no sample published.
+  const std::uint64_t held = replay()->pausedReads();
+  ASSERT_TRUE(QTest::qWaitFor([&] { return replay()->pausedReads() >= held + 100; }, 15000))
+      << "the worker stopped reading while paused";
   controller_.drain();
   EXPECT_EQ(controller_.status().telemetry_received, seen);
   EXPECT_EQ(controller_.engine()->status().cycles, cycles);

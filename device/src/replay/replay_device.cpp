@@ -110,6 +110,7 @@ IoResult ReplayDevice::read(core::DeviceSample& sample) {
   if (!configured_) return {IoStatus::NotReady, "replay: read before configure"};
   if (paused_.load(std::memory_order_relaxed)) {  // a pending seek waits for play
     sample.hold = true;
+    paused_reads_.fetch_add(1, std::memory_order_release);
     return IoResult::success();
   }
   bool restart = false;

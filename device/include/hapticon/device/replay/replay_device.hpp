@@ -79,6 +79,9 @@ class ReplayDevice final : public core::DeviceIo {
   // Time of the row last handed out [s] (the first row's before any).
   double position() const { return position_t_.load(std::memory_order_relaxed); }
   std::uint64_t loops() const { return loops_.load(std::memory_order_relaxed); }
+  // Reads answered "hold" because the replay is paused, since construction: the engine's cycles
+  // that found it paused (a test waits on these, not on a time, to see that a pause holds).
+  std::uint64_t pausedReads() const { return paused_reads_.load(std::memory_order_acquire); }
   double startTime() const { return rows_.front().t; }
   double endTime() const { return rows_.back().t; }
   std::size_t rows() const { return rows_.size(); }
@@ -111,6 +114,7 @@ class ReplayDevice final : public core::DeviceIo {
   std::atomic<bool> finished_{false};
   std::atomic<double> position_t_{0.0};
   std::atomic<std::uint64_t> loops_{0};
+  std::atomic<std::uint64_t> paused_reads_{0};
 };
 
 // Registers "replay" in the core backend registry. Options: "input" (the CSV, required),
