@@ -18,9 +18,12 @@
 #include <chrono>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "hapticon/core/model/device_model.hpp"
+#include "hapticon/stream/command_arbiter.hpp"
 #include "hapticon/stream/command_packet.hpp"
+#include "hapticon/stream/state_packet.hpp"
 #include "hapticon/stream/udp_socket.hpp"
 #include "hapticon/ui/session/device_session.hpp"
 #include "hapticon/ui/session/engine_controller.hpp"
@@ -30,11 +33,14 @@
 #include "hapticon/ui/streams/streams_panel.hpp"
 #include "qt_app.hpp"
 #include "stepped_sim.hpp"
+#include "wait_for.hpp"
 
 namespace hapticon::ui {
 namespace {
 
-ConnectionSettings stepped() { return test::steppedStaticSim(); }
+ConnectionSettings stepped() {
+  return test::steppedStaticSim();
+}
 
 // A free port on 127.0.0.1 (bound to port 0 once to find one).
 std::uint16_t freePort() {
@@ -292,16 +298,19 @@ TEST_F(CommandPort, TheControllersArbiterReachesTheCurrentEngineOnly) {
   EXPECT_EQ(controller.latest().external.accepted, 0u);
   EXPECT_EQ(controller.status().external_accepted, 0u);
 
-  // A poster on a thread of its own while the engine comes and goes.
+  // A poster on a thread of its own while the engine comes and goes: every command passes the
+  // arbiter (the only source), and the engine connected at the end renders the last one.
   std::atomic<bool> stop{false};
   std::atomic<std::uint64_t> posted{0};
+  std::atomic<std::uint64_t> last_seq{0};
   std::thread poster([&] {
     core::ExternalWrenchCommand p = c;
     for (std::uint64_t k = 10; !stop.load(); ++k) {
       p.seq = k;
       sink(p);
+      last_seq.store(k);
       posted.fetch_add(1);
-      std::this_thread::sleep_for(std::chrono::microseconds(200));
+      std::this_thread::yield();
     }
   });
   for (int round = 0; round < 5; ++round) {
@@ -309,9 +318,19 @@ TEST_F(CommandPort, TheControllersArbiterReachesTheCurrentEngineOnly) {
     ASSERT_EQ(controller.connectDevice(stepped()), QString());
     controller.runCycles(5);
   }
+  // Some commands posted into the last engine, then the poster stops.
+  const std::uint64_t at_last_connect = posted.load();
+  const bool more = hapticon::test::waitFor([&] { return posted.load() >= at_last_connect + 20; });
   stop.store(true);
   poster.join();
-  EXPECT_GT(posted.load(), 0u);
+  ASSERT_TRUE(more) << "the poster stopped posting";
+  const std::vector<stream::CommandSourceStatus> st = arbiter.sources(stream::monotonicSeconds());
+  ASSERT_EQ(st.size(), 1u);
+  EXPECT_EQ(st[0].posted, 3u + posted.load());  // the three single ones above, and the thread's
+  EXPECT_EQ(st[0].refused, 0u);
+  controller.runCycles(1);
+  EXPECT_EQ(controller.latest().external.seq, last_seq.load());
+  EXPECT_EQ(controller.latest().external.demanded, c.wrench);
   controller.disconnectDevice();
   EXPECT_TRUE(arbiter.removeSource(source));
 }
