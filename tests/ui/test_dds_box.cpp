@@ -45,9 +45,19 @@ class DdsGroup : public ::testing::Test {
   DeviceSession session_;
 };
 
+// Each test exists in every build; the ones that do not apply to this build report themselves as
+// skipped, with the reason.
+constexpr const char* kNeedsDds =
+    "this console is built without the DDS transport (HAPTICON_WITH_DDS off: Cyclone DDS, "
+    "cyclonedds-dev, was not found): the DDS group cannot publish or take commands";
+constexpr const char* kNeedsNoDds =
+    "this console has the DDS transport: the \"not built in\" note is for builds without it";
+
 #ifdef HAPTICON_WITH_DDS
 
-ConnectionSettings stepped() { return test::steppedStaticSim(5); }
+ConnectionSettings stepped() {
+  return test::steppedStaticSim(5);
+}
 
 // Processes events and polls `done` until it holds or about 20 s passed (bounded; no timing
 // asserted).
@@ -64,7 +74,12 @@ bool pollUntil(F done) {
 // Domains 170.. for the console's tests (the DDS tests use 150.., the CLI's 200..).
 constexpr int kDomain = 171;
 
+#endif
+
 TEST_F(DdsGroup, PublishesTheEnginesStateAndTakesWrenchCommandsThroughTheArbiter) {
+#ifndef HAPTICON_WITH_DDS
+  GTEST_SKIP() << kNeedsDds;
+#else
   test::QtWarningGuard guard;
   EngineController controller(session_);
   DdsController& dds = ddsController(controller);
@@ -125,7 +140,8 @@ TEST_F(DdsGroup, PublishesTheEnginesStateAndTakesWrenchCommandsThroughTheArbiter
   EXPECT_TRUE(pollUntil([&] {
     dds.refresh();
     return dds.publisher().published >= static_cast<std::uint64_t>(matched);
-  })) << dds.publisher().published << " published, " << matched << " received";
+  })) << dds.publisher().published
+      << " published, " << matched << " received";
   EXPECT_TRUE(box->publisher()->text().contains(QStringLiteral("publishing at every cycle")));
   // A new rate while publishing restarts the publisher at it.
   box->rate()->setValue(500.0);
@@ -201,9 +217,13 @@ TEST_F(DdsGroup, PublishesTheEnginesStateAndTakesWrenchCommandsThroughTheArbiter
   dds.refresh();
   EXPECT_EQ(dds.publisher().published, published);  // the last counters stay on show
   EXPECT_TRUE(guard.warnings().isEmpty()) << guard.warnings().join('\n').toStdString();
+#endif
 }
 
 TEST_F(DdsGroup, KeepsTakingCommandsUntilTheControllerCloses) {
+#ifndef HAPTICON_WITH_DDS
+  GTEST_SKIP() << kNeedsDds;
+#else
   auto controller = std::make_unique<EngineController>(session_);
   DdsController& dds = ddsController(*controller);
   ASSERT_EQ(dds.setDomain(kDomain + 2), QString());
@@ -217,11 +237,13 @@ TEST_F(DdsGroup, KeepsTakingCommandsUntilTheControllerCloses) {
   EXPECT_TRUE(dds.publisherActive());
   controller->runCycles(3);
   controller.reset();  // closing(): both stop before the arbiter and the engine go
+#endif
 }
 
-#else
-
 TEST_F(DdsGroup, SaysDdsIsNotBuiltIn) {
+#ifdef HAPTICON_WITH_DDS
+  GTEST_SKIP() << kNeedsNoDds;
+#else
   EngineController controller(session_);
   DdsController& dds = ddsController(controller);
   EXPECT_FALSE(DdsController::built());
@@ -236,9 +258,8 @@ TEST_F(DdsGroup, SaysDdsIsNotBuiltIn) {
   EXPECT_EQ(box->publish(), nullptr);
   EXPECT_EQ(box->commands(), nullptr);
   EXPECT_EQ(box->publisher(), nullptr);
-}
-
 #endif
+}
 
 }  // namespace
 }  // namespace hapticon::ui
