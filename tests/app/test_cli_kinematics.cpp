@@ -474,10 +474,11 @@ TEST(CliDynamics, SpringsOfAnotherDeviceFileAndGravityWithoutThem) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Bad input: exit status 2, exactly one line on stderr naming the option, nothing on stdout.
+// Bad input: exit status 2, exactly one line on stderr naming the option and saying what is
+// wrong (`also`: every call says what the line must explain), nothing on stdout.
 
 void expectBadInput(const std::vector<std::string>& args, const std::string& names,
-                    const std::string& also = "") {
+                    const std::string& also) {
   std::string cmd;
   for (const std::string& a : args)
     cmd += a + ' ';
@@ -489,35 +490,38 @@ void expectBadInput(const std::vector<std::string>& args, const std::string& nam
   EXPECT_EQ(r.err.back(), '\n');
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
   EXPECT_NE(r.err.find(names), std::string::npos) << r.err;
+  ASSERT_FALSE(also.empty()) << "say what the message must explain";
   EXPECT_NE(r.err.find(also), std::string::npos) << r.err;
 }
 
 TEST(CliBadInput, MalformedJointLists) {
-  expectBadInput({"fk"}, "--q");
+  expectBadInput({"fk"}, "--q", "--q is required");
   expectBadInput({"fk", "--q=1,2,3"}, "--q", "expected 6 or 7 comma-separated numbers");
   expectBadInput({"fk", "--q=0,0,0,0,0,0,0,0"}, "--q", "got 8 numbers");
   expectBadInput({"fk", "--q=0,0,abc,0,0,0"}, "--q", "item 3 'abc'");
   expectBadInput({"fk", "--q=0,0,0,nan,0,0"}, "--q", "item 4 'nan' is not a finite number");
-  expectBadInput({"fk", "--q=0,0,0,0,inf,0"}, "--q", "item 5");
-  expectBadInput({"fk", "--q=0,0,0,0,0,-inf"}, "--q", "item 6");
-  expectBadInput({"fk", "--q=1e999,0,0,0,0,0"}, "--q", "item 1");
+  expectBadInput({"fk", "--q=0,0,0,0,inf,0"}, "--q", "item 5 'inf' is not a finite number");
+  expectBadInput({"fk", "--q=0,0,0,0,0,-inf"}, "--q", "item 6 '-inf' is not a finite number");
+  expectBadInput({"fk", "--q=1e999,0,0,0,0,0"}, "--q", "item 1 '1e999' is not a finite number");
   expectBadInput({"fk", "--q=0,,0,0,0,0"}, "--q", "item 2 ''");
   expectBadInput({"fk", "--q="}, "--q", "missing");
-  expectBadInput({"fk", "--q=0 0 0 0 0 0"}, "--q", "item 1");
+  expectBadInput({"fk", "--q=0 0 0 0 0 0"}, "--q", "item 1 '0 0 0 0 0 0' is not a finite number");
   expectBadInput({"jacobian", "--q=0,0"}, "--q", "got 2 numbers");
-  expectBadInput({"jacobian"}, "--q");
-  expectBadInput({"dynamics", "--qd=0,0,0,0,0,0"}, "--q");
-  expectBadInput({"dynamics", "--q=0,0,0,0,0,0"}, "--qd");
+  expectBadInput({"jacobian"}, "--q", "--q is required");
+  expectBadInput({"dynamics", "--qd=0,0,0,0,0,0"}, "--q", "--q is required");
+  expectBadInput({"dynamics", "--q=0,0,0,0,0,0"}, "--qd", "--qd is required");
   expectBadInput({"dynamics", "--q=0,0,0,0,0,0", "--qd=1,2,3"}, "--qd", "got 3 numbers");
   expectBadInput({"dynamics", "--q=0,0,0,0,0,0", "--qd=1,2,3,4,5,x"}, "--qd", "item 6 'x'");
-  expectBadInput({"dynamics", "--q=0,0,0,0,nan,0", "--qd=0,0,0,0,0,0"}, "--q", "item 5");
+  expectBadInput({"dynamics", "--q=0,0,0,0,nan,0", "--qd=0,0,0,0,0,0"}, "--q",
+                 "item 5 'nan' is not a finite number");
 }
 
 TEST(CliBadInput, MalformedPoints) {
-  expectBadInput({"ik"}, "--platform");
+  expectBadInput({"ik"}, "--platform", "--platform is required");
   expectBadInput({"ik", "--platform=0,0"}, "--platform", "expected 3 comma-separated numbers");
   expectBadInput({"ik", "--platform=0,0,0.1,0"}, "--platform", "got 4 numbers");
-  expectBadInput({"ik", "--platform=0,nan,0.1"}, "--platform", "item 2");
+  expectBadInput({"ik", "--platform=0,nan,0.1"}, "--platform",
+                 "item 2 'nan' is not a finite number");
 }
 
 TEST(CliBadInput, UnreachablePoint) {
@@ -569,11 +573,12 @@ TEST(CliBadInput, ConfigurationWhereTheDeltaCannotClose) {
 
 TEST(CliBadInput, DeviceFiles) {
   const std::string missing = ::testing::TempDir() + "hapticon_cli_no_such_dir/device.json";
-  expectBadInput({"--device=" + missing, "fk", "--q=0,0,0,0,0,0"}, "--device", missing);
+  expectBadInput({"--device=" + missing, "fk", "--q=0,0,0,0,0,0"}, "--device",
+                 missing + ": cannot open file");
 
   const TempFile malformed("malformed.json", "{\"format_version\": 1,\n \"name\": ");
   expectBadInput({"--device", malformed.path(), "ik", "--platform=0,0,0.13"}, "--device",
-                 malformed.path());
+                 malformed.path() + ": line 2, column 10: malformed JSON");  // the end of the text
 
   json bad = json::parse(core::deviceModelToJson(reference()));
   bad["delta"]["forearm"] = -0.2;
@@ -583,10 +588,10 @@ TEST(CliBadInput, DeviceFiles) {
 }
 
 TEST(CliBadInput, CommandLineItself) {
-  expectBadInput({}, "subcommand");
+  expectBadInput({}, "subcommand", "A subcommand is required");
   expectBadInput({"frobnicate"}, "unknown command 'frobnicate'", "fk, ik, jacobian, dynamics");
-  expectBadInput({"--device", "x.json"}, "subcommand");
-  expectBadInput({"fk", "--q=0,0,0,0,0,0", "--bogus"}, "--bogus");
+  expectBadInput({"--device", "x.json"}, "subcommand", "A subcommand is required");
+  expectBadInput({"fk", "--q=0,0,0,0,0,0", "--bogus"}, "--bogus", "was not expected");
 }
 
 TEST(CliHelp, DescribesCommandsOptionsAndExitStatus) {
