@@ -51,6 +51,23 @@ core::TelemetrySample sampleAt(int k) {
   return s;
 }
 
+// Every sample the publisher has dealt with: written, failed, or left out (rate, latest wins,
+// stale).
+std::uint64_t handled(const DdsStatePublisher& pub) {
+  const DdsPublisherStatus st = pub.status();
+  return st.published + st.failed + st.skipped + st.superseded + st.stale;
+}
+
+// Publishes `s` on the hub and waits until the publisher has dealt with it, so that each sample
+// is alone in its wake-up and latest wins keeps it.
+void publishOne(core::TelemetryHub& hub, const DdsStatePublisher& pub,
+                const core::TelemetrySample& s) {
+  const std::uint64_t before = handled(pub);
+  hub.publish(s);
+  ASSERT_TRUE(test::pollUntil([&] { return handled(pub) == before + 1; }))
+      << "the publisher never dealt with sample " << s.cycle;
+}
+
 TEST_F(DdsStreamTopics, TheTypeNamesAreExactlyRos2s) {
   open(10);
   DdsStatePublisher pub(domain, hub->subscribe());
@@ -103,7 +120,11 @@ TEST_F(DdsStreamTopics, EveryFieldOfEveryTopicEqualsTheTelemetrySampleItCameFrom
   open(11);
   auto sub = hub->subscribe();
   ASSERT_TRUE(sub);
-  DdsStatePublisher pub(domain, std::move(sub));
+  // A generous age limit: a publisher thread held up on a loaded machine must not make this
+  // test's samples stale (staleness has its own test below).
+  DdsPublisherOptions o;
+  o.max_age_s = 1.0;
+  DdsStatePublisher pub(domain, std::move(sub), o);
   DdsStateReceiver rx(domain);
   ASSERT_TRUE(
       test::pollUntil([&] { return rx.matchedWriters() >= 1 && pub.matchedReaders() >= 1; }));
@@ -113,7 +134,7 @@ TEST_F(DdsStreamTopics, EveryFieldOfEveryTopicEqualsTheTelemetrySampleItCameFrom
   const double offset_before = test::realtimeMinusMonotonic();
   for (int k = 0; k < kSamples; ++k) {
     sent.push_back(sampleAt(k));
-    hub->publish(sent.back());
+    publishOne(*hub, pub, sent.back());
   }
   std::vector<DdsStateSample> got;
   ASSERT_TRUE(test::pollUntil([&] {
@@ -193,12 +214,13 @@ TEST_F(DdsStreamTopics, ARateDecimatesByDeviceTime) {
   open(12);
   DdsPublisherOptions o;
   o.rate_hz = 250.0;  // every 4th sample of a 1 kHz device time
+  o.max_age_s = 1.0;  // never stale here, however late the thread runs
   DdsStatePublisher pub(domain, hub->subscribe(), o);
   DdsStateReceiver rx(domain);
   ASSERT_TRUE(
       test::pollUntil([&] { return rx.matchedWriters() >= 1 && pub.matchedReaders() >= 1; }));
   for (int k = 0; k < 40; ++k)
-    hub->publish(sampleAt(k));
+    publishOne(*hub, pub, sampleAt(k));
   std::vector<DdsStateSample> got;
   ASSERT_TRUE(test::pollUntil([&] {
     DdsStateSample s;
@@ -211,7 +233,52 @@ TEST_F(DdsStreamTopics, ARateDecimatesByDeviceTime) {
     EXPECT_EQ(got[i].packet.cycle, 4 * i);
     EXPECT_EQ(got[i].packet.seq, i);
   }
-  EXPECT_TRUE(test::pollUntil([&] { return pub.status().skipped == 30; }));
+  EXPECT_EQ(pub.status().skipped, 30u);
+  EXPECT_EQ(pub.status().superseded, 0u);
+}
+
+// Latest wins: a sample older than max_age_s at its turn is never written (counted as stale),
+// and of a burst queued at once the newest is written and every one is accounted for.
+TEST_F(DdsStreamTopics, AStaleSampleIsNeverWrittenAndABurstEndsWithItsNewest) {
+  open(13);
+  DdsPublisherOptions o;
+  o.max_age_s = 1.0;  // the burst stays fresh however late the thread runs; the old one is not
+  DdsStatePublisher pub(domain, hub->subscribe(), o);
+  DdsStateReceiver rx(domain);
+  ASSERT_TRUE(
+      test::pollUntil([&] { return rx.matchedWriters() >= 1 && pub.matchedReaders() >= 1; }));
+  core::TelemetrySample old = sampleAt(0);
+  old.t_mono -= 100.0;  // far beyond the limit
+  publishOne(*hub, pub, old);
+  EXPECT_EQ(pub.status().stale, 1u);
+  EXPECT_EQ(pub.status().published, 0u);
+
+  constexpr int kBurst = 200;
+  for (int k = 1; k <= kBurst; ++k)
+    hub->publish(sampleAt(k));
+  ASSERT_TRUE(test::pollUntil([&] { return handled(pub) == 1u + kBurst; }))
+      << "handled " << handled(pub);
+  const DdsPublisherStatus st = pub.status();
+  EXPECT_EQ(st.stale, 1u);  // the burst is fresh
+  EXPECT_EQ(st.failed, 0u);
+  EXPECT_EQ(st.skipped, 0u);
+  EXPECT_EQ(st.published + st.superseded, std::uint64_t(kBurst));
+  // The receiver gets the published ones in order, the newest last; never the stale one.
+  std::vector<DdsStateSample> got;
+  ASSERT_TRUE(test::pollUntil([&] {
+    DdsStateSample s;
+    while (rx.receive(0.01, s) == DdsStateReceiver::Result::Sample)
+      got.push_back(s);
+    return !got.empty() && got.back().packet.cycle == std::uint64_t(kBurst);
+  })) << "the burst's newest sample never arrived";
+  EXPECT_EQ(got.size(), st.published);
+  for (std::size_t i = 0; i < got.size(); ++i) {
+    EXPECT_EQ(got[i].packet.seq, i);  // seq counts what was written, from 0
+    EXPECT_NE(got[i].packet.cycle, 0u);
+    if (i > 0) {
+      EXPECT_GT(got[i].packet.cycle, got[i - 1].packet.cycle);
+    }
+  }
 }
 
 }  // namespace

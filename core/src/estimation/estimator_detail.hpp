@@ -52,15 +52,15 @@ class EstimatorBase : public Estimator {
 
   std::string_view name() const final { return name_; }
   const std::vector<ParameterInfo>& parameters() const final { return schema_; }
-  double parameter(std::string_view key) const final;
-  void setParameter(std::string_view key, double value) final;
+  double parameterAt(std::size_t index) const noexcept final;
+  bool setParameterAt(std::size_t index, double value) noexcept final;
   void reset(const Vec7& q0) final;
   void step(const EstimatorInput& in, EstimatorOutput& out) final;
   void setGuardLimits(const GuardLimits& limits) { guard_ = limits; }
   const GuardLimits& guard() const { return guard_; }
 
-  bool pinned(std::string_view key) const final;
-  void releaseParameter(std::string_view key) final;
+  bool pinnedAt(std::size_t index) const noexcept final;
+  void releaseParameterAt(std::size_t index) noexcept final;
   void holdAdaptation(bool hold) final { held_ = hold; }
   SelfTuneStatus selfTuneStatus() const final;
   void setAsyncTuning(bool async) final;
@@ -95,7 +95,6 @@ class EstimatorBase : public Estimator {
   void initialise() { applyParameters(); }
 
  private:
-  std::size_t indexOf(std::string_view key) const;
   // The first bound `out` breaks (estimator_guard.cpp), None when it is within all of them.
   RestartReason checkGuard(const EstimatorInput& in, const EstimatorOutput& out);
   void restartFromMeasurement(const EstimatorInput& in, RestartReason why, EstimatorOutput& out);
