@@ -111,22 +111,23 @@ std::string deviceModelToJson(const DeviceModel& model) {
                     {"rest_angle_deg", degreesToJson(model.springs.rest_angle)}};
   doc["friction"] = {{"viscous", toJson(model.friction.viscous)},
                      {"coulomb", toJson(model.friction.coulomb)}};
+  if (model.drives.current_loop_bandwidth_hz != 0.0 || model.drives.compute_delay_cycles != 0) {
+    doc["drives"] = {{"current_loop_bandwidth_hz", model.drives.current_loop_bandwidth_hz},
+                     {"compute_delay_cycles", model.drives.compute_delay_cycles}};
+  }
   doc["force_sensor"] = {{"present", model.has_force_sensor}};
   const ExternalCommandLimits d{};
   const ExternalCommandLimits& m = model.commands;
   if (m.force_cap != d.force_cap || m.torque_cap != d.torque_cap ||
       m.gripper_cap != d.gripper_cap || m.gripper_lever != d.gripper_lever ||
-      m.force_rate != d.force_rate ||
-      m.torque_rate != d.torque_rate || m.timeout != d.timeout || m.fade != d.fade) {
+      m.force_rate != d.force_rate || m.torque_rate != d.torque_rate || m.timeout != d.timeout ||
+      m.fade != d.fade) {
     const ExternalCommandLimits& c = model.commands;
-    doc["commands"] = {{"force_cap_n", toJson(c.force_cap)},
-                       {"torque_cap_nm", toJson(c.torque_cap)},
-                       {"gripper_cap_n", c.gripper_cap},
-                       {"gripper_lever_m", c.gripper_lever},
-                       {"force_rate_n_per_s", c.force_rate},
-                       {"torque_rate_nm_per_s", c.torque_rate},
-                       {"timeout_ms", c.timeout * 1e3},
-                       {"fade_ms", c.fade * 1e3}};
+    doc["commands"] = {
+        {"force_cap_n", toJson(c.force_cap)}, {"torque_cap_nm", toJson(c.torque_cap)},
+        {"gripper_cap_n", c.gripper_cap},     {"gripper_lever_m", c.gripper_lever},
+        {"force_rate_n_per_s", c.force_rate}, {"torque_rate_nm_per_s", c.torque_rate},
+        {"timeout_ms", c.timeout * 1e3},      {"fade_ms", c.fade * 1e3}};
   }
   if (model.can.json.empty()) {
     doc["can"] = nullptr;

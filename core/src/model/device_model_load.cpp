@@ -70,10 +70,10 @@ void checkInertia(const Reader& reader, const std::string& pointer, const Mat3& 
   }
 }
 
-const std::vector<std::string> kTopKeys{"format_version", "name",    "description", "delta",
-                                        "wrist",          "inertia", "gravity",     "joint_limits",
-                                        "encoders",       "motors",  "springs",     "friction",
-                                        "force_sensor",   "can",     "calibration", "commands"};
+const std::vector<std::string> kTopKeys{
+    "format_version", "name",         "description", "delta",    "wrist",   "inertia",
+    "gravity",        "joint_limits", "encoders",    "motors",   "springs", "friction",
+    "force_sensor",   "can",          "calibration", "commands", "drives"};
 
 DeviceModel readModel(const Json& doc, const std::string& origin) {
   const Reader reader(origin);
@@ -210,6 +210,16 @@ DeviceModel readModel(const Json& doc, const std::string& origin) {
     m.friction.coulomb = toVec(f.numbers<7>("coulomb", nonNegative("N·m")));
   }
 
+  if (top.has("drives")) {
+    const ObjectReader dr =
+        top.object("drives", {"current_loop_bandwidth_hz", "compute_delay_cycles"});
+    if (dr.has("current_loop_bandwidth_hz"))
+      m.drives.current_loop_bandwidth_hz =
+          dr.number("current_loop_bandwidth_hz", nonNegative("Hz", 1e6));
+    if (dr.has("compute_delay_cycles"))
+      m.drives.compute_delay_cycles = static_cast<int>(dr.integer("compute_delay_cycles", 0, 4));
+  }
+
   {
     const ObjectReader fs = top.object("force_sensor", {"present"});
     m.has_force_sensor = fs.boolean("present");
@@ -224,8 +234,7 @@ DeviceModel readModel(const Json& doc, const std::string& origin) {
       x.force_cap = toVec(c.numbers<3>("force_cap_n", nonNegative("N", 1000.0)));
     if (c.has("torque_cap_nm"))
       x.torque_cap = toVec(c.numbers<3>("torque_cap_nm", nonNegative("N·m", 100.0)));
-    if (c.has("gripper_cap_n"))
-      x.gripper_cap = c.number("gripper_cap_n", nonNegative("N", 1000.0));
+    if (c.has("gripper_cap_n")) x.gripper_cap = c.number("gripper_cap_n", nonNegative("N", 1000.0));
     if (c.has("gripper_lever_m"))
       x.gripper_lever = c.number("gripper_lever_m", range(0.001, 0.2, "m"));
     if (c.has("force_rate_n_per_s"))

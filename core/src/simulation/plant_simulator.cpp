@@ -2,6 +2,8 @@
 #include "hapticon/core/simulation/plant_simulator.hpp"
 
 #include <Eigen/Geometry>
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <utility>
 
@@ -39,7 +41,56 @@ struct PlantSimulator::Impl {
 
   Impl(const DeviceModel& m, const PlantOptions& o) : model(m), plant_model(m), options(o) {
     if (!options.springs) plant_model.springs.enabled = false;
+    if (options.drives) {
+      delay = std::clamp(m.drives.compute_delay_cycles, 0, kMaxDelay);
+      bandwidth_hz = m.drives.current_loop_bandwidth_hz;
+    }
   }
+
+  // ---- Drives: a delay line of whole steps, then the current loop's first-order lag.
+  static constexpr int kMaxDelay = 4;
+  int delay = 0;
+  double bandwidth_hz = 0.0;               // 0: ideal current loop
+  std::array<Vec7, kMaxDelay + 1> line{};  // line[0]: the newest command
+  Vec7 lagged = Vec7::Zero();              // the current loop's output at the step's start [N·m]
+
+  void resetDrives() {
+    for (Vec7& v : line)
+      v.setZero();
+    lagged.setZero();
+  }
+  // The command due now: tau_m itself, or the one `delay` steps before.
+  Vec7 dueCommand(const Vec7& tau_m) const { return delay == 0 ? tau_m : line[delay - 1]; }
+  // The lag's exact response to a command u held over dt, from `lagged`: its mean over the
+  // step and its end value (a = 2 pi f_c dt; mean = u + (y0 - u)(1 - e^-a)/a).
+  void lagStep(const Vec7& u, double dt, Vec7& mean, Vec7& end) const {
+    if (bandwidth_hz <= 0.0 || !(dt > 0.0)) {
+      mean = u;
+      end = u;
+      return;
+    }
+    const double a = 2.0 * 3.14159265358979323846 * bandwidth_hz * dt;
+    const double decay = std::exp(-a);
+    const double share = -std::expm1(-a) / a;
+    mean = u + (lagged - u) * share;
+    end = u + (lagged - u) * decay;
+  }
+  Vec7 applied(const Vec7& tau_m, double dt) const {
+    Vec7 mean, end;
+    lagStep(dueCommand(tau_m), dt, mean, end);
+    return mean;
+  }
+  // Commits one step of the drives for command tau_m; returns the torque to hold.
+  Vec7 advanceDrives(const Vec7& tau_m, double dt) {
+    Vec7 mean, end;
+    lagStep(dueCommand(tau_m), dt, mean, end);
+    lagged = end;
+    for (int i = kMaxDelay; i > 0; --i)
+      line[i] = line[i - 1];
+    line[0] = tau_m;
+    return mean;
+  }
+  double last_dt = 0.0;  // the last step's length, for appliedTorque() between steps
 
   // Friction and end-stop torque on joint i [N·m].
   double passiveTorque(int i, double q, double qd) const {
@@ -134,12 +185,14 @@ struct PlantSimulator::Impl {
     failure_time = state.t;
   }
 
-  void step(const Vec7& tau_m, double dt, Scenario* world) {
+  void step(const Vec7& tau_cmd, double dt, Scenario* world) {
     if (status != KinStatus::Ok) return;
-    if (!tau_m.allFinite() || !std::isfinite(dt)) {
+    if (!tau_cmd.allFinite() || !std::isfinite(dt)) {
       fail(KinStatus::NotFinite);
       return;
     }
+    last_dt = dt;
+    const Vec7 tau_m = advanceDrives(tau_cmd, dt);
     const int n = options.substeps > 0 ? options.substeps : 1;
     const double h = dt / n;
     const double t0 = state.t;
@@ -194,6 +247,7 @@ PlantSimulator& PlantSimulator::operator=(PlantSimulator&&) noexcept = default;
 
 void PlantSimulator::reset(const PlantState& s) {
   impl_->last_eval.valid = false;
+  impl_->resetDrives();
   impl_->state = s;
   impl_->last_valid = s;
   impl_->status = KinStatus::Ok;
@@ -213,7 +267,13 @@ const PlantState& PlantSimulator::state() const {
   return impl_->state;
 }
 
-PlantTruth PlantSimulator::truth(const Vec7& tau_m, Scenario* world) {
+Vec7 PlantSimulator::appliedTorque(const Vec7& tau_m) const {
+  return impl_->applied(tau_m, impl_->last_dt);
+}
+
+PlantTruth PlantSimulator::truth(const Vec7& tau_cmd, Scenario* world) {
+  // The truth is at the torque the joints feel (the drives' output), not the command.
+  const Vec7 tau_m = impl_->applied(tau_cmd, impl_->last_dt);
   PlantTruth truth;
   truth.state = impl_->state;
   if (impl_->status != KinStatus::Ok) return truth;

@@ -95,6 +95,7 @@ class PaperScenario final : public ScenarioBase {
     o.friction = false;
     o.springs = false;
     o.end_stops = false;
+    o.drives = false;  // the recorded torque is the one the joints feel
     return o;
   }
 

@@ -109,6 +109,16 @@ struct Friction {
   Vec7 coulomb = Vec7::Zero();  // [N·m]
 };
 
+// The drives between the torque command and the joint (docs/device-description.md, "drives"):
+// the current loop as a first-order lag of bandwidth f_c (0: ideal, the torque is applied as
+// commanded) and whole control cycles between a sample and the torque computed from it reaching
+// the motors (0: read, compute and write within one cycle, as the simulated device does). The
+// simulated plant and the Z-width bench apply them (PlantOptions::drives). Optional in the file.
+struct Drives {
+  double current_loop_bandwidth_hz = 0.0;  // [Hz], 0: ideal
+  int compute_delay_cycles = 0;            // 0..4
+};
+
 // CAN mapping: filled by the CANopen issue. Kept as a raw JSON text until then, so that a
 // description carrying one still loads.
 struct CanMapping {
@@ -150,6 +160,7 @@ struct DeviceModel {
   Motors motors;
   Springs springs;
   Friction friction;
+  Drives drives;
   CanMapping can;
   CalibrationInfo calibration;
   ExternalCommandLimits commands;

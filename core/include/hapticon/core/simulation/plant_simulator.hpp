@@ -64,6 +64,9 @@ struct PlantOptions {
   // eps [rad/s]. Near rest this acts as a viscous damper c/eps, which must stay resolvable by
   // the sub-step (c/(eps·inertia)·h well below 2.8): see docs/scenarios.md.
   double coulomb_velocity_eps = 0.01;
+  // Apply DeviceModel::drives: the commanded torque reaches the joints compute_delay_cycles
+  // steps later, through the current loop's first-order lag (docs/scenarios.md, "Drives").
+  bool drives = true;
 };
 
 // Encoder model: quantisation to bits_per_turn, a bounded smooth accuracy error (±accuracy, a
@@ -129,11 +132,18 @@ class PlantSimulator {
   PlantSimulator(PlantSimulator&&) noexcept;
   PlantSimulator& operator=(PlantSimulator&&) noexcept;
   void reset(const PlantState& s);
-  // Advances one control step of length dt [s] with motor torques tau_m [N·m] (7) held
-  // constant; the wrench is evaluated at every RK4 stage through `world` (may be null: none).
+  // Advances one control step of length dt [s] with motor torques tau_m [N·m] (7) commanded
+  // (held constant: a zero-order hold; with options.drives, delayed and lagged by the drives
+  // first, appliedTorque()); the wrench is evaluated at every RK4 stage through `world` (may be
+  // null: none).
   void step(const Vec7& tau_m, double dt, Scenario* world);
   const PlantState& state() const;
-  // Truth at the current state for motor torques tau_m (forward dynamics, wrench from world).
+  // The torque [N·m] the next step() will hold over its step for the command tau_m: tau_m
+  // itself without drive dynamics; else the command of compute_delay_cycles steps before
+  // (zero before there was one) through the current loop, averaged over the step.
+  Vec7 appliedTorque(const Vec7& tau_m) const;
+  // Truth at the current state for motor torques tau_m (forward dynamics at appliedTorque(tau_m),
+  // wrench from world).
   // If the state is invalid, qdd is zero and status() says why.
   PlantTruth truth(const Vec7& tau_m, Scenario* world);
   const DeviceModel& model() const;
