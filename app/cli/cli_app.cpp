@@ -169,6 +169,7 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
   registerCanCommands(app, ctx);
   registerStreamCommands(app, ctx);
   registerSendWrenchCommands(app, ctx);
+  registerZWidthCommands(app, ctx);
 
   try {
     app.parse(argc, argv);

@@ -132,6 +132,7 @@ void registerCalibrateCommands(CLI::App& app, CliContext& ctx);   // run (the re
 void registerCanCommands(CLI::App& app, CliContext& ctx);         // busload, can-interfaces
 void registerStreamCommands(CLI::App& app, CliContext& ctx);      // stream-echo
 void registerSendWrenchCommands(CLI::App& app, CliContext& ctx);  // send-wrench
+void registerZWidthCommands(CLI::App& app, CliContext& ctx);      // zwidth
 
 // Runs the command line; returns the exit status.
 int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& err);
