@@ -81,7 +81,7 @@ TEST(ZWidthBench, DeviceWallTestSeparatesASoftDampedWallFromAStiffUndampedOne) {
   EXPECT_NEAR(soft.mean_depth, s.preload_n / 300.0, 0.5 * s.preload_n / 300.0);
   const WallTest stiff = runWallTest(m, s, c, WallTestPoint{40000.0, 0.1});
   EXPECT_FALSE(stiff.stable);
-  EXPECT_TRUE(stiff.diverged || stiff.wall_energy_last > 0.0);
+  EXPECT_TRUE(stiff.diverged || stiff.p2p_last > stiff.threshold);
 }
 
 TEST(ZWidthBench, TheResultDoesNotDependOnTheThreadCount) {

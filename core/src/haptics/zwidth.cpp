@@ -92,7 +92,8 @@ const char* validate(const ZWidthSettings& s) {
     return "preload: expected 0 to 10 N";
   if (!(positive(s.oscillation_counts) && s.oscillation_counts <= 1000.0))
     return "oscillation threshold: expected 0 to 1000 counts";
-  if (!(positive(s.decay_ratio) && s.decay_ratio <= 1.0)) return "decay ratio: expected (0, 1]";
+  if (!(std::isfinite(s.decay_ratio) && s.decay_ratio >= 0.0 && s.decay_ratio <= 1.0))
+    return "decay ratio: expected 0 (automatic) to 1";
   const HandModel& h = s.hand;
   if (!(positive(h.mass) && h.mass <= 5.0)) return "hand mass: expected (0, 5] kg";
   if (!(positive(h.stiffness) && h.stiffness <= 1e5))
@@ -293,13 +294,28 @@ ZWidthResult runZWidth(const DeviceModel& model, const ZWidthSettings& s,
       for (HandCondition h : s.hands)
         keys.push_back({i, rate, h});
 
-  // Phase 1: the contexts (the self-tuning warm-ups), in parallel.
-  std::vector<WallTestContext> contexts(keys.size());
-  parallelFor(keys.size(), r.threads, [&](std::size_t i) {
+  // Phase 1: the self-tuning warm-ups, once per (source, rate) and shared by the hands, in
+  // parallel; then the contexts.
+  std::vector<std::pair<std::size_t, double>> tunings;
+  for (std::size_t i = 0; i < sources.size(); ++i)
+    if (sources[i].self_tuned && s.plant == ZWidthPlant::Device)
+      for (double rate : s.rates_hz)
+        tunings.emplace_back(i, rate);
+  std::vector<std::vector<std::pair<std::string, double>>> tuned(tunings.size());
+  parallelFor(tunings.size(), r.threads, [&](std::size_t i) {
     if (cancel != nullptr && cancel->load()) return;
-    contexts[i] =
-        makeWallTestContext(model, s, sources[keys[i].source], keys[i].rate, keys[i].hand);
+    tuned[i] = detail::selfTuneOnWarmup(model, s, sources[tunings[i].first], tunings[i].second);
   });
+  std::vector<WallTestContext> contexts;
+  for (const CurveKey& key : keys) {
+    VelocitySource source = sources[key.source];
+    source.self_tuned = false;  // tuned above
+    contexts.push_back(makeWallTestContext(model, s, source, key.rate, key.hand));
+    contexts.back().source.self_tuned = sources[key.source].self_tuned;
+    for (std::size_t t = 0; t < tunings.size(); ++t)
+      if (tunings[t].first == key.source && tunings[t].second == key.rate)
+        contexts.back().tuned = tuned[t];
+  }
 
   // Phase 2: one search per (curve, B), and one damping search per curve when asked.
   const bool damping_search = s.damping_search_stiffness > 0.0;
@@ -342,6 +358,8 @@ ZWidthResult runZWidth(const DeviceModel& model, const ZWidthSettings& s,
     if (!c.complete) r.cancelled = true;
   }
   r.wall_tests = ticker.done();
+  // The damping search skips its bisection when the grid decides; the bar still ends full.
+  if (!r.cancelled && progress && r.wall_tests < total) progress(total, total);
   r.wall_clock_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }

@@ -40,9 +40,11 @@ struct WallObserver {
   bool diverged = false;
 
   void begin(double duration_s, double threshold_m);
-  // t [s]; the true position along the normal from the wall's surface [m] (< 0 inside); the
-  // power the wall's force puts into the handle [W]; the step [s].
-  void add(double t, double normal_position, double wall_power, double dt);
+  // t [s]; the true position along the normal from the wall's surface [m] (< 0 inside).
+  void add(double t, double normal_position);
+  // The work the wall's held force did on the handle over the step that started at t [J]: the
+  // force times the true displacement over the step (exact for a zero-order hold).
+  void addWork(double t, double work);
   WallTest classify(double decay_ratio) const;
 };
 

@@ -39,17 +39,20 @@ void WallObserver::begin(double duration_s, double threshold_m) {
   threshold = threshold_m;
 }
 
-void WallObserver::add(double t, double normal_position, double wall_power, double dt) {
-  // Windows: [duration - 2, duration - 1) is the previous second, [duration - 1, duration) last.
+// Windows: [duration - 2, duration - 1) is the previous second, [duration - 1, duration) last.
+void WallObserver::add(double t, double normal_position) {
   const double from_end = duration - t;
   if (from_end <= 1.0 + 1e-12) {
     last.add(normal_position);
-    energy_last += wall_power * dt;
     depth_sum += -normal_position;
     ++depth_count;
   } else if (from_end <= 2.0 + 1e-12) {
     previous.add(normal_position);
   }
+}
+
+void WallObserver::addWork(double t, double work) {
+  if (duration - t <= 1.0 + 1e-12) energy_last += work;
 }
 
 WallTest WallObserver::classify(double decay_ratio) const {
@@ -60,12 +63,12 @@ WallTest WallObserver::classify(double decay_ratio) const {
   r.threshold = threshold;
   r.wall_energy_last = energy_last;
   r.mean_depth = depth_count > 0 ? depth_sum / depth_count : 0.0;
-  // Unstable: diverged, or an oscillation above the threshold that is not dying out and that
-  // the wall is feeding (it returned net energy over the last second).
+  // Unstable: diverged, or an oscillation above the threshold that is not dying out. The energy
+  // the wall returned is reported, not judged: over a window that is not a whole number of
+  // periods the energy stored at its ends swamps the net feed (docs/haptics.md).
   const bool oscillating = r.p2p_last > threshold;
   const bool persisting = r.p2p_last > decay_ratio * r.p2p_previous;
-  const bool fed = r.wall_energy_last > 0.0;
-  r.stable = !diverged && !(oscillating && persisting && fed);
+  r.stable = !diverged && !(oscillating && persisting);
   return r;
 }
 
@@ -81,8 +84,12 @@ const Vec7 kWristStiffness = (Vec7() << 0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 0.05).fini
 const Vec7 kWristDamping = (Vec7() << 0.0, 0.0, 0.0, 0.02, 0.02, 0.02, 0.001).finished();
 // The start pose: the `static` scenario's set point (the delta's shoulders at 0.35 rad).
 const Vec7 kStartPose = (Vec7() << 0.35, 0.35, 0.35, 0.0, 0.0, 0.0, degToRad(15)).finished();
-// The handle left the wall by more than this, or a joint reached its stop: diverged.
-constexpr double kEscape = 0.05;  // [m]
+// The handle left the wall by more than this, or a joint reached its stop: diverged. Far enough
+// that a stable wall's first bounce (a stiff wall launches the released handle from 2 mm deep:
+// 0.5 K d^2 against the preload, 6 cm at 15000 N/m) is not taken for a divergence.
+constexpr double kEscape = 0.2;  // [m]
+// The 1-DoF handle deeper than this: diverged (a soft wall under the preload may sit 5 cm deep).
+constexpr double kDeepest = 1.0;  // [m]
 
 // The hand (or its absence) as the plant's world: a pure function of (t, state).
 class WallWorld final : public Scenario {
@@ -187,6 +194,7 @@ WallTest runDeviceWall(const DeviceModel& m, const ZWidthSettings& s, const Wall
   EstimatorOutput out;
   ControlInput cin;
   ControlOutput law_out;
+  Vec3 wall_force = Vec3::Zero(), last_position = Vec3::Zero();
   for (long k = 0; k < steps; ++k) {
     const PlantState& st = plant.state();
     const double t = k * T;
@@ -202,7 +210,7 @@ WallTest runDeviceWall(const DeviceModel& m, const ZWidthSettings& s, const Wall
       break;
     }
     const double xn = n.dot(tp.position - wall_point);
-    if (std::abs(xn) > kEscape) {
+    if (xn > kEscape) {
       obs.diverged = true;
       break;
     }
@@ -217,8 +225,10 @@ WallTest runDeviceWall(const DeviceModel& m, const ZWidthSettings& s, const Wall
     cin.handle.twist = cin.handle.J * cin.qd.head<6>();
     law.compute(cin, params, law_out);
     tau = law_out.tau;
-    const Vec3 v_true = (tJ * st.qd.head<6>()).head<3>();
-    obs.add(t, xn, law_out.wrench.head<3>().dot(v_true), T);
+    obs.add(t, xn);
+    if (k > 0) obs.addWork(t - T, wall_force.dot(tp.position - last_position));
+    wall_force = law_out.wrench.head<3>();
+    last_position = tp.position;
     plant.step(tau, T, &world);
   }
   return obs.classify(s.decay_ratio);
@@ -254,18 +264,20 @@ WallTest runOneDofWall(const ZWidthSettings& s, const WallTestContext& c, const 
   const long steps = std::lround(s.duration_s * c.rate_hz);
   for (long k = 0; k < steps; ++k) {
     const double t = k * T;
-    if (!std::isfinite(x) || std::abs(x) > kEscape) {
+    if (!std::isfinite(x) || x > kEscape || x < -kDeepest) {
       obs.diverged = true;
       break;
     }
     const double vel = (x - y_prev) / T;
     y_prev = x;
-    const double f_now = std::max(0.0, pt.stiffness * (-x) - pt.damping * vel);
+    // The linear spring-damper of the theory: it pulls as well as pushes (docs/haptics.md).
+    const double f_now = pt.stiffness * (-x) - pt.damping * vel;
     for (int j = kMaxDelay; j > 0; --j)
       line[j] = line[j - 1];
     line[0] = f_now;
     const double f = line[d];
-    obs.add(t, x, f * v, T);
+    obs.add(t, x);
+    const double x_start = x;
     const double hs = T / kSub;
     for (int i = 0; i < kSub; ++i) {
       const double ti = t + i * hs;
@@ -277,14 +289,17 @@ WallTest runOneDofWall(const ZWidthSettings& s, const WallTestContext& c, const 
       x += hs / 6 * (v1 + 2 * v2 + 2 * v3 + v4);
       v += hs / 6 * (a1 + 2 * a2 + 2 * a3 + a4);
     }
+    obs.addWork(t, f * (x - x_start));
   }
   return obs.classify(s.decay_ratio);
 }
 
 }  // namespace
 
-WallTest runWallTest(const DeviceModel& model, const ZWidthSettings& s, const WallTestContext& c,
-                     const WallTestPoint& point) {
+WallTest runWallTest(const DeviceModel& model, const ZWidthSettings& settings,
+                     const WallTestContext& c, const WallTestPoint& point) {
+  ZWidthSettings s = settings;
+  if (s.decay_ratio == 0.0) s.decay_ratio = c.plant == ZWidthPlant::OneDof ? 0.999 : 0.95;
   if (c.plant == ZWidthPlant::OneDof) return runOneDofWall(s, c, point);
   return runDeviceWall(model, s, c, point);
 }

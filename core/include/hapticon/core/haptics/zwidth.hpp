@@ -74,7 +74,10 @@ struct ZWidthSettings {
   double start_depth = 0.002;     // released: the handle starts this far inside the wall [m]
   double preload_n = 0.5;         // released: the weight left uncompensated, along -normal [N]
   double oscillation_counts = 4;  // the criterion's threshold, in encoder counts at the handle
-  double decay_ratio = 0.95;      // an oscillation shrinking faster than this per second is dying
+  // An oscillation shrinking faster than this per second is dying out. 0: automatic, 0.95 on the
+  // 7-DoF plant (whose quantised, friction-laden limit cycles wander by a few % from one second
+  // to the next) and 0.999 on the 1-DoF linear plant (which can only grow or decay).
+  double decay_ratio = 0.0;
   HandModel hand;
   double substep_hz = 4000.0;  // the 7-DoF plant's RK4 sub-step rate (docs/haptics.md)
   std::uint64_t seed = 1;
