@@ -99,6 +99,8 @@ void expectSameModel(const DeviceModel& a, const DeviceModel& b) {
   EXPECT_EQ(a.springs.rest_angle, b.springs.rest_angle);
   EXPECT_EQ(a.friction.viscous, b.friction.viscous);
   EXPECT_EQ(a.friction.coulomb, b.friction.coulomb);
+  EXPECT_EQ(a.drives.current_loop_bandwidth_hz, b.drives.current_loop_bandwidth_hz);
+  EXPECT_EQ(a.drives.compute_delay_cycles, b.drives.compute_delay_cycles);
   EXPECT_EQ(a.can.json, b.can.json);
   EXPECT_EQ(a.has_force_sensor, b.has_force_sensor);
 }
@@ -155,8 +157,12 @@ TEST(DeviceModelReference, MatchesDeviceModelDoc) {
 
   EXPECT_FALSE(m.springs.enabled);
   EXPECT_EQ(m.springs.stiffness, (std::array<double, 3>{0.0, 0.0, 0.0}));
-  EXPECT_EQ(m.friction.viscous, Vec7::Zero().eval());
-  EXPECT_EQ(m.friction.coulomb, Vec7::Zero().eval());
+  // sigma.7-class friction and drives (docs/device-model.md, "Friction").
+  EXPECT_EQ(m.friction.viscous, (Vec7() << 1e-3, 1e-3, 1e-3, 1e-4, 1e-4, 1e-4, 1e-5).finished());
+  EXPECT_EQ(m.friction.coulomb,
+            (Vec7() << 0.005, 0.005, 0.005, 0.001, 0.001, 0.001, 0.0002).finished());
+  EXPECT_EQ(m.drives.current_loop_bandwidth_hz, 2000.0);
+  EXPECT_EQ(m.drives.compute_delay_cycles, 0);
   EXPECT_FALSE(m.has_force_sensor);
   EXPECT_TRUE(m.can.json.empty());
 }
@@ -166,6 +172,15 @@ TEST(DeviceModelReference, DefaultConstructedModelEqualsTheFile) {
   const DeviceModel file = loadDeviceModel(kReferencePath);
   defaults.name = file.name;
   defaults.description = file.description;
+  // Except the simulated plant's friction and drives: the defaults are the ideal plant the
+  // analytic tests need (docs/device-description.md, "The reference unit's friction and drives").
+  EXPECT_EQ(defaults.friction.viscous, Vec7::Zero().eval());
+  EXPECT_EQ(defaults.friction.coulomb, Vec7::Zero().eval());
+  EXPECT_EQ(defaults.drives.current_loop_bandwidth_hz, 0.0);
+  EXPECT_EQ(defaults.drives.compute_delay_cycles, 0);
+  EXPECT_EQ(file.drives.current_loop_bandwidth_hz, 2000.0);
+  defaults.friction = file.friction;
+  defaults.drives = file.drives;
   expectSameModel(defaults, file);
 }
 
