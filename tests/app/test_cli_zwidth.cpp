@@ -85,7 +85,9 @@ TEST(CliZWidth, ADeviceSweepReportsEveryCurveAndTheProgress) {
   const json doc = json::parse(r.out);
   ASSERT_EQ(doc["curves"].size(), 2u);
   EXPECT_EQ(doc["curves"][1]["source"], "fd-lpf:100");
-  EXPECT_EQ(doc["wall_tests"], 12);
+  // Per point: k_max (stable: done), k_min (unstable: done), else one bisection step.
+  EXPECT_LE(doc["wall_tests"].get<int>(), 12);
+  EXPECT_GE(doc["wall_tests"].get<int>(), 4);
   EXPECT_FALSE(doc["cancelled"].get<bool>());
   EXPECT_EQ(doc["settings"]["rates_hz"], json::array({1000.0}));
   for (const json& c : doc["curves"]) {
