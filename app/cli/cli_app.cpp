@@ -171,6 +171,7 @@ void configureCli(CLI::App& app, CliContext& ctx) {
   registerStreamCommands(app, ctx);
   registerSendWrenchCommands(app, ctx);
   registerTeleopCommands(app, ctx);
+  registerZWidthCommands(app, ctx);
 }
 
 int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {

@@ -133,6 +133,7 @@ void registerCanCommands(CLI::App& app, CliContext& ctx);         // busload, ca
 void registerStreamCommands(CLI::App& app, CliContext& ctx);      // stream-echo
 void registerSendWrenchCommands(CLI::App& app, CliContext& ctx);  // send-wrench
 void registerTeleopCommands(CLI::App& app, CliContext& ctx);      // teleop-bench
+void registerZWidthCommands(CLI::App& app, CliContext& ctx);      // zwidth
 
 // Adds the global options and every subcommand to `app` (what runCli parses; the tests walk
 // its options).

@@ -66,10 +66,10 @@ void checkInertia(const Reader& reader, const std::string& pointer, const Mat3& 
   }
 }
 
-const std::vector<std::string> kTopKeys{"format_version", "name",    "description", "delta",
-                                        "wrist",          "inertia", "gravity",     "joint_limits",
-                                        "encoders",       "motors",  "springs",     "friction",
-                                        "force_sensor",   "can",     "calibration", "commands"};
+const std::vector<std::string> kTopKeys{
+    "format_version", "name",         "description", "delta",    "wrist",   "inertia",
+    "gravity",        "joint_limits", "encoders",    "motors",   "springs", "friction",
+    "force_sensor",   "can",          "calibration", "commands", "drives"};
 
 // The calibration's provenance is kept as JSON, but its stop readings are used again by the
 // calibration's check: they must be what the calibration writes (7 angles), or the check would
@@ -219,6 +219,16 @@ DeviceModel readModel(const Json& doc, const std::string& origin) {
     const ObjectReader f = top.object("friction", {"viscous", "coulomb"});
     m.friction.viscous = toVec(f.numbers<7>("viscous", nonNegative("N·m·s/rad")));
     m.friction.coulomb = toVec(f.numbers<7>("coulomb", nonNegative("N·m")));
+  }
+
+  if (top.has("drives")) {
+    const ObjectReader dr =
+        top.object("drives", {"current_loop_bandwidth_hz", "compute_delay_cycles"});
+    if (dr.has("current_loop_bandwidth_hz"))
+      m.drives.current_loop_bandwidth_hz =
+          dr.number("current_loop_bandwidth_hz", nonNegative("Hz", 1e6));
+    if (dr.has("compute_delay_cycles"))
+      m.drives.compute_delay_cycles = static_cast<int>(dr.integer("compute_delay_cycles", 0, 4));
   }
 
   {
