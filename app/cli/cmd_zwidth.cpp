@@ -17,6 +17,7 @@
 #include "cli_app.hpp"
 #include "hapticon/core/haptics/zwidth.hpp"
 #include "hapticon/core/haptics/zwidth_theory.hpp"
+#include "option_checks.hpp"
 
 namespace hapticon::cli {
 namespace {
@@ -222,9 +223,11 @@ core::ZWidthProgress progressBar(std::ostream& err) {
 void addOptions(CLI::App* sub, ZWidthArgs& a) {
   core::ZWidthSettings& s = a.s;
   sub->add_option("--plant", a.plant, "device (the simulated 7-DoF plant, default) or 1dof");
-  sub->add_option("--mass", s.one_dof.mass, "1dof: mass m [kg]");
-  sub->add_option("--damping", s.one_dof.damping, "1dof: physical damping b [N·s/m]");
-  sub->add_option("--delay-cycles", s.one_dof.delay_cycles, "1dof: whole cycles of delay d");
+  sub->add_option("--mass", s.one_dof.mass, "1dof: mass m [kg]")->check(finiteIn(1e-4, 100.0));
+  sub->add_option("--damping", s.one_dof.damping, "1dof: physical damping b [N·s/m]")
+      ->check(finiteIn(0.0, 1e4));
+  sub->add_option("--delay-cycles", s.one_dof.delay_cycles, "1dof: whole cycles of delay d")
+      ->check(integerIn(0, 16));
   sub->add_option("--sources", a.sources,
                   "Velocity sources, comma-separated (default window,fd-lpf:100,levant,ti-kf,"
                   "nmkf,ekf): window[:W_S], fd-lpf:CUTOFF_HZ, levant, ti-kf, ekf, nmkf "
@@ -232,27 +235,44 @@ void addOptions(CLI::App* sub, ZWidthArgs& a) {
   sub->add_option("--rates", a.rates,
                   "Control rates [Hz], comma-separated (default 1000,2000,4000)");
   sub->add_option("--hands", a.hands, "released and/or grasping (default both; 1dof: released)");
-  sub->add_option("--k-min", s.k_min, "Smallest wall stiffness searched [N/m]");
-  sub->add_option("--k-max", s.k_max, "Largest wall stiffness searched [N/m]");
-  sub->add_option("--b-min", s.b_min, "Smallest virtual damping of the grid [N·s/m]");
-  sub->add_option("--b-max", s.b_max, "Largest virtual damping of the grid [N·s/m]");
-  sub->add_option("--damping-points", s.damping_points, "Points of the log grid of B");
-  sub->add_option("--bisection-steps", s.bisection_steps, "Halvings of the K bracket (log)");
+  sub->add_option("--k-min", s.k_min, "Smallest wall stiffness searched [N/m]")
+      ->check(positiveUpTo(1e7));
+  sub->add_option("--k-max", s.k_max, "Largest wall stiffness searched [N/m]")
+      ->check(positiveUpTo(1e7));
+  sub->add_option("--b-min", s.b_min, "Smallest virtual damping of the grid [N·s/m]")
+      ->check(positiveUpTo(1e4));
+  sub->add_option("--b-max", s.b_max, "Largest virtual damping of the grid [N·s/m]")
+      ->check(positiveUpTo(1e4));
+  sub->add_option("--damping-points", s.damping_points, "Points of the log grid of B")
+      ->check(integerIn(2, 64));
+  sub->add_option("--bisection-steps", s.bisection_steps, "Halvings of the K bracket (log)")
+      ->check(integerIn(1, 40));
   sub->add_option("--max-damping-at", s.damping_search_stiffness,
-                  "Also find the largest stable B at this K [N/m] (0: off)");
-  sub->add_option("--duration", s.duration_s, "One wall test [s] (the last 2 s are judged)");
-  sub->add_option("--start-depth", s.start_depth, "Released: start this deep in the wall [m]");
-  sub->add_option("--preload", s.preload_n, "Released: force along -normal [N]");
+                  "Also find the largest stable B at this K [N/m] (0: off)")
+      ->check(finiteIn(0.0, 1e7));
+  sub->add_option("--duration", s.duration_s, "One wall test [s] (the last 2 s are judged)")
+      ->check(finiteIn(2.0, 60.0));
+  sub->add_option("--start-depth", s.start_depth, "Released: start this deep in the wall [m]")
+      ->check(finiteIn(0.0, 0.02));
+  sub->add_option("--preload", s.preload_n, "Released: force along -normal [N]")
+      ->check(finiteIn(0.0, 10.0));
   sub->add_option("--oscillation-counts", s.oscillation_counts,
-                  "The criterion's threshold [encoder counts at the handle]");
-  sub->add_option("--hand-mass", s.hand.mass, "Grasping hand: mass [kg]");
-  sub->add_option("--hand-stiffness", s.hand.stiffness, "Grasping hand: stiffness [N/m]");
-  sub->add_option("--hand-damping", s.hand.damping, "Grasping hand: damping [N·s/m]");
-  sub->add_option("--push-speed", s.hand.push_speed, "Grasping hand: push-in speed [m/s]");
-  sub->add_option("--hold-force", s.hand.hold_force, "Grasping hand: holding force [N]");
-  sub->add_option("--substep-hz", s.substep_hz, "The 7-DoF plant's RK4 sub-step rate [Hz]");
-  sub->add_option("--seed", s.seed, "Encoder seed (the unit's accuracy error)");
-  sub->add_option("--threads", s.threads, "Worker threads (0: the cores)");
+                  "The criterion's threshold [encoder counts at the handle]")
+      ->check(positiveUpTo(1000.0));
+  sub->add_option("--hand-mass", s.hand.mass, "Grasping hand: mass [kg]")->check(positiveUpTo(5.0));
+  sub->add_option("--hand-stiffness", s.hand.stiffness, "Grasping hand: stiffness [N/m]")
+      ->check(positiveUpTo(1e5));
+  sub->add_option("--hand-damping", s.hand.damping, "Grasping hand: damping [N·s/m]")
+      ->check(finiteIn(0.0, 1e3));
+  sub->add_option("--push-speed", s.hand.push_speed, "Grasping hand: push-in speed [m/s]")
+      ->check(positiveUpTo(1.0));
+  sub->add_option("--hold-force", s.hand.hold_force, "Grasping hand: holding force [N]")
+      ->check(positiveUpTo(10.0));
+  sub->add_option("--substep-hz", s.substep_hz, "The 7-DoF plant's RK4 sub-step rate [Hz]")
+      ->check(positiveUpTo(1e6));
+  sub->add_option("--seed", s.seed, "Encoder seed (the unit's accuracy error)")->check(seedValue());
+  sub->add_option("--threads", s.threads, "Worker threads (0: the cores)")
+      ->check(integerIn(0, 256));
   sub->add_option("--csv", a.csv, "Also write the boundaries as CSV");
   sub->add_option("--backend", a.backend, "sim (default) or canopen (a real device)");
   sub->add_flag("--confirm-hands-off", a.confirm_hands_off,
