@@ -167,6 +167,11 @@ std::array<double, N> ObjectReader::numbers(const std::string& key, const Number
   return reader_.numbers<N>(require(key, expectation), pointer(key), spec);
 }
 
+// The "zwidth" section (device_model_zwidth.cpp): read from the top object into m.zwidth, and
+// written back.
+void readZWidth(const Reader& reader, const ObjectReader& top, DeviceModel& m);
+Json zwidthToJson(const ZWidthBoundary& boundary);
+
 // Parses a description's text; throws DeviceModelError for malformed JSON or a key that
 // appears twice in one object.
 Json parseJson(const std::string& text, const std::string& origin);

@@ -128,6 +128,7 @@ std::string deviceModelToJson(const DeviceModel& model) {
                        {"timeout_ms", c.timeout * 1e3},
                        {"fade_ms", c.fade * 1e3}};
   }
+  if (!model.zwidth.empty()) doc["zwidth"] = detail::zwidthToJson(model.zwidth);
   if (model.can.json.empty()) {
     doc["can"] = nullptr;
   } else {

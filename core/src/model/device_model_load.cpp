@@ -73,7 +73,8 @@ void checkInertia(const Reader& reader, const std::string& pointer, const Mat3& 
 const std::vector<std::string> kTopKeys{"format_version", "name",    "description", "delta",
                                         "wrist",          "inertia", "gravity",     "joint_limits",
                                         "encoders",       "motors",  "springs",     "friction",
-                                        "force_sensor",   "can",     "calibration", "commands"};
+                                        "force_sensor",   "can",     "calibration", "commands",
+                                        "zwidth"};
 
 DeviceModel readModel(const Json& doc, const std::string& origin) {
   const Reader reader(origin);
@@ -235,6 +236,8 @@ DeviceModel readModel(const Json& doc, const std::string& origin) {
     if (c.has("timeout_ms")) x.timeout = c.number("timeout_ms", range(1.0, 1000.0, "ms")) * 1e-3;
     if (c.has("fade_ms")) x.fade = c.number("fade_ms", range(0.25, 10.0, "ms")) * 1e-3;
   }
+
+  readZWidth(reader, top, m);
 
   if (top.has("can")) {
     const Json& can = top.raw("can");

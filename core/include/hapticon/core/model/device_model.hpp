@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "hapticon/core/haptics/zwidth_boundary.hpp"
 #include "hapticon/core/model/types.hpp"
 
 namespace hapticon::core {
@@ -153,6 +154,9 @@ struct DeviceModel {
   CanMapping can;
   CalibrationInfo calibration;
   ExternalCommandLimits commands;
+  // The unit's measured Z-width ("zwidth" section, written by `hapticon-cli zwidth`); empty: not
+  // measured, and renderings use the conservative default (zwidth_boundary.hpp).
+  ZWidthBoundary zwidth;
   bool has_force_sensor = false;
 
   // Unit vector u_i = (cos phi_i, sin phi_i, 0) of arm i, i in {0, 1, 2}; base frame.
