@@ -676,6 +676,9 @@ TEST_F(EngineFixture, OneCycleAllocatesNothing) {
   o.control.spring_mode = SpringMode::Cartesian;
   o.control.cartesian_setpoint = Vec3(0.0, 0.04, 0.25);
   o.control.cartesian_stiffness = 10.0;
+  // Both paths' passivity stages on (the controller acting in a cycle under the guard is
+  // EnginePassivity.* and PassivityFixture.*).
+  o.control.environment_passivity.enabled = true;
   make(o);
   auto a = engine->subscribe();
   auto b = engine->subscribe();

@@ -34,7 +34,22 @@ const char* validate(const ControlParams& p) {
   if (!finite(p.cartesian_setpoint)) return "cartesian_setpoint must be finite [m]";
   if (!finiteNonNegative(p.cartesian_stiffness)) return "cartesian_stiffness must be >= 0 [N/m]";
   if (!finiteNonNegative(p.cartesian_damping)) return "cartesian_damping must be >= 0 [N·s/m]";
+  if (const char* why = validate(p.environment_passivity)) return why;
+  if (const char* why = validate(p.external_passivity)) return why;
   return nullptr;
+}
+
+Vec3 environmentStoredEnergy(const ControlParams& p, const Vec3& x) {
+  Vec3 e = Vec3::Zero();
+  if (p.wall_enabled) {
+    const double d = -p.wall_normal.dot(x - p.wall_point);
+    if (d > 0.0) e += 0.5 * p.wall_stiffness * d * d * p.wall_normal.cwiseProduct(p.wall_normal);
+  }
+  if (p.spring_mode == SpringMode::Cartesian) {
+    const Vec3 s = p.cartesian_setpoint - x;
+    e += 0.5 * p.cartesian_stiffness * s.cwiseProduct(s);
+  }
+  return e;
 }
 
 void ControlLaw::compute(const ControlInput& in, const ControlParams& p, ControlOutput& out) const {
@@ -59,7 +74,8 @@ void ControlLaw::compute(const ControlInput& in, const ControlParams& p, Control
   }
   out.tau += out.tau_gravity;
 
-  const bool external = !in.external_wrench.isZero(0.0);
+  const bool external =
+      !in.external_wrench.isZero(0.0) || !in.environment_correction.isZero(0.0);
   if (p.wall_enabled || p.spring_mode == SpringMode::Cartesian || external) {
     if (in.handle.valid) {
       const Vec3 x = in.handle.pose.position;
@@ -77,6 +93,7 @@ void ControlLaw::compute(const ControlInput& in, const ControlParams& p, Control
       if (p.spring_mode == SpringMode::Cartesian) {
         f += p.cartesian_stiffness * (p.cartesian_setpoint - x) - p.cartesian_damping * v;
       }
+      f += in.environment_correction;
       out.wrench.head<3>() = f;
       out.tau.head<6>() += in.handle.J.transpose() * (out.wrench + in.external_wrench);
     } else if (out.status == KinStatus::Ok) {

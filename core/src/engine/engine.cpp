@@ -341,6 +341,18 @@ EngineStatus Engine::status() {
   s.external_stale = external_stale_.load(std::memory_order_relaxed);
   s.external_timeouts = external_timeouts_.load(std::memory_order_relaxed);
   s.external_active = external_active_.load(std::memory_order_relaxed);
+  const auto passivity = [](const PassivityAtomics& a) {
+    PassivityStatus p;
+    p.enabled = a.enabled.load(std::memory_order_relaxed);
+    p.energy = a.energy.load(std::memory_order_relaxed);
+    p.min_energy = a.min_energy.load(std::memory_order_relaxed);
+    p.dissipated = a.dissipated.load(std::memory_order_relaxed);
+    p.active_cycles = a.active_cycles.load(std::memory_order_relaxed);
+    p.observations = a.observations.load(std::memory_order_relaxed);
+    return p;
+  };
+  s.passivity_environment = passivity(env_passivity_);
+  s.passivity_external = passivity(ext_passivity_);
   return s;
 }
 

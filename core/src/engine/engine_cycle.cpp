@@ -187,6 +187,9 @@ void Engine::cycle(double period, double wake_latency, double wake_time) {
   const bool render_external = state == DeviceState::Enabled && force_enabled_ && have_q_ &&
                                handle_.valid && program_ == nullptr && !estop_pending_;
   external_.step(render_external, cin.external_wrench, cin.external_gripper);
+  const bool render_environment = state == DeviceState::Enabled && force_enabled_ && have_q_ &&
+                                  program_ == nullptr && !estop_pending_;
+  passivityStage(render_environment, render_external, cin);
   control_law_.compute(cin, control_params_, control_out_);
 
   Vec7 tau = Vec7::Zero();
@@ -202,12 +205,13 @@ void Engine::cycle(double period, double wake_latency, double wake_time) {
     if (ps == ProgramState::Done || ps == ProgramState::Aborted) endProgram(nullptr);
   }
 
+  double predicted_scale = 1.0;
   if (predicted) {
     // Linearly toward zero, reaching it in the cycle that would trip: (N + 1 - k) / (N + 1) at
     // the k-th of N tolerated misses (N = 2: 2/3, 1/3, then the fault's zero).
     const int tolerated = safety_.missingTrip() - 1;
-    const double scale = std::max(0.0, 1.0 - static_cast<double>(missing) / (tolerated + 1));
-    tau = tau_hold_ * scale;
+    predicted_scale = std::max(0.0, 1.0 - static_cast<double>(missing) / (tolerated + 1));
+    tau = tau_hold_ * predicted_scale;
   }
 
   // Safety: the first failing check is this cycle's violation.
@@ -250,6 +254,11 @@ void Engine::cycle(double period, double wake_latency, double wake_time) {
     external_timeouts_.store(x.timeouts, std::memory_order_relaxed);
     external_active_.store(x.active, std::memory_order_relaxed);
   }
+  {
+    const bool written = state == DeviceState::Enabled && force_enabled_ && have_q_ &&
+                         program_ == nullptr;
+    holdPassivity(written, written && render_external, predicted_scale, predicted, cin);
+  }
   tau_prev_ = tau;
   if (!predicted) tau_hold_ = tau;
   if (sample_.has_truth) device_.backend().completeTruth(tau, sample_.truth);
@@ -282,6 +291,7 @@ void Engine::cycle(double period, double wake_latency, double wake_time) {
   s.tau_input = tau_input_;
   s.env_wrench = control_out_.wrench;
   s.external = external_.state();
+  publishPassivity(s);
   s.wall_contact = control_out_.wall_contact;
   std::uint8_t mask = 0;
   for (int i = 0; i < kAllJoints; ++i) {

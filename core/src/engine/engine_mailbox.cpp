@@ -216,6 +216,7 @@ void Engine::applyCommand(Command& cmd) {
     }
     case CommandType::SetControlParams:
       control_params_ = cmd.control;
+      environment_changed_ = true;
       ack(cmd, true, "ok");
       return;
     case CommandType::SetSafetyLimits:

@@ -18,6 +18,7 @@
 
 #include <array>
 
+#include "hapticon/core/haptics/passivity.hpp"
 #include "hapticon/core/model/device_model.hpp"
 #include "hapticon/core/model/kinematics.hpp"
 #include "hapticon/core/model/types.hpp"
@@ -44,6 +45,13 @@ struct ControlParams {
   double cartesian_damping = 0.0;          // [N·s/m]
 
   bool saturate = true;  // clamp to the motors' torque limits (tests may turn it off)
+
+  // Time-domain passivity (haptics/passivity.hpp, the engine's passivity stage) per rendering
+  // path: the virtual environment above (the wall and the Cartesian spring; off by default, so
+  // that its force is the closed form) and the external command path (a client on the command
+  // port or the haptic scene; on by default). The observers run either way.
+  PassivityParams environment_passivity{false};
+  PassivityParams external_passivity{true};
 };
 
 // Checks a parameter set; returns nullptr when valid, else a reason (a string literal).
@@ -65,6 +73,9 @@ struct ControlInput {
   // capped and shaped by the engine, and a gripper torque [N·m] (joint 7).
   Vec6 external_wrench = Vec6::Zero();
   double external_gripper = 0.0;
+  // The passivity controller's force on the environment (f [N], base frame): added to the
+  // wall's and the spring's, part of ControlOutput::wrench.
+  Vec3 environment_correction = Vec3::Zero();
 };
 
 struct ControlOutput {
@@ -76,6 +87,12 @@ struct ControlOutput {
   double wall_penetration = 0.0;     // [m], > 0 inside the wall
   KinStatus status = KinStatus::Ok;  // gravity or Jacobian failure -> only joint terms applied
 };
+
+// The energy the virtual environment stores with the handle at x [m], per base axis [J]: the
+// wall's (1/2) k d^2 split as n_i^2 (its force is along n) and the Cartesian spring's
+// (1/2) k (x_set,i - x_i)^2 (zero for what is off): the passivity observer's credit when it
+// starts with the handle already inside.
+Vec3 environmentStoredEnergy(const ControlParams& p, const Vec3& x);
 
 class ControlLaw {
  public:

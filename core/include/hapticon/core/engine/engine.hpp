@@ -139,6 +139,16 @@ struct EstimatorTable {
   std::array<std::string, kMaxComparisonEstimators> comparison;  // empty: slot unused
 };
 
+// One rendering path's passivity since connect (TelemetrySample::passivity_* per cycle).
+struct PassivityStatus {
+  bool enabled = false;            // its controller is on (ControlParams)
+  double energy = 0.0;             // the observed energy now (0 when not observing) [J]
+  double min_energy = 0.0;         // the lowest observed energy of any observation [J]
+  double dissipated = 0.0;         // by the controller, over every observation [J]
+  std::uint64_t active_cycles = 0; // cycles the controller acted
+  std::uint64_t observations = 0;  // observations begun (the path started rendering)
+};
+
 struct EngineStatus {
   bool running = false;  // the worker thread is cycling
   bool free_run = false;
@@ -176,6 +186,9 @@ struct EngineStatus {
   std::uint64_t external_stale = 0;
   std::uint64_t external_timeouts = 0;
   bool external_active = false;
+  // Time-domain passivity per rendering path (the engine's passivity stage).
+  PassivityStatus passivity_environment;  // the control law's wall and Cartesian spring
+  PassivityStatus passivity_external;     // the external command path (clients, the scene)
 };
 
 // A slot's self-tuning and parameters, read when the worker is not running.
@@ -325,6 +338,41 @@ class Engine {
   void computeHandle(const Vec7& q, const Vec7& qd, const Vec7& qdd, bool have_rates);
   void retire(Estimator* e);
   void endProgram(const char* abort_reason);  // nullptr: it finished by itself
+  // The passivity stage (engine_passivity.cpp): one port per rendering path, observed from the
+  // forces held over the last period and the handle's displacement over it; the controllers'
+  // corrections for this period go into the control law's input.
+  struct PassivityPort {
+    PassivityObserver observer;
+    PassivityController controller;
+    bool observing = false;
+    Vec3 held = Vec3::Zero();        // the rendering's force held over the period now ending [N]
+    Vec3 held_pc = Vec3::Zero();     // the controller's part of it [N]
+    Vec3 fresh = Vec3::Zero();       // the last fresh cycle's (a predicted cycle scales them)
+    Vec3 fresh_pc = Vec3::Zero();
+    PassivityCorrection correction;  // this cycle's
+    std::uint64_t resets = 0;
+    std::uint64_t active_before = 0;  // controller cycles of the observations before this one
+    double dissipated_before = 0.0;   // [J], likewise
+    double min_energy = 0.0;          // over every observation [J]
+  };
+  struct PassivityAtomics {
+    std::atomic<bool> enabled{false};
+    std::atomic<double> energy{0.0};
+    std::atomic<double> min_energy{0.0};
+    std::atomic<double> dissipated{0.0};
+    std::atomic<std::uint64_t> active_cycles{0};
+    std::atomic<std::uint64_t> observations{0};
+  };
+  // Inputs of the stage, all of this cycle: whether each path renders (its torque will be
+  // written), the handle, and the external path's shaped force. Output: the corrections, into
+  // cin (the environment's) and cin.external_wrench (the external path's).
+  void passivityStage(bool render_environment, bool render_external, ControlInput& cin);
+  void startPort(PassivityPort& port, const Vec3& stored);
+  // After the write: the forces each path holds over the coming period (zero when nothing was
+  // written; a predicted cycle holds the last fresh ones scaled like its torque).
+  void holdPassivity(bool environment_written, bool external_written, double predicted_scale,
+                     bool predicted, const ControlInput& cin);
+  void publishPassivity(TelemetrySample& s);
   void holdAdaptation();                     // worker: force output holds the self-tuning
   void fillSelfTune(SelfTuneTelemetry& t);   // worker: the primary's, into the telemetry
 
@@ -378,6 +426,12 @@ class Engine {
   bool adapt_with_force_ = false;
   bool self_tune_dirty_ = true;  // the primary's values or pins may have changed
 
+  PassivityPort env_port_;
+  PassivityPort ext_port_;
+  Vec3 passivity_position_ = Vec3::Zero();  // the handle at the last cycle's stage [m]
+  bool have_passivity_position_ = false;
+  bool environment_changed_ = true;  // new control parameters: the environment starts over
+
   ExternalWrenchShaper external_{ExternalCommandLimits{}, 1e-3};  // set up in the constructor
   ExternalWrenchCommand external_cmd_;
 
@@ -402,6 +456,8 @@ class Engine {
   std::atomic<std::uint64_t> external_stale_{0};
   std::atomic<std::uint64_t> external_timeouts_{0};
   std::atomic<bool> external_active_{false};
+  PassivityAtomics env_passivity_;
+  PassivityAtomics ext_passivity_;
   std::atomic<FaultCode> fault_code_{FaultCode::None};
   std::atomic<bool> force_flag_{false};
   std::atomic<double> sim_time_{0.0};

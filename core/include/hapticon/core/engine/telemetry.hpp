@@ -20,6 +20,7 @@
 #include "hapticon/core/engine/external_wrench.hpp"
 #include "hapticon/core/engine/safety.hpp"
 #include "hapticon/core/estimation/estimator.hpp"
+#include "hapticon/core/haptics/passivity.hpp"
 #include "hapticon/core/util/spsc_ring.hpp"
 #include "hapticon/core/model/types.hpp"
 
@@ -114,6 +115,13 @@ struct TelemetrySample {
   // The external wrench command (external_wrench.hpp): demanded, applied (rendered on top of
   // env_wrench), its sender, age and counters.
   ExternalWrenchTelemetry external;
+  // Time-domain passivity of each rendering path this cycle (haptics/passivity.hpp): the energy
+  // that flowed from the handle into it (>= 0: passive), the controller's damping, force and
+  // dissipated power. The environment is the control law's wall and spring (its correction is
+  // in env_wrench); the external path is the command path (its correction is added to
+  // external.applied when rendered).
+  PassivityTelemetry passivity_environment;
+  PassivityTelemetry passivity_external;
   bool wall_contact = false;
   std::uint8_t saturated_mask = 0;  // bit i: joint i clamped to its torque limit
 
