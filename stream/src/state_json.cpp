@@ -50,6 +50,34 @@ class Writer {
     }
     raw("]");
   }
+  void boolean(bool b) { raw(b ? "true" : "false"); }
+  void passivity(const PassivityPacket& x) {
+    raw("{");
+    key("observing");
+    boolean(x.observing);
+    raw(",");
+    key("enabled");
+    boolean(x.enabled);
+    raw(",");
+    key("active");
+    boolean(x.active);
+    raw(",");
+    key("energy");
+    number(x.energy);
+    raw(",");
+    key("energy_axes");
+    array(x.energy_axes);
+    raw(",");
+    key("dissipated");
+    number(x.dissipated);
+    raw(",");
+    key("power");
+    number(x.power);
+    raw(",");
+    key("damping");
+    array(x.damping);
+    raw("}");
+  }
   std::size_t size() const { return static_cast<std::size_t>(p_ - begin_); }
 
  private:
@@ -115,6 +143,30 @@ DecodeResult getObject(const json& o, const char* key, const json*& out) {
   return {};
 }
 
+DecodeResult getBool(const json& o, const char* key, const char* detail, bool& out) {
+  const auto it = o.find(key);
+  if (it == o.end()) return {DecodeError::MissingField, detail};
+  if (!it->is_boolean()) return {DecodeError::WrongType, detail};
+  out = it->get<bool>();
+  return {};
+}
+
+// One path of the optional "passivity" object; `at` names its fields ("passivity.external").
+DecodeResult getPassivity(const json& o, const char* key, const std::array<const char*, 8>& at,
+                          PassivityPacket& out) {
+  const json* x = nullptr;
+  DecodeResult r;
+  if (r = getObject(o, key, x); !r.ok()) return {r.error, at[0]};
+  if (r = getBool(*x, "observing", at[0], out.observing); !r.ok()) return r;
+  if (r = getBool(*x, "enabled", at[1], out.enabled); !r.ok()) return r;
+  if (r = getBool(*x, "active", at[2], out.active); !r.ok()) return r;
+  if (r = getNumber(*x, "energy", at[3], out.energy); !r.ok()) return r;
+  if (r = getArray(*x, "energy_axes", at[4], out.energy_axes); !r.ok()) return r;
+  if (r = getNumber(*x, "dissipated", at[5], out.dissipated); !r.ok()) return r;
+  if (r = getNumber(*x, "power", at[6], out.power); !r.ok()) return r;
+  return getArray(*x, "damping", at[7], out.damping);
+}
+
 }  // namespace
 
 std::size_t encodeJson(const StatePacket& p, JsonBuffer& out) {
@@ -169,6 +221,14 @@ std::size_t encodeJson(const StatePacket& p, JsonBuffer& out) {
   w.key("wrench_applied");
   w.array(p.wrench_applied);
   w.raw(",");
+  w.key("passivity");
+  w.raw("{");
+  w.key("environment");
+  w.passivity(p.passivity_environment);
+  w.raw(",");
+  w.key("external");
+  w.passivity(p.passivity_external);
+  w.raw("},");
   w.key("cycle");
   w.integer(p.cycle);
   w.raw(",");
@@ -241,6 +301,27 @@ DecodeResult decodeJson(std::string_view text, StatePacket& out) {
   if (r = getObject(doc, "gripper", gripper); !r.ok()) return r;
   if (r = getNumber(*gripper, "angle", "gripper.angle", p.gripper_angle); !r.ok()) return r;
   if (r = getNumber(*gripper, "rate", "gripper.rate", p.gripper_rate); !r.ok()) return r;
+  // Optional: a sender from before the passivity observers has no "passivity" key.
+  if (doc.contains("passivity")) {
+    const json* pass = nullptr;
+    if (r = getObject(doc, "passivity", pass); !r.ok()) return r;
+    if (r = getPassivity(*pass, "environment",
+                         {"passivity.environment", "passivity.environment.enabled",
+                          "passivity.environment.active", "passivity.environment.energy",
+                          "passivity.environment.energy_axes", "passivity.environment.dissipated",
+                          "passivity.environment.power", "passivity.environment.damping"},
+                         p.passivity_environment);
+        !r.ok())
+      return r;
+    if (r = getPassivity(*pass, "external",
+                         {"passivity.external", "passivity.external.enabled",
+                          "passivity.external.active", "passivity.external.energy",
+                          "passivity.external.energy_axes", "passivity.external.dissipated",
+                          "passivity.external.power", "passivity.external.damping"},
+                         p.passivity_external);
+        !r.ok())
+      return r;
+  }
   out = p;
   return {};
 }

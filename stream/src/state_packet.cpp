@@ -53,8 +53,21 @@ void makeStatePacket(const core::TelemetrySample& s, std::uint64_t seq, StatePac
   copy(out.acceleration, s.handle_accel.head<3>());
   out.gripper_angle = s.primary.q(core::kAllJoints - 1);
   out.gripper_rate = s.primary.qd(core::kAllJoints - 1);
+  const auto passivity = [](const core::PassivityTelemetry& t, PassivityPacket& o) {
+    o.observing = t.observing;
+    o.enabled = t.enabled;
+    o.active = t.active;
+    o.energy = t.energy_total;
+    copy(o.energy_axes, t.energy);
+    o.dissipated = t.dissipated_total;
+    o.power = t.power;
+    copy(o.damping, t.damping);
+  };
+  passivity(s.passivity_environment, out.passivity_environment);
+  passivity(s.passivity_external, out.passivity_external);
   if (applied) {
-    const core::Vec6 w = s.env_wrench + s.external.applied;
+    core::Vec6 w = s.env_wrench + s.external.applied;
+    if (s.external.active) w.head<3>() += s.passivity_external.correction;
     copy(out.wrench_applied, w);
   } else {
     out.wrench_applied.fill(0.0);

@@ -7,6 +7,7 @@
 
 #include <bit>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <nlohmann/json.hpp>
@@ -165,7 +166,17 @@ TEST(StatePacket, BinaryRoundTripKeepsEveryBitIncludingNonFinite) {
 }
 
 TEST(StatePacket, JsonReadsBackAsTheSampleFieldByField) {
-  const core::TelemetrySample s = test::sampleTelemetry(8);
+  core::TelemetrySample s = test::sampleTelemetry(8);
+  s.passivity_external.observing = true;
+  s.passivity_external.enabled = true;
+  s.passivity_external.active = true;
+  s.passivity_external.energy = core::Vec3(1e-4, -2e-4, 3.5e-5);
+  s.passivity_external.energy_total = s.passivity_external.energy.sum();
+  s.passivity_external.dissipated_total = 7.25e-4;
+  s.passivity_external.power = 0.0125;
+  s.passivity_external.damping = core::Vec3(0.0, 12.5, 0.0);
+  s.passivity_environment.observing = true;
+  s.passivity_environment.energy_total = 0.0045;
   StatePacket p;
   makeStatePacket(s, 77, p);
   JsonBuffer buf;
@@ -202,14 +213,43 @@ TEST(StatePacket, JsonReadsBackAsTheSampleFieldByField) {
   EXPECT_EQ(j["gripper"]["angle"].get<double>(), s.primary.q(6));
   EXPECT_EQ(j["gripper"]["rate"].get<double>(), s.primary.qd(6));
   expectArray(j["wrench_applied"], s.env_wrench, "wrench_applied");
+  const json& pe = j["passivity"]["external"];
+  EXPECT_TRUE(pe["observing"].get<bool>());
+  EXPECT_TRUE(pe["enabled"].get<bool>());
+  EXPECT_TRUE(pe["active"].get<bool>());
+  EXPECT_EQ(pe["energy"].get<double>(), s.passivity_external.energy_total);
+  expectArray(pe["energy_axes"], s.passivity_external.energy, "energy_axes");
+  EXPECT_EQ(pe["dissipated"].get<double>(), 7.25e-4);
+  EXPECT_EQ(pe["power"].get<double>(), 0.0125);
+  expectArray(pe["damping"], s.passivity_external.damping, "damping");
+  EXPECT_EQ(pe.size(), 8u);
+  EXPECT_EQ(j["passivity"]["environment"]["energy"].get<double>(), 0.0045);
+  EXPECT_FALSE(j["passivity"]["environment"]["enabled"].get<bool>());
+  EXPECT_EQ(j["passivity"].size(), 2u);
   // Nothing but the documented keys.
-  EXPECT_EQ(j.size(), 15u);
+  EXPECT_EQ(j.size(), 16u);
   EXPECT_EQ(h.size(), 5u);
   EXPECT_EQ(j["gripper"].size(), 2u);
 
   StatePacket back;
   ASSERT_TRUE(decodeJson(std::string_view(buf.data(), n), back).ok());
   EXPECT_EQ(back, p);
+
+  // A packet without "passivity" (an older sender) still decodes, with zeros there; a malformed
+  // one is refused with the field.
+  json older = json::parse(std::string(buf.data(), n));
+  older.erase("passivity");
+  StatePacket from_older;
+  ASSERT_TRUE(decodeJson(older.dump(), from_older).ok());
+  EXPECT_EQ(from_older.passivity_external, PassivityPacket{});
+  json bad = json::parse(std::string(buf.data(), n));
+  bad["passivity"]["external"]["energy_axes"] = json::array({1, 2});
+  const DecodeResult r = decodeJson(bad.dump(), from_older);
+  EXPECT_EQ(r.error, DecodeError::WrongLength);
+  EXPECT_STREQ(r.detail, "passivity.external.energy_axes");
+  bad = json::parse(std::string(buf.data(), n));
+  bad["passivity"]["environment"]["active"] = 1;
+  EXPECT_EQ(decodeJson(bad.dump(), from_older).error, DecodeError::WrongType);
 }
 
 TEST(StatePacket, JsonWritesNonFiniteAsNullAndTheLongestPacketFits) {
@@ -225,9 +265,15 @@ TEST(StatePacket, JsonWritesNonFiniteAsNullAndTheLongestPacketFits) {
   fill(p.q), fill(p.qd), fill(p.qdd), fill(p.position), fill(p.quaternion), fill(p.velocity);
   fill(p.angular_velocity), fill(p.acceleration), fill(p.wrench_applied);
   p.t = p.t_mono = p.gripper_angle = p.gripper_rate = longest;
+  for (PassivityPacket* x : {&p.passivity_environment, &p.passivity_external}) {
+    x->observing = x->enabled = x->active = true;
+    x->energy = x->dissipated = x->power = longest;
+    fill(x->energy_axes), fill(x->damping);
+  }
   JsonBuffer buf;
   const std::size_t n = encodeJson(p, buf);
-  EXPECT_LT(n, 1600u);
+  EXPECT_LT(n, 2300u);  // docs/streams.md: at most about 2.2 kB
+  std::printf("longest JSON packet: %zu bytes\n", n);
   StatePacket back;
   ASSERT_TRUE(decodeJson(std::string_view(buf.data(), n), back).ok());
   EXPECT_EQ(back, p);

@@ -4,7 +4,8 @@
 // its two encodings (docs/streams.md specifies both byte by byte):
 //   - JSON: one object per datagram, {"t", "seq", "state", "valid", "q", "qd", "qdd", "handle":
 //     {"position", "quaternion", "velocity", "angular_velocity", "acceleration"}, "gripper":
-//     {"angle", "rate"}, "wrench_applied", "cycle", "t_mono", "fault", "flags", "version"},
+//     {"angle", "rate"}, "wrench_applied", "passivity": {"environment", "external"}, "cycle",
+//     "t_mono", "fault", "flags", "version"},
 //     numbers in the shortest form that reads back to the same double, a non-finite one as null;
 //   - binary: kBinaryPacketSize bytes, little-endian, magic "HPTS", version, size, then fixed
 //     fields at fixed offsets (kBinaryOffset* below).
@@ -29,7 +30,7 @@ namespace hapticon::stream {
 inline constexpr std::uint16_t kStatePacketVersion = 1;
 inline constexpr std::array<std::uint8_t, 4> kBinaryMagic{'H', 'P', 'T', 'S'};
 inline constexpr std::size_t kBinaryPacketSize = 408;
-// The longest JSON packet the decoder accepts [bytes]; the encoder writes at most about 1.6 kB
+// The longest JSON packet the decoder accepts [bytes]; the encoder writes at most about 2.2 kB
 // (tests/stream: the longest numbers in every field).
 inline constexpr std::size_t kMaxJsonPacketSize = 4096;
 // Room for one encoded JSON packet (kMaxJsonPacketSize).
@@ -74,6 +75,19 @@ enum StateFlag : std::uint16_t {
 };
 inline constexpr std::uint16_t kKnownFlags = 0x01FF;
 
+// One rendering path's time-domain passivity in a packet (core::PassivityTelemetry, JSON only).
+struct PassivityPacket {
+  bool observing = false;                 // the path renders and is observed
+  bool enabled = false;                   // its controller is on
+  bool active = false;                    // the controller acts this cycle
+  double energy = 0.0;                    // observed energy, total [J] (>= 0: passive)
+  std::array<double, 3> energy_axes{};    // per base axis [J]
+  double dissipated = 0.0;                // by the controller since the observation began [J]
+  double power = 0.0;                     // the controller's dissipated power this cycle [W]
+  std::array<double, 3> damping{};        // its damping per axis this cycle [N·s/m]
+  bool operator==(const PassivityPacket&) const = default;
+};
+
 struct StatePacket {
   std::uint64_t seq = 0;             // datagram number of this stream, from 0
   std::uint64_t cycle = 0;           // engine cycle of the sample
@@ -93,6 +107,10 @@ struct StatePacket {
   double gripper_angle = 0.0;                    // q7 [rad]
   double gripper_rate = 0.0;                     // qd7 [rad/s]
   std::array<double, 6> wrench_applied{};        // (f [N]; n [N·m]) at the handle, base frame
+  // JSON only ("passivity": {"environment", "external"}); zero from a binary packet or a JSON
+  // packet without the key (an older sender).
+  PassivityPacket passivity_environment;  // the control law's wall and Cartesian spring
+  PassivityPacket passivity_external;     // the external command path (clients, the scene)
 
   bool valid() const { return (flags & kFlagEstimateValid) != 0; }
   bool operator==(const StatePacket&) const = default;
