@@ -53,7 +53,14 @@ struct RunOptions {
   CommandOptions command;  // --command (uses --allow-remote too)
   DdsCliOptions dds;       // --dds-domain, --dds-config (--stream dds, --command dds)
   SceneOptions scene;      // --scene, --scene-param
+  std::string passivity = "on";  // --passivity: the command path's passivity controller
 };
+
+nlohmann::json passivityJson(const core::PassivityStatus& p) {
+  return {{"enabled", p.enabled},          {"energy_j", p.energy},
+          {"min_energy_j", p.min_energy},  {"dissipated_j", p.dissipated},
+          {"active_cycles", p.active_cycles}, {"observations", p.observations}};
+}
 
 // The soft joint spring of --enable-force. Joints 1-6: 1 N*m/rad, 0.02 N*m*s/rad (damping rate
 // D/J of about 20 1/s on the reference wrist). The gripper, a fiftieth of a wrist joint's inertia
@@ -213,6 +220,9 @@ void runEngine(CliContext& ctx, const RunOptions& given) {
   eo.max_cycles = o.backend == "replay" && !o.duration_given ? 0 : cycles;
   eo.stop_at_device_end = true;
   eo.adapt_with_force = o.adapt_with_force;
+  if (o.passivity != "on" && o.passivity != "off")
+    throw CliError("run: --passivity: expected on or off, got '" + o.passivity + "'");
+  eo.control.external_passivity.enabled = o.passivity == "on";
   if (o.enable_force && dev->simulated() && o.backend == "sim") {
     // Gravity compensation plus a soft joint spring holding the scenario's initial pose.
     eo.control.spring_mode = core::SpringMode::Joint;
@@ -327,6 +337,9 @@ void runEngine(CliContext& ctx, const RunOptions& given) {
                               {"stale", st.external_stale},
                               {"timeouts", st.external_timeouts},
                               {"active", st.external_active}};
+  // Time-domain passivity per rendering path (docs/haptics.md, "Passivity that adapts").
+  doc["passivity"] = {{"environment", passivityJson(st.passivity_environment)},
+                      {"external", passivityJson(st.passivity_external)}};
   doc["sim_time_s"] = st.sim_time;
   doc["wall_time_s"] = wall_s;
   doc["realtime_factor"] = wall_s > 0.0 ? (double(st.cycles) / o.rate_hz) / wall_s : 0.0;
@@ -433,7 +446,8 @@ void registerRunCommands(CLI::App& app, CliContext& ctx) {
       "\"faults\": [...], \"missed_samples\": {\"total\", \"per_10k_cycles\", \"late_used\", "
       "\"longest_gap_cycles\", \"longest_gap_s\", \"tolerated\"}, \"final_state\", \"self_tune\": "
       "{\"tunes\", \"late\", \"skipped\", "
-      "\"last_tune_t\", \"held\", \"values\", ...}, ...}.\n"
+      "\"last_tune_t\", \"held\", \"values\", ...}, \"passivity\": {\"environment\", \"external\"}, "
+      "...}.\n"
       "Deadline miss: a cycle whose compute time exceeds the period, or that woke more than one "
       "period late. Jitter: |period - 1/rate| between consecutive wake-ups.");
   sub->add_option(
@@ -469,6 +483,9 @@ void registerRunCommands(CLI::App& app, CliContext& ctx) {
                 "Let the estimators' self-tuning adapt while force output is on (default: held "
                 "at their values while it is, since the control law's damping uses the "
                 "estimates)");
+  sub->add_option("--passivity", o->passivity,
+                  "The command path's time-domain passivity controller (the scene and --command): "
+                  "on (default) or off; its observer runs either way (docs/haptics.md)");
   sub->add_flag("--no-realtime", o->no_realtime, "Do not request SCHED_FIFO or mlockall");
   sub->add_option("--priority", o->priority, "SCHED_FIFO priority, 1 to 99");
   sub->add_option("--spin-us", o->spin_us,
