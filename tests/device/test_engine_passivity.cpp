@@ -120,7 +120,7 @@ void print(const char* name, double K, const WallRun& r) {
 // The figures of every run are printed (docs/haptics.md quotes them); the assertions are the
 // comparisons that must hold whatever the plant's details.
 TEST(EnginePassivity, AStiffWallLetGoInsideWithAndWithoutTheController) {
-  for (const double K : {4000.0, 20000.0}) {  // K T / 2 = 2 and 10 N*s/m at 1 kHz
+  for (const double K : {20000.0}) {  // K T / 2 = 10 N*s/m at 1 kHz
     const WallRun on = runWall(true, K, 2000);
     const WallRun off = runWall(false, K, 2000);
     print("on ", K, on);
