@@ -79,7 +79,10 @@ TEST_F(StreamerFixture, EveryCycleArrivesInOrderWithTheTelemetryOfItsCycle) {
     const StatePacket j = next(json_rx);
     const StatePacket bin = next(bin_rx);
     ASSERT_EQ(j, want) << "json, cycle " << k;
-    ASSERT_EQ(bin, want) << "bin, cycle " << k;
+    StatePacket want_bin = want;  // the binary packet does not carry the passivity
+    want_bin.passivity_environment = PassivityPacket{};
+    want_bin.passivity_external = PassivityPacket{};
+    ASSERT_EQ(bin, want_bin) << "bin, cycle " << k;
     if (k % 4 == 0) {
       const StatePacket d = next(slow_rx);
       EXPECT_EQ(d.seq, std::uint64_t(k / 4));
