@@ -129,6 +129,7 @@ std::string deviceModelToJson(const DeviceModel& model) {
         {"force_rate_n_per_s", c.force_rate}, {"torque_rate_nm_per_s", c.torque_rate},
         {"timeout_ms", c.timeout * 1e3},      {"fade_ms", c.fade * 1e3}};
   }
+  if (!model.zwidth.empty()) doc["zwidth"] = detail::zwidthToJson(model.zwidth);
   if (model.can.json.empty()) {
     doc["can"] = nullptr;
   } else {

@@ -69,7 +69,7 @@ void checkInertia(const Reader& reader, const std::string& pointer, const Mat3& 
 const std::vector<std::string> kTopKeys{
     "format_version", "name",         "description", "delta",    "wrist",   "inertia",
     "gravity",        "joint_limits", "encoders",    "motors",   "springs", "friction",
-    "force_sensor",   "can",          "calibration", "commands", "drives"};
+    "force_sensor",   "can",          "calibration", "commands", "drives",  "zwidth"};
 
 // The calibration's provenance is kept as JSON, but its stop readings are used again by the
 // calibration's check: they must be what the calibration writes (7 angles), or the check would
@@ -255,6 +255,8 @@ DeviceModel readModel(const Json& doc, const std::string& origin) {
     if (c.has("timeout_ms")) x.timeout = c.number("timeout_ms", range(1.0, 1000.0, "ms")) * 1e-3;
     if (c.has("fade_ms")) x.fade = c.number("fade_ms", range(0.25, 10.0, "ms")) * 1e-3;
   }
+
+  readZWidth(reader, top, m);
 
   if (top.has("can")) {
     const Json& can = top.raw("can");
