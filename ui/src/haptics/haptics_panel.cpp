@@ -16,7 +16,9 @@
 #include <cmath>
 
 #include "hapticon/stream/state_packet.hpp"
+#include "hapticon/ui/haptics/energy_strip.hpp"
 #include "hapticon/ui/haptics/haptics_controller.hpp"
+#include "hapticon/ui/haptics/zwidth_box.hpp"
 #include "hapticon/ui/session/engine_controller.hpp"
 #include "hapticon/ui/shell/main_window.hpp"
 #include "hapticon/ui/shell/style.hpp"
@@ -158,7 +160,14 @@ HapticsPanel::HapticsPanel(EngineController& controller, HapticsController& hapt
   scroll->setWidgetResizable(true);
   scroll->setFrameShape(QFrame::NoFrame);
   scroll->setMinimumWidth(form_host->sizeHint().width() + 24);
-  outer->addWidget(scroll, 3);
+  auto* left_column = new QVBoxLayout;
+  left_column->addWidget(scroll, 1);
+  auto* energy_box = new QGroupBox(QStringLiteral("Energy at the handle (passivity)"), this);
+  auto* energy_layout = new QVBoxLayout(energy_box);
+  energy_ = new EnergyStrip(energy_box);
+  energy_layout->addWidget(energy_);
+  left_column->addWidget(energy_box);
+  outer->addLayout(left_column, 3);
 
   // Right: live.
   auto* right = new QVBoxLayout;
@@ -199,7 +208,8 @@ HapticsPanel::HapticsPanel(EngineController& controller, HapticsController& hapt
   help->setWordWrap(true);
   help->setTextFormat(Qt::RichText);
   right->addWidget(help);
-  right->addStretch(1);
+  zwidth_ = new ZWidthBox(controller_, haptics_, this);
+  right->addWidget(zwidth_, 1);
   outer->addLayout(right, 2);
 
   loadForm(haptics_.scene());

@@ -5,7 +5,9 @@
 // from the handle's position when the scene was switched on; stiffness in N/m, damping in
 // N·s/m), the force clamp, and "Place at handle". A live read-out shows the scene's force, the
 // penetrations, who holds the command slot, the commands' latency and the passivity budget in
-// use; a note says when force output is off (nothing is felt until "Enable force").
+// use; a note says when force output is off (nothing is felt until "Enable force"). Under the
+// form, the energy strip (EnergyStrip: the passivity observer's energy and the controller's
+// dissipated power); on the right under the read-out, the Z-width view (ZWidthBox).
 //
 // Threads: GUI thread only; the HapticsController does the work.
 
@@ -21,9 +23,11 @@ class QPushButton;
 
 namespace hapticon::ui {
 
+class EnergyStrip;
 class EngineController;
 class HapticsController;
 class MainWindow;
+class ZWidthBox;
 
 class HapticsPanel : public QWidget {
   Q_OBJECT
@@ -49,6 +53,8 @@ class HapticsPanel : public QWidget {
   QLabel* ownerLabel() const { return owner_; }
   QLabel* forceLabel() const { return force_; }
   QLabel* message() const { return message_; }
+  ZWidthBox* zwidth() const { return zwidth_; }
+  EnergyStrip* energyStrip() const { return energy_; }
 
  private:
   void loadForm(const core::HapticScene& s);
@@ -85,6 +91,8 @@ class HapticsPanel : public QWidget {
   QLabel* posted_ = nullptr;
   QLabel* latency_ = nullptr;
   QLabel* budget_ = nullptr;
+  ZWidthBox* zwidth_ = nullptr;
+  EnergyStrip* energy_ = nullptr;
 };
 
 // Registers the Haptics tab on `window` for `controller`.
