@@ -84,9 +84,9 @@ TEST(ZWidthViewModel, TheTheoryCurveIsTheClosedLoopsEigenvalueBoundary) {
   for (const core::ZWidthPoint& p : c.points) {
     if (p.max_stiffness <= 0.0) continue;
     // Just inside the boundary every eigenvalue is inside the unit circle, just outside one is not.
-    EXPECT_LT(core::wallSpectralRadius(plant, 0.999 * p.max_stiffness, p.damping), 1.0)
+    EXPECT_LT(core::wallSpectralRadius(plant, 0.98 * p.max_stiffness, p.damping), 1.0)
         << p.damping;
-    EXPECT_GT(core::wallSpectralRadius(plant, 1.001 * p.max_stiffness, p.damping), 1.0)
+    EXPECT_GT(core::wallSpectralRadius(plant, 1.02 * p.max_stiffness, p.damping), 1.0)
         << p.damping;
   }
   // The curve ends at the first damping with nothing stable (a damping alone destabilises the

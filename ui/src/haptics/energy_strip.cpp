@@ -59,12 +59,13 @@ void EnergyStrip::paintEvent(QPaintEvent*) {
   const double left = fm.horizontalAdvance(QStringLiteral("\u22120.000")) + 10;
   const double axis = fm.height() + 6;
   const double h = (height() - axis - 4) / 2.0;
-  const QRectF top(left, 2, width() - left - 8, h - 2);
-  const QRectF bottom(left, h + 2, width() - left - 8, h - 2);
+  const double right = fm.horizontalAdvance(QStringLiteral("now")) / 2.0 + 4;
+  const QRectF top(left, 2, width() - left - right, h - 2);
+  const QRectF bottom(left, h + 2, width() - left - right, h - 2);
   drawPanel(p, top, data_.energy_mj, QStringLiteral("Observer energy"), QStringLiteral("mJ"),
             palette::kUpperArm);
-  drawPanel(p, bottom, data_.power_mw, QStringLiteral("Controller dissipation"),
-            QStringLiteral("mW"), palette::kForearm);
+  drawPanel(p, bottom, data_.power_mw, QStringLiteral("Dissipated power"), QStringLiteral("mW"),
+            palette::kForearm);
   // The time axis under both panels: seconds before now.
   p.setPen(palette::kAxis);
   const int ticks = std::max(1, int(std::floor(data_.window_s)));

@@ -146,12 +146,12 @@ void ZWidthBox::onFinished(bool cancelled) {
       break;
     }
   refreshMeasure();
-  note_->setText(
-      (cancelled_ ? QStringLiteral("Cancelled after %1 wall tests: the searches that finished are "
-                                   "drawn (%2 s).")
-                  : QStringLiteral("Measured: %1 wall tests in %2 s."))
-          .arg(last_.wall_tests)
-          .arg(last_.wall_clock_s, 0, 'f', 1));
+  note_->setText((cancelled_
+                      ? QStringLiteral("Cancelled after %1 wall tests (%2 s): the searches that "
+                                       "finished are drawn.")
+                      : QStringLiteral("Measured: %1 wall tests in %2 s."))
+                     .arg(last_.wall_tests)
+                     .arg(last_.wall_clock_s, 0, 'f', 1));
   refresh();
 }
 

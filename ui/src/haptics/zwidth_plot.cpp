@@ -95,7 +95,8 @@ void ZWidthPlot::fitAxes() {
   if (b_max <= 0.0) b_min = 0.1, b_max = 100.0;
   if (k_max <= 0.0) k_min = 100.0, k_max = 1e4;
   decadeRange(b_min, b_max, b_lo_, b_hi_, 3);
-  decadeRange(k_min, k_max, k_lo_, k_hi_, 2);
+  // Below 1 N/m a wall is not felt: the axis stops there (lower values are drawn on it).
+  decadeRange(std::max(k_min, 1.0), std::max(k_max, 10.0), k_lo_, k_hi_, 2);
 }
 
 QPointF ZWidthPlot::toPixel(double damping, double stiffness) const {
@@ -113,7 +114,7 @@ void ZWidthPlot::paintEvent(QPaintEvent*) {
   p.setRenderHint(QPainter::Antialiasing);
   const QFontMetrics fm(font());
   const double left = fm.horizontalAdvance(QStringLiteral("100000")) + fm.height() + 10;
-  const double bottom = 2.2 * fm.height() + 8;
+  const double bottom = 2.2 * fm.height() + 10 + legendHeight(width() - 12.0);
   area_ =
       QRectF(left, 8, std::max(10.0, width() - left - 12), std::max(10.0, height() - bottom - 8));
   drawAxes(p);
@@ -216,13 +217,8 @@ void ZWidthPlot::drawElements(QPainter& p) const {
   }
 }
 
-void ZWidthPlot::drawLegend(QPainter& p) const {
-  struct Entry {
-    QPen pen;
-    int marker;  // 0 line, 1 inside, 2 outside
-    QString text;
-  };
-  std::vector<Entry> entries;
+std::vector<ZWidthPlot::LegendEntry> ZWidthPlot::legend() const {
+  std::vector<LegendEntry> entries;
   int measured = 0;
   for (const ZWidthPlotCurve& c : data_.curves) {
     entries.push_back({curvePen(c, measured), 0, QString::fromStdString(c.label)});
@@ -235,20 +231,43 @@ void ZWidthPlot::drawLegend(QPainter& p) const {
     entries.push_back({QPen(palette::kOk), 1, QStringLiteral("element within the limit")});
   if (any_out)
     entries.push_back({QPen(palette::kError), 2, QStringLiteral("element beyond the limit")});
-  if (entries.empty()) return;
+  return entries;
+}
+
+// Entries flow left to right in rows under the axis title; returns the rows' total height.
+double ZWidthPlot::legendHeight(double avail) const {
+  return layoutLegend(avail, nullptr);
+}
+
+double ZWidthPlot::layoutLegend(double avail, std::vector<QPointF>* at) const {
   const QFontMetrics fm(font());
-  int text_w = 0;
-  for (const Entry& e : entries)
-    text_w = std::max(text_w, fm.horizontalAdvance(e.text));
-  const double row = fm.height() + 2, swatch = 26;
-  const QRectF box(area_.right() - text_w - swatch - 18, area_.top() + 6, text_w + swatch + 12,
-                   row * double(entries.size()) + 8);
-  p.setPen(QPen(palette::kGrid.darker(130), 1));
-  p.setBrush(QColor(255, 255, 255, 225));
-  p.drawRect(box);
-  double y = box.top() + 4 + row / 2.0;
-  for (const Entry& e : entries) {
-    const QPointF a(box.left() + 6, y), b(box.left() + 6 + swatch - 6, y);
+  const double row = fm.height() + 3, swatch = 24, gap = 14;
+  double x = 0.0, y = 0.0;
+  bool first = true;
+  for (const LegendEntry& e : legend()) {
+    const double w = swatch + 4 + fm.horizontalAdvance(e.text);
+    if (!first && x + w > avail) {
+      x = 0.0;
+      y += row;
+    }
+    if (at != nullptr) at->push_back({x, y});
+    x += w + gap;
+    first = false;
+  }
+  return first ? 0.0 : y + row;
+}
+
+void ZWidthPlot::drawLegend(QPainter& p) const {
+  const std::vector<LegendEntry> entries = legend();
+  std::vector<QPointF> at;
+  const double left = 6.0;
+  const double h = layoutLegend(width() - 2 * left, &at);
+  const QFontMetrics fm(font());
+  const double top = height() - h - 2, row = fm.height() + 3, swatch = 24;
+  for (std::size_t i = 0; i < entries.size(); ++i) {
+    const LegendEntry& e = entries[i];
+    const double y = top + at[i].y() + row / 2.0;
+    const QPointF a(left + at[i].x(), y), b(left + at[i].x() + swatch, y);
     if (e.marker == 0) {
       p.setPen(e.pen);
       p.drawLine(a, b);
@@ -262,8 +281,7 @@ void ZWidthPlot::drawLegend(QPainter& p) const {
       p.drawEllipse((a + b) / 2.0, 5, 5);
     }
     p.setPen(palette::kAxis);
-    p.drawText(QPointF(box.left() + swatch + 6, y + fm.ascent() / 2.0 - 1), e.text);
-    y += row;
+    p.drawText(QPointF(b.x() + 4, y + fm.ascent() / 2.0 - 1), e.text);
   }
 }
 
