@@ -3,7 +3,8 @@
 // on (2 mm into it, 1500 N/m) makes the engine apply, one cycle later, exactly the wall's closed
 // form k d at the handle position of the sample before (TelemetrySample::external); the tab says
 // who owns the command slot and when force output is off; a combination beyond the passivity
-// budget is refused with its reason; switching off frees the slot.
+// budget is refused with its reason; switching off frees the slot. The energy strip shows the
+// command path's observer energy once the scene renders (not observed while force is off).
 
 #include <gtest/gtest.h>
 
@@ -11,9 +12,11 @@
 #include <QDoubleSpinBox>
 #include <QLabel>
 #include <QTest>
+#include <cmath>
 #include <string>
 
 #include "hapticon/core/model/device_model.hpp"
+#include "hapticon/ui/haptics/energy_strip.hpp"
 #include "hapticon/ui/haptics/haptics_controller.hpp"
 #include "hapticon/ui/haptics/haptics_panel.hpp"
 #include "hapticon/ui/session/device_session.hpp"
@@ -24,7 +27,9 @@
 namespace hapticon::ui {
 namespace {
 
-ConnectionSettings stepped() { return test::steppedStaticSim(); }
+ConnectionSettings stepped() {
+  return test::steppedStaticSim();
+}
 
 class HapticsTab : public ::testing::Test {
  protected:
@@ -43,6 +48,8 @@ TEST_F(HapticsTab, TheWallSwitchedOnWithForceAppliesItsClosedFormAtTheHandle) {
   ASSERT_EQ(controller.connectDevice(stepped()), QString());
   controller.runCycles(3);
   controller.refreshStatus();
+  controller.drain();
+  EXPECT_TRUE(std::isnan(panel.energyStrip()->latestEnergy()));  // force off: not observed
   EXPECT_NE(
       panel.forceNote()->text().indexOf(QStringLiteral("Force output is off: nothing is "
                                                        "felt until \u201cEnable force\u201d")),
@@ -95,6 +102,19 @@ TEST_F(HapticsTab, TheWallSwitchedOnWithForceAppliesItsClosedFormAtTheHandle) {
   }
   EXPECT_GE(checked, 39);
   EXPECT_GE(settled, 1);  // a force above 0.5 N was applied in full (after the rate limit)
+
+  // The energy strip: the command path's observer energy and dissipated power from the history,
+  // in mJ and mW, its newest values the latest sample's.
+  controller.drain();
+  const core::PassivityTelemetry& pc = controller.latest().passivity_external;
+  ASSERT_TRUE(pc.observing);
+  ASSERT_TRUE(std::isfinite(panel.energyStrip()->latestEnergy()));
+  EXPECT_NEAR(panel.energyStrip()->latestEnergy(), pc.energy_total * 1e3,
+              1e-6 * std::max(1.0, std::abs(pc.energy_total * 1e3)));
+  EXPECT_NEAR(panel.energyStrip()->latestPower(), pc.power * 1e3,
+              1e-6 * std::max(1.0, std::abs(pc.power * 1e3)));
+  EXPECT_GT(panel.energyStrip()->data().t.size(), 30u);
+  EXPECT_EQ(panel.energyStrip()->data().t.back(), 0.0);
   EXPECT_EQ(panel.ownerLabel()->text(), QStringLiteral("scene (this tab)"));
   EXPECT_NE(panel.forceLabel()->text().indexOf(QStringLiteral(" N, |f| ")), -1)
       << panel.forceLabel()->text().toStdString();

@@ -231,7 +231,30 @@ HapticsPanel::HapticsPanel(EngineController& controller, HapticsController& hapt
     refreshReadout();
   });
   connect(&controller_, &EngineController::statusChanged, this, &HapticsPanel::refreshReadout);
+  connect(&controller_, &EngineController::telemetryUpdated, this, &HapticsPanel::refreshEnergy);
   refreshReadout();
+  refreshEnergy();
+}
+
+void HapticsPanel::refreshEnergy() {
+  // The scene's command path (the history's path 1), the last few seconds, J and W as mJ and mW.
+  constexpr double kWindowS = 5.0;
+  const TelemetryHistory& h = controller_.history();
+  EnergyStripData d;
+  d.window_s = kWindowS;
+  if (!h.empty()) {
+    const double now = h.newestTime();
+    std::vector<double> t;
+    h.copy({Quantity::PassivityEnergy, 1, -1}, now - kWindowS, now, d.t, d.energy_mj);
+    h.copy({Quantity::PassivityPower, 1, -1}, now - kWindowS, now, t, d.power_mw);
+    for (double& x : d.t)
+      x -= now;
+    for (double& x : d.energy_mj)
+      x *= 1e3;
+    for (double& x : d.power_mw)
+      x *= 1e3;
+  }
+  energy_->setData(std::move(d));
 }
 
 core::HapticScene HapticsPanel::formScene() const {

@@ -9,8 +9,9 @@ namespace hapticon::ui {
 namespace {
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
-// MeasuredQ..TrueQdd, Torque, HandlePosition, TrueTauExt, HandleTwist, HandleAccel, TorqueInput
-constexpr int kBaseCount = 7 * 5 + 3 + 6 + 6 + 6 + 7;
+// MeasuredQ..TrueQdd, Torque, HandlePosition, TrueTauExt, HandleTwist, HandleAccel, TorqueInput,
+// PassivityEnergy, PassivityPower
+constexpr int kBaseCount = 7 * 5 + 3 + 6 + 6 + 6 + 7 + 2 + 2;
 constexpr int kEstimatorCount = 7 * 3 + 6 + 1 + 6;  // EstimateQ..Qdd, TauExt, Nis, Innovation
 
 // Offset of a base quantity's first component in base_, or -1 for a per-estimator one.
@@ -36,6 +37,10 @@ int baseOffset(Quantity q) {
       return 50;
     case Quantity::TorqueInput:
       return 56;
+    case Quantity::PassivityEnergy:
+      return 63;
+    case Quantity::PassivityPower:
+      return 65;
     default:
       return -1;
   }
@@ -68,6 +73,19 @@ void put(std::vector<std::vector<float>>& bufs, int offset, std::size_t k,
   }
 }
 
+// The passivity observer's total energy [J] and the controller's power [W] per rendering path
+// (0 the environment, 1 the command path); NaN while the path is not observed.
+void putPassivity(std::vector<std::vector<float>>& bufs, std::size_t k,
+                  const core::TelemetrySample& s) {
+  const core::PassivityTelemetry* paths[2] = {&s.passivity_environment, &s.passivity_external};
+  for (int i = 0; i < 2; ++i) {
+    const core::PassivityTelemetry& p = *paths[i];
+    bufs[static_cast<std::size_t>(63 + i)][k] =
+        p.observing ? static_cast<float>(p.energy_total) : kNaN;
+    bufs[static_cast<std::size_t>(65 + i)][k] = p.observing ? static_cast<float>(p.power) : kNaN;
+  }
+}
+
 void putEstimate(std::vector<std::vector<float>>& bufs, std::size_t k,
                  const core::EstimateTelemetry& e) {
   const bool ok = e.active && e.valid;
@@ -93,6 +111,9 @@ int componentCount(Quantity q) {
       return 6;
     case Quantity::Nis:
       return 1;
+    case Quantity::PassivityEnergy:
+    case Quantity::PassivityPower:
+      return 2;
     default:
       return 7;
   }
@@ -128,6 +149,10 @@ const char* siUnit(Quantity q) {
       return "m/s, rad/s";
     case Quantity::HandleAccel:
       return "m/s\u00b2, rad/s\u00b2";
+    case Quantity::PassivityEnergy:
+      return "J";
+    case Quantity::PassivityPower:
+      return "W";
   }
   return "";
 }
@@ -171,6 +196,10 @@ std::string signalName(SignalId id) {
       const char* angular = id.quantity == Quantity::HandleTwist ? "handle_w" : "handle_alpha";
       return std::string(i < 3 ? linear : angular) + "xyz"[i % 3];
     }
+    case Quantity::PassivityEnergy:
+      return id.index == 0 ? "pc_energy_env" : "pc_energy_ext";
+    case Quantity::PassivityPower:
+      return id.index == 0 ? "pc_power_env" : "pc_power_ext";
   }
   return "?";
 }
@@ -212,6 +241,7 @@ void TelemetryHistory::append(const core::TelemetrySample& s) {
   put<6>(base_, 44, k, s.handle_twist, s.handle_valid);
   put<6>(base_, 50, k, s.handle_accel, s.handle_valid);
   put<7>(base_, 56, k, s.tau_input, true);
+  putPassivity(base_, k, s);
   putEstimate(estimator_[0], k, s.primary);
   if (s.primary.active) slot_seen_[0] = true;
   for (int c = 0; c < core::kMaxComparisonEstimators; ++c) {

@@ -60,6 +60,7 @@ class HapticsPanel : public QWidget {
   void loadForm(const core::HapticScene& s);
   void refreshRanges();
   void refreshReadout();
+  void refreshEnergy();
 
   EngineController& controller_;
   HapticsController& haptics_;

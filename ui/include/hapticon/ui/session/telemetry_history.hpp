@@ -45,9 +45,14 @@ enum class Quantity : std::uint8_t {
   HandleTwist,     // from the primary estimate, base frame: v [m/s] (0-2), omega [rad/s] (3-5)
   HandleAccel,     // a [m/s²] (0-2), alpha [rad/s²] (3-5), base frame
   TorqueInput,     // the estimators' motor-torque input [N·m], 7 (TelemetrySample::tau_input)
+  // Time-domain passivity per rendering path, 2 (0 the control law's environment, 1 the command
+  // path); NaN while the path is not observed:
+  PassivityEnergy,  // the observer's total energy [J] (>= 0: passive)
+  PassivityPower,   // the controller's dissipated power [W]
 };
 
-// Number of components of a quantity (7 joints, 3 coordinates, 6 joints or twist entries, or 1).
+// Number of components of a quantity (7 joints, 3 coordinates, 6 joints or twist entries, 2
+// rendering paths, or 1).
 int componentCount(Quantity q);
 // True for the per-estimator quantities (EstimateQ .. Innovation, but not the base ones).
 bool perEstimator(Quantity q);
@@ -62,7 +67,8 @@ struct SignalId {
 };
 // Column-style name: "qm3", "q3", "qd3", "qdd3", "est_q3" (primary) / "cmp2_q3" (slot 2),
 // "tau3", "handle_x", "handle_vx" / "handle_wx", "handle_ax" / "handle_alphax", "text3",
-// "est_text3", "est_nis", "est_innov3", "tau_in3".
+// "est_text3", "est_nis", "est_innov3", "tau_in3", "pc_energy_env" / "pc_energy_ext",
+// "pc_power_env" / "pc_power_ext".
 std::string signalName(SignalId id);
 
 class TelemetryHistory {
