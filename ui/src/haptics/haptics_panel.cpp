@@ -195,18 +195,19 @@ HapticsPanel::HapticsPanel(EngineController& controller, HapticsController& hapt
   for (QLabel* l : {owner_, latency_, budget_, posted_})
     l->setWordWrap(true);
   right->addWidget(live_box);
+  // One short line on the tab; the details in its tooltip (the Z-width box needs the height).
   auto* help = new QLabel(
-      QStringLiteral("The scene is computed on a thread of its own from each telemetry sample "
-                     "and sent through the same command path as a client on the command port "
-                     "(caps, rate limit, 20 ms timeout), one cycle behind the sample. Stiffness "
-                     "and damping share a passivity budget at the loop rate: "
-                     "\u03a3 (k\u00b71.5\u00b7T + b) \u2264 %1 N\u00b7s/m. The same scene "
-                     "headless: <code>hapticon-cli run --scene FILE.json</code>. "
-                     "See docs/haptics.md.")
+      QStringLiteral("Sent like a command-port client (caps, rate limit, 20 ms timeout), one "
+                     "cycle behind its sample; budget \u03a3 (k\u00b71.5\u00b7T + b) \u2264 "
+                     "%1 N\u00b7s/m.")
           .arg(core::kHandleDamping, 0, 'f', 0),
       this);
+  help->setToolTip(QStringLiteral(
+      "The scene is computed on a thread of its own from each telemetry sample and sent through "
+      "the same command path as a client on the command port. Stiffness and damping share a "
+      "passivity budget at the loop rate. The same scene without the console: "
+      "hapticon-cli run --scene FILE.json"));
   help->setWordWrap(true);
-  help->setTextFormat(Qt::RichText);
   right->addWidget(help);
   zwidth_ = new ZWidthBox(controller_, haptics_, this);
   right->addWidget(zwidth_, 1);

@@ -48,12 +48,13 @@ ZWidthBox::ZWidthBox(EngineController& controller, HapticsController& haptics, Q
   layout->addLayout(top);
   note_ = new QLabel(this);
   note_->setWordWrap(true);
-  layout->addWidget(note_);
   plot_ = new ZWidthPlot(this);
   layout->addWidget(plot_, 1);
   limit_ = new QLabel(this);
   limit_->setWordWrap(true);
   layout->addWidget(limit_);
+  layout->addWidget(note_);
+  layout->setSpacing(3);
 
   settings_.rates_hz = {1000.0};
   settings_.hands = {core::HandCondition::Released};

@@ -66,6 +66,9 @@ QColor zwidthCurveColour(int index) {
 }
 
 ZWidthPlot::ZWidthPlot(QWidget* parent) : QWidget(parent) {
+  QFont small = font();  // the legend and the ticks, a point smaller than the tab's text
+  small.setPointSizeF(std::max(7.0, small.pointSizeF() - 1.0));
+  setFont(small);
   setSizePolicy(QSizePolicy::Expanding, QSizePolicy::Expanding);
   setAttribute(Qt::WA_OpaquePaintEvent);
 }
@@ -241,7 +244,7 @@ double ZWidthPlot::legendHeight(double avail) const {
 
 double ZWidthPlot::layoutLegend(double avail, std::vector<QPointF>* at) const {
   const QFontMetrics fm(font());
-  const double row = fm.height() + 3, swatch = 24, gap = 14;
+  const double row = fm.height() + 1, swatch = 24, gap = 12;
   double x = 0.0, y = 0.0;
   bool first = true;
   for (const LegendEntry& e : legend()) {
@@ -263,7 +266,7 @@ void ZWidthPlot::drawLegend(QPainter& p) const {
   const double left = 6.0;
   const double h = layoutLegend(width() - 2 * left, &at);
   const QFontMetrics fm(font());
-  const double top = height() - h - 2, row = fm.height() + 3, swatch = 24;
+  const double top = height() - h - 2, row = fm.height() + 1, swatch = 24;
   for (std::size_t i = 0; i < entries.size(); ++i) {
     const LegendEntry& e = entries[i];
     const double y = top + at[i].y() + row / 2.0;

@@ -32,8 +32,8 @@ class ZWidthPlot : public QWidget {
   double stiffnessMin() const { return k_lo_; }
   double stiffnessMax() const { return k_hi_; }
 
-  QSize sizeHint() const override { return {520, 360}; }
-  QSize minimumSizeHint() const override { return {360, 260}; }
+  QSize sizeHint() const override { return {520, 340}; }
+  QSize minimumSizeHint() const override { return {360, 230}; }
 
  protected:
   void paintEvent(QPaintEvent* event) override;
