@@ -41,13 +41,14 @@ core::ZWidthCurve curve(double rate, const std::string& source, const std::strin
   return c;
 }
 
-// The reference unit with a measured Z-width for `primary` (and "window") at 1 kHz, hand
+// The reference unit with a measured Z-width for `primary` (and one other source) at 1 kHz, hand
 // released, and one more group at 4 kHz.
 core::DeviceModel measuredModel(const std::string& primary) {
   core::DeviceModel m = core::referenceDevice();
   m.zwidth.margin = 0.5;
   m.zwidth.curves.push_back(curve(1000.0, primary, "released", {{0.0, 1000.0}, {10.0, 800.0}}));
-  m.zwidth.curves.push_back(curve(1000.0, "window", "released", {{0.5, 600.0}, {5.0, 300.0}}));
+  const std::string other = primary == "window" ? "levant" : "window";
+  m.zwidth.curves.push_back(curve(1000.0, other, "released", {{0.5, 600.0}, {5.0, 300.0}}));
   m.zwidth.curves.push_back(curve(4000.0, primary, "released", {{1.0, 4000.0}}));
   EXPECT_EQ(core::validate(m.zwidth), "");
   return m;
@@ -84,10 +85,8 @@ TEST(ZWidthViewModel, TheTheoryCurveIsTheClosedLoopsEigenvalueBoundary) {
   for (const core::ZWidthPoint& p : c.points) {
     if (p.max_stiffness <= 0.0) continue;
     // Just inside the boundary every eigenvalue is inside the unit circle, just outside one is not.
-    EXPECT_LT(core::wallSpectralRadius(plant, 0.98 * p.max_stiffness, p.damping), 1.0)
-        << p.damping;
-    EXPECT_GT(core::wallSpectralRadius(plant, 1.02 * p.max_stiffness, p.damping), 1.0)
-        << p.damping;
+    EXPECT_LT(core::wallSpectralRadius(plant, 0.98 * p.max_stiffness, p.damping), 1.0) << p.damping;
+    EXPECT_GT(core::wallSpectralRadius(plant, 1.02 * p.max_stiffness, p.damping), 1.0) << p.damping;
   }
   // The curve ends at the first damping with nothing stable (a damping alone destabilises the
   // delayed loop beyond about m / (T/2 + T)).
@@ -159,7 +158,7 @@ TEST_F(ZWidthTab, ShowsTheDescriptionsCurvesAndMarksAnElementBeyondItsLimit) {
             QStringLiteral("description: 1000 Hz, hand released"));
   const ZWidthPlotData& d = box.plot()->data();
   ASSERT_NE(find(d, ZWidthCurveKind::Measured, primary), nullptr);
-  ASSERT_NE(find(d, ZWidthCurveKind::Measured, "window"), nullptr);
+  ASSERT_NE(find(d, ZWidthCurveKind::Measured, primary == "window" ? "levant" : "window"), nullptr);
   ASSERT_NE(find(d, ZWidthCurveKind::Default), nullptr);
   EXPECT_EQ(find(d, ZWidthCurveKind::Measured, primary)->points.size(), 2u);
   // The axes hold every measured point.

@@ -82,6 +82,7 @@ ZWidthBox::ZWidthBox(EngineController& controller, HapticsController& haptics, Q
   connect(&controller_, &EngineController::engineChanged, this, [this] {
     rebuildGroups();
     refresh();
+    refreshMeasure();
   });
   rebuildGroups();
   refresh();
