@@ -144,7 +144,7 @@ nlohmann::json resultJson(const ZWidthArgs& a, const core::ZWidthResult& r) {
   nlohmann::json doc;
   doc["settings"] = settingsJson(a);
   nlohmann::json curves = nlohmann::json::array();
-  for (const core::ZWidthCurve& c : r.curves) {
+  for (const core::ZWidthSweepCurve& c : r.curves) {
     nlohmann::json j;
     j["source"] = c.source;
     j["rate_hz"] = c.rate_hz;
@@ -192,7 +192,7 @@ void writeCsv(const ZWidthArgs& a, const core::ZWidthResult& r) {
   f << "source,rate_hz,hand,damping,max_stiffness,unstable_above,done,area_decades2";
   if (theory) f << ",exact_stiffness,hulin_stiffness";
   f << "\n";
-  for (const core::ZWidthCurve& c : r.curves) {
+  for (const core::ZWidthSweepCurve& c : r.curves) {
     for (const core::ZWidthBoundaryPoint& p : c.boundary) {
       f << c.source << ',' << c.rate_hz << ',' << core::toString(c.hand) << ',' << p.damping << ','
         << p.max_stiffness << ',' << p.unstable_above << ',' << (p.done ? 1 : 0) << ',' << c.area;

@@ -328,7 +328,7 @@ ZWidthResult runZWidth(const DeviceModel& model, const ZWidthSettings& s,
   Search search{model, s, ticker};
   r.curves.resize(keys.size());
   for (std::size_t i = 0; i < keys.size(); ++i) {
-    ZWidthCurve& c = r.curves[i];
+    ZWidthSweepCurve& c = r.curves[i];
     c.source = sources[keys[i].source].spec;
     c.rate_hz = keys[i].rate;
     c.hand = keys[i].hand;
@@ -341,7 +341,7 @@ ZWidthResult runZWidth(const DeviceModel& model, const ZWidthSettings& s,
   if (!cancelled_early) {
     parallelFor(keys.size() * per_curve, r.threads, [&](std::size_t task) {
       const std::size_t ci = task / per_curve, j = task % per_curve;
-      ZWidthCurve& c = r.curves[ci];
+      ZWidthSweepCurve& c = r.curves[ci];
       if (j < points) {
         c.boundary[j] = search.stiffness(contexts[ci], r.damping_grid[j]);
       } else {
@@ -350,7 +350,7 @@ ZWidthResult runZWidth(const DeviceModel& model, const ZWidthSettings& s,
       }
     });
   }
-  for (ZWidthCurve& c : r.curves) {
+  for (ZWidthSweepCurve& c : r.curves) {
     c.area = stableArea(c.boundary, s.k_min);
     c.complete = std::all_of(c.boundary.begin(), c.boundary.end(),
                              [](const ZWidthBoundaryPoint& p) { return p.done; }) &&

@@ -16,7 +16,9 @@
 #include <cmath>
 
 #include "hapticon/stream/state_packet.hpp"
+#include "hapticon/ui/haptics/energy_strip.hpp"
 #include "hapticon/ui/haptics/haptics_controller.hpp"
+#include "hapticon/ui/haptics/zwidth_box.hpp"
 #include "hapticon/ui/session/engine_controller.hpp"
 #include "hapticon/ui/shell/main_window.hpp"
 #include "hapticon/ui/shell/style.hpp"
@@ -158,7 +160,14 @@ HapticsPanel::HapticsPanel(EngineController& controller, HapticsController& hapt
   scroll->setWidgetResizable(true);
   scroll->setFrameShape(QFrame::NoFrame);
   scroll->setMinimumWidth(form_host->sizeHint().width() + 24);
-  outer->addWidget(scroll, 3);
+  auto* left_column = new QVBoxLayout;
+  left_column->addWidget(scroll, 1);
+  auto* energy_box = new QGroupBox(QStringLiteral("Energy at the handle (passivity)"), this);
+  auto* energy_layout = new QVBoxLayout(energy_box);
+  energy_ = new EnergyStrip(energy_box);
+  energy_layout->addWidget(energy_);
+  left_column->addWidget(energy_box);
+  outer->addLayout(left_column, 3);
 
   // Right: live.
   auto* right = new QVBoxLayout;
@@ -186,20 +195,22 @@ HapticsPanel::HapticsPanel(EngineController& controller, HapticsController& hapt
   for (QLabel* l : {owner_, latency_, budget_, posted_})
     l->setWordWrap(true);
   right->addWidget(live_box);
+  // One short line on the tab; the details in its tooltip (the Z-width box needs the height).
   auto* help = new QLabel(
-      QStringLiteral("The scene is computed on a thread of its own from each telemetry sample "
-                     "and sent through the same command path as a client on the command port "
-                     "(caps, rate limit, 20 ms timeout), one cycle behind the sample. Stiffness "
-                     "and damping share a passivity budget at the loop rate: "
-                     "\u03a3 (k\u00b71.5\u00b7T + b) \u2264 %1 N\u00b7s/m. The same scene "
-                     "headless: <code>hapticon-cli run --scene FILE.json</code>. "
-                     "See docs/haptics.md.")
+      QStringLiteral("Sent like a command-port client (caps, rate limit, 20 ms timeout), one "
+                     "cycle behind its sample; budget \u03a3 (k\u00b71.5\u00b7T + b) \u2264 "
+                     "%1 N\u00b7s/m.")
           .arg(core::kHandleDamping, 0, 'f', 0),
       this);
+  help->setToolTip(QStringLiteral(
+      "The scene is computed on a thread of its own from each telemetry sample and sent through "
+      "the same command path as a client on the command port. Stiffness and damping share a "
+      "passivity budget at the loop rate. The same scene without the console: "
+      "hapticon-cli run --scene FILE.json"));
   help->setWordWrap(true);
-  help->setTextFormat(Qt::RichText);
   right->addWidget(help);
-  right->addStretch(1);
+  zwidth_ = new ZWidthBox(controller_, haptics_, this);
+  right->addWidget(zwidth_, 1);
   outer->addLayout(right, 2);
 
   loadForm(haptics_.scene());
@@ -221,7 +232,30 @@ HapticsPanel::HapticsPanel(EngineController& controller, HapticsController& hapt
     refreshReadout();
   });
   connect(&controller_, &EngineController::statusChanged, this, &HapticsPanel::refreshReadout);
+  connect(&controller_, &EngineController::telemetryUpdated, this, &HapticsPanel::refreshEnergy);
   refreshReadout();
+  refreshEnergy();
+}
+
+void HapticsPanel::refreshEnergy() {
+  // The scene's command path (the history's path 1), the last few seconds, J and W as mJ and mW.
+  constexpr double kWindowS = 5.0;
+  const TelemetryHistory& h = controller_.history();
+  EnergyStripData d;
+  d.window_s = kWindowS;
+  if (!h.empty()) {
+    const double now = h.newestTime();
+    std::vector<double> t;
+    h.copy({Quantity::PassivityEnergy, 1, -1}, now - kWindowS, now, d.t, d.energy_mj);
+    h.copy({Quantity::PassivityPower, 1, -1}, now - kWindowS, now, t, d.power_mw);
+    for (double& x : d.t)
+      x -= now;
+    for (double& x : d.energy_mj)
+      x *= 1e3;
+    for (double& x : d.power_mw)
+      x *= 1e3;
+  }
+  energy_->setData(std::move(d));
 }
 
 core::HapticScene HapticsPanel::formScene() const {

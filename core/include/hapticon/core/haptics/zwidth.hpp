@@ -125,7 +125,7 @@ struct ZWidthBoundaryPoint {
   bool done = false;            // false when cancelled before this search finished
 };
 
-struct ZWidthCurve {
+struct ZWidthSweepCurve {
   std::string source;
   double rate_hz = 0.0;
   HandCondition hand = HandCondition::Released;
@@ -140,7 +140,7 @@ struct ZWidthCurve {
 };
 
 struct ZWidthResult {
-  std::vector<ZWidthCurve> curves;  // sources x rates x hands, in that nesting order
+  std::vector<ZWidthSweepCurve> curves;  // sources x rates x hands, in that nesting order
   std::vector<double> damping_grid;
   bool cancelled = false;
   std::size_t wall_tests = 0;  // run
