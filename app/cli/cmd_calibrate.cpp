@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fstream>
 #include <memory>
+#include <random>
 #include <string>
 
 #include "backend_options.hpp"
@@ -15,10 +16,9 @@
 #include "hapticon/core/calibration/calibration_run.hpp"
 #include "hapticon/core/engine/engine.hpp"
 #include "hapticon/core/estimation/estimator.hpp"
-#include "hapticon/core/simulation/as_built.hpp"
 #include "hapticon/core/model/dynamics.hpp"
 #include "hapticon/core/model/kinematics.hpp"
-#include <random>
+#include "hapticon/core/simulation/as_built.hpp"
 #include "option_checks.hpp"
 
 namespace hapticon::cli {
@@ -33,7 +33,7 @@ struct CalibrateOptions {
   double rate_hz = 1000.0;
   int gravity_poses = 20;
   std::string out;
-  bool realtime = false;          // sim: run the engine in real time instead of stepped
+  bool realtime = false;           // sim: run the engine in real time instead of stepped
   bool confirm_hands_off = false;  // required for a real device
 };
 
@@ -53,7 +53,8 @@ std::unique_ptr<core::CalibrationProgram> runOnEngine(const core::DeviceModel& m
                                                       const core::CalibrationSettings& settings,
                                                       const std::string& command) {
   if (o.dev.backend != "sim" && !o.confirm_hands_off) {
-    throw CliError(command + ": the device will move by itself; take your hands off it, keep "
+    throw CliError(command +
+                   ": the device will move by itself; take your hands off it, keep "
                    "the e-stop at hand and pass --confirm-hands-off");
   }
   if (!(o.rate_hz >= core::kMinEngineRate && o.rate_hz <= core::kMaxEngineRate)) {
@@ -150,11 +151,12 @@ void calibrate(CliContext& ctx, const CalibrateOptions& o) {
   } catch (const std::invalid_argument& e) {
     throw CliError(std::string("--steps: ") + e.what());
   }
-  const bool with_check = settings.steps.check;
-  settings.steps.check = false;  // the check runs on the calibrated description, below
   settings.seed = o.seed;
   settings.gravity_poses = o.gravity_poses;
+  // Checked with every chosen step: `--steps check` alone is a valid choice.
   if (const char* why = core::validate(settings)) throw CliError(std::string("calibrate: ") + why);
+  const bool with_check = settings.steps.check;
+  settings.steps.check = false;  // the check runs on the calibrated description, below
   const core::DeviceModel& nominal = ctx.model();
 
   json doc;
@@ -250,7 +252,8 @@ void asBuilt(CliContext& ctx, const AsBuiltOptions& o) {
   if (!(spread.offset_deg >= 0.0 && spread.offset_deg <= 30.0))
     throw CliError("--offset-deg: expected 0 to 30 [deg]");
   if (!(spread.mass >= 0.0 && spread.mass < 0.9)) throw CliError("--mass: expected 0 to 0.9");
-  if (!(spread.com_mm >= 0.0 && spread.com_mm <= 50.0)) throw CliError("--com-mm: expected 0 to 50");
+  if (!(spread.com_mm >= 0.0 && spread.com_mm <= 50.0))
+    throw CliError("--com-mm: expected 0 to 50");
   if (!(spread.tilt_deg >= 0.0 && spread.tilt_deg <= 30.0))
     throw CliError("--tilt-deg: expected 0 to 30 [deg]");
   const core::DeviceModel unit = core::makeAsBuiltUnit(ctx.model(), o.seed, spread);
@@ -259,16 +262,17 @@ void asBuilt(CliContext& ctx, const AsBuiltOptions& o) {
   f << text;
   f.close();
   if (!f) throw CliError("--out: cannot write '" + o.out + "'");
-  ctx.print({{"out", o.out},
-             {"seed", o.seed},
-             {"encoder_offset_deg", degrees(unit.encoders.zero_offset)},
-             {"gravity", toJson(unit.gravity.g)},
-             {"masses",
-              {{"upper_arm", unit.inertia.upper_arm_mass},
-               {"forearm", unit.inertia.forearm_mass},
-               {"platform", unit.inertia.platform_mass},
-               {"wrist", {unit.inertia.wrist[0].mass, unit.inertia.wrist[1].mass,
-                          unit.inertia.wrist[2].mass}}}}});
+  ctx.print(
+      {{"out", o.out},
+       {"seed", o.seed},
+       {"encoder_offset_deg", degrees(unit.encoders.zero_offset)},
+       {"gravity", toJson(unit.gravity.g)},
+       {"masses",
+        {{"upper_arm", unit.inertia.upper_arm_mass},
+         {"forearm", unit.inertia.forearm_mass},
+         {"platform", unit.inertia.platform_mass},
+         {"wrist",
+          {unit.inertia.wrist[0].mass, unit.inertia.wrist[1].mass, unit.inertia.wrist[2].mass}}}}});
 }
 
 struct ErrorOptions {
@@ -310,7 +314,8 @@ double handleDrift(const core::DeviceModel& m, const std::string& truth_path, do
   BackendOptions bo;
   bo.plant_device = truth_path;
   Backend b = makeBackendOrFail(m, 1000.0, 1, bo, false, "calibration-error");
-  core::Engine engine(m, std::move(b.device), core::makeFixedEstimator(core::estimatorNames().front(), m, 1000.0));
+  core::Engine engine(m, std::move(b.device),
+                      core::makeFixedEstimator(core::estimatorNames().front(), m, 1000.0));
   engine.connect();
   auto sub = engine.subscribe();
   const auto t = engine.enableForce(true);
@@ -354,12 +359,14 @@ void calibrationError(CliContext& ctx, const ErrorOptions& o) {
     if (core::deltaForward(truth, q.head<3>(), p) == core::KinStatus::Ok) poses.push_back(q);
   }
   const StaticError e = staticError(m, truth, poses);
-  const core::Vec7 off = (m.encoders.zero_offset - truth.encoders.zero_offset) * (180.0 / core::kPi * 3600.0);
+  const core::Vec7 off =
+      (m.encoders.zero_offset - truth.encoders.zero_offset) * (180.0 / core::kPi * 3600.0);
   json doc;
   doc["encoder_offset_error_arcsec"] = toJson(off);
-  doc["static_residual_nm"] = {{"rms", toJson(e.rms)}, {"max", toJson(e.max)}, {"rms_norm", e.rms_norm}};
-  doc["tilt_error_deg"] = core::radToDeg(std::acos(std::clamp(
-      m.gravity.g.normalized().dot(truth.gravity.g.normalized()), -1.0, 1.0)));
+  doc["static_residual_nm"] = {
+      {"rms", toJson(e.rms)}, {"max", toJson(e.max)}, {"rms_norm", e.rms_norm}};
+  doc["tilt_error_deg"] = core::radToDeg(
+      std::acos(std::clamp(m.gravity.g.normalized().dot(truth.gravity.g.normalized()), -1.0, 1.0)));
   doc["poses"] = o.poses;
   doc["handle_drift_mm_s"] = handleDrift(m, o.truth, o.drift_s);
   if (!o.nominal.empty()) {
@@ -437,7 +444,8 @@ void registerCalibrateCommands(CLI::App& app, CliContext& ctx) {
   CLI::App* ab = app.add_subcommand(
       "as-built",
       "Write an as-built unit of the global --device: encoder zeros off by up to --offset-deg, "
-      "masses scaled by up to +-mass, wrist centres of mass moved by up to --com-mm, gravity tilted "
+      "masses scaled by up to +-mass, wrist centres of mass moved by up to --com-mm, gravity "
+      "tilted "
       "by up to --tilt-deg, friction on every joint; deterministic for a --seed. For tests and "
       "figures of the calibration (with --plant-device).");
   ab->add_option("--seed", a->seed, "Seed of the unit")->check(seedValue());

@@ -85,12 +85,14 @@ TEST(CliTeleop, BadOptionsAreRefused) {
     std::string message;
   };
   const std::vector<Case> cases = {
-      {{"teleop-bench", "--rtt", "2000"}, "--rtt: expected a number from 0"},
-      {{"teleop-bench", "--loss", "0.95"}, "--loss: expected a number from 0"},
+      {{"teleop-bench", "--rtt", "2000"}, "--rtt: expected a finite number in [0, 1000], got 2000"},
+      {{"teleop-bench", "--loss", "0.95"},
+       "--loss: expected a finite number in [0, 0.9], got 0.95"},
       {{"teleop-bench", "--layer", "maybe"}, "--layer: expected on, off or both"},
       {{"teleop-bench", "--architecture", "x"}, "--architecture: expected pf"},
-      {{"teleop-bench", "--cycles", "0"}, "--cycles: expected 1 to 100"},
-      {{"teleop-bench", "--force-scale", "nan"}, "--force-scale: expected a number"},
+      {{"teleop-bench", "--cycles", "0"}, "--cycles: expected an integer in [1, 100], got 0"},
+      {{"teleop-bench", "--force-scale", "nan"},
+       "--force-scale: expected a finite number in [0.1, 10], got nan"},
   };
   for (const Case& c : cases) {
     const test::CliResult r = runCliInProcess(c.args);
@@ -159,7 +161,7 @@ TEST(CliLinkRelay, BadOptionsAreRefused) {
        "--forward-in: '10.0.0.1:9' is not on 127.0.0.0/8"},
       {{"link-relay", "--forward-in", "127.0.0.1:9", "--forward-out", "127.0.0.1:10",
         "--forward-delay", "600"},
-       "--forward: delay: expected a number from 0 to 0.5"},
+       "--forward-delay: expected a finite number in [0, 500], got 600"},
       {{"link-relay", "--forward-in", "127.0.0.1:9", "--forward-out", "127.0.0.1:10",
         "--backward-in", "127.0.0.1:11"},
        "--backward-in and --backward-out: give both or neither"},
