@@ -93,7 +93,10 @@ void EnergyStrip::drawPanel(QPainter& p, const QRectF& r, const std::vector<doub
   p.drawLine(QPointF(r.left(), y(0.0)), QPointF(r.right(), y(0.0)));
   p.setPen(QPen(palette::kAxis, 1));
   p.drawRect(r);
+  // Nothing observed yet: no scale to read (a range around zero would print as "-0.000").
+  const double latest = newestFinite(v);
   for (double tick : {lo, hi}) {
+    if (!std::isfinite(latest)) break;
     const QString s = QString::number(tick, 'f', hi - lo < 0.1 ? 3 : (hi - lo < 10 ? 2 : 0));
     p.drawText(QPointF(r.left() - fm.horizontalAdvance(s) - 4,
                        tick == hi ? r.top() + fm.ascent() : r.bottom() - 2),
@@ -119,7 +122,6 @@ void EnergyStrip::drawPanel(QPainter& p, const QRectF& r, const std::vector<doub
   p.setPen(QPen(colour, 1.5));
   p.drawPath(path);
   p.restore();
-  const double latest = newestFinite(v);
   const QString head = std::isfinite(latest)
                            ? QStringLiteral("%1: %2 %3").arg(title).arg(latest, 0, 'f', 3).arg(unit)
                            : QStringLiteral("%1 [%2]: not observed").arg(title, unit);
