@@ -13,6 +13,13 @@
 
 namespace hapticon::core::detail {
 
+// The grasping hand's force on the handle [N], base frame: its spring and damper pull toward the
+// reference (x_ref [m], v_ref [m/s]), and it carries its own weight (g [m/s²]).
+inline Vec3 handForce(const HandModel& h, const Vec3& x_ref, const Vec3& v_ref, const Vec3& x,
+                      const Vec3& v, const Vec3& g) {
+  return h.stiffness * (x_ref - x) + h.damping * (v_ref - v) - h.mass * g;
+}
+
 // Into free space: against gravity (a floor under the handle).
 Vec3 wallNormal(const DeviceModel& m);
 // The handle's displacement along n for one encoder count of the delta joint that moves it most

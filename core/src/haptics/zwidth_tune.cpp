@@ -42,8 +42,7 @@ class TapWorld final : public Scenario {
     const Vec3 x_ref = start_ - n_ * (kTapAmplitude * 0.5 * (1.0 - std::cos(wt)));
     const Vec3 v_ref = -n_ * (kTapAmplitude * 0.5 * 2.0 * kPi * kTapHz * std::sin(wt));
     const Vec3 v = (J * st.qd.head<6>()).head<3>();
-    w.head<3>() =
-        h_.stiffness * (x_ref - pose.position) + h_.damping * (v_ref - v) - h_.mass * m.gravity.g;
+    w.head<3>() = detail::handForce(h_, x_ref, v_ref, pose.position, v, m.gravity.g);
     return w;
   }
   Vec7 controllerTorque(const DeviceModel&, double, const Vec7&) override { return Vec7::Zero(); }

@@ -123,8 +123,7 @@ class WallWorld final : public Scenario {
     const Vec3 x_ref = start_ - travel * n_;
     const Vec3 v_ref = -speed * n_;
     // The hand carries its own weight (its mass is part of the plant: grasp(), below).
-    w.head<3>() =
-        h.stiffness * (x_ref - pose.position) + h.damping * (v_ref - v) - h.mass * m.gravity.g;
+    w.head<3>() = detail::handForce(h, x_ref, v_ref, pose.position, v, m.gravity.g);
     return w;
   }
   Vec7 controllerTorque(const DeviceModel&, double, const Vec7&) override { return Vec7::Zero(); }
