@@ -216,7 +216,8 @@ TEST_F(EstopDialogs, F12AndTheRedButtonStopFromInsideEveryDialog) {
   // confirmation (it carries its file dialog's title, so each save dialog is seen twice).
   for (const char* title :
        {"Cannot load device description", "Screenshot not saved", "Recording not started",
-        "Export failed", "Import failed", "About Hapticon", "About Qt"}) {
+        "Export failed", "Import failed", "About Hapticon", "About Qt", "Load estimator preset",
+        "Save estimator preset", "Export candump log"}) {
     EXPECT_TRUE(all.contains(QString::fromLatin1(title)))
         << title << " not among: " << all.join(QStringLiteral(", ")).toStdString();
   }
